@@ -1,0 +1,74 @@
+//! The `physics` binary. `physics fly` replays a reference trajectory offline.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use boidspe_physics::control::AttitudeRate;
+use boidspe_physics::fidelity::{Deviation, FlyOptions, ReferenceMode, Trajectory, fly};
+use clap::{Parser, Subcommand, ValueEnum};
+
+#[derive(Parser)]
+#[command(name = "physics", about = "Crazyflie cf2x physics on rapier3d")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly a gym-pybullet-drones reference CSV through our physics and write the same rows.
+    Fly {
+        /// Reference trajectory (format: data/pybullet/README.md).
+        reference: PathBuf,
+        #[arg(long, value_enum)]
+        mode: ReferenceMode,
+        /// Predict each row from the reference's previous row instead of flying closed loop.
+        #[arg(long)]
+        one_tick: bool,
+        /// Where the attitude loop runs (closed loop only).
+        #[arg(long, value_enum, default_value = "control")]
+        attitude_rate: Rate,
+        /// rapier solver iterations (its internal sub-steps) per physics step.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+        solver_iterations: u16,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Rate {
+    Control,
+    Physics,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Fly { reference, mode, one_tick, attitude_rate, solver_iterations, out } => {
+            let attitude_rate = match attitude_rate {
+                Rate::Control => AttitudeRate::Control,
+                Rate::Physics => AttitudeRate::Physics,
+            };
+            let options = FlyOptions { mode, one_tick, attitude_rate, solver_iterations: solver_iterations.into() };
+            let result = Trajectory::read(&reference).and_then(|r| {
+                let ours = fly(&r, &options)?;
+                ours.write(&out)?;
+                Ok(Deviation::between(&r, &ours))
+            });
+            match result {
+                Ok(d) => {
+                    eprintln!(
+                        "max deviation from the reference: position {:.3e} m, velocity {:.3e} m/s, attitude {:.3e} rad, angular velocity {:.3e} rad/s",
+                        d.position, d.velocity, d.attitude, d.angvel
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("physics fly: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+    }
+}
