@@ -7,6 +7,7 @@
 pub mod arena;
 pub mod fidelity;
 pub mod control;
+pub mod env;
 pub mod forces;
 pub mod math;
 pub mod vehicle;

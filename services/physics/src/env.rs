@@ -1,0 +1,188 @@
+//! Vectorised environments: many independent arenas of one scenario, stepped together, each
+//! reset from the scenario seed.
+
+use std::sync::Arc;
+
+use boidspe_shared::rng::{self, Stream};
+use boidspe_shared::scenario::{self, Scenario};
+use rand::Rng;
+
+use crate::arena::{Arena, ArenaError, ArenaSpec, Boundary, ControlMode, InitialState, Obstacle};
+use crate::control::AttitudeRate;
+use crate::forces::{AeroEffects, Downwash};
+use crate::math::{DQuat, DVec3};
+use crate::vehicle::Vehicle;
+
+/// Clearance kept between airframes at spawn, beyond touching.
+pub const SPAWN_CLEARANCE: f64 = 0.05;
+
+/// The arena a scenario describes.
+pub fn arena_spec(s: &Scenario) -> ArenaSpec {
+    let p = &s.physics;
+    let attitude_rate = match p.attitude_rate {
+        scenario::AttitudeRate::Control => AttitudeRate::Control,
+        scenario::AttitudeRate::Physics => AttitudeRate::Physics,
+    };
+    ArenaSpec {
+        vehicle: Vehicle::cf2x(),
+        aero: AeroEffects {
+            drag: p.drag,
+            ground_effect: p.ground_effect,
+            downwash: match p.downwash {
+                scenario::Downwash::Off => Downwash::Off,
+                scenario::Downwash::Reference => Downwash::Reference,
+                scenario::Downwash::Capped => Downwash::Capped,
+            },
+            base_damping: p.base_damping,
+        },
+        physics_hz: p.physics_hz,
+        control_hz: p.control_hz,
+        solver_iterations: p.solver_iterations as usize,
+        bounds_min: DVec3::from_array(s.arena.bounds_min),
+        bounds_max: DVec3::from_array(s.arena.bounds_max),
+        boundary: match s.arena.boundary {
+            scenario::Boundary::Colliders => Boundary::Colliders,
+            scenario::Boundary::Terminate => Boundary::Terminate,
+        },
+        obstacles: s
+            .arena
+            .obstacles
+            .iter()
+            .map(|o| match *o {
+                scenario::Obstacle::Box { center, half_extents } => {
+                    Obstacle::Box { center: DVec3::from_array(center), half_extents: DVec3::from_array(half_extents) }
+                }
+                scenario::Obstacle::Cylinder { center, radius, half_height } => {
+                    Obstacle::Cylinder { center: DVec3::from_array(center), radius, half_height }
+                }
+            })
+            .collect(),
+        uavs: s
+            .teams
+            .iter()
+            .flat_map(|t| {
+                let mode = match t.control {
+                    scenario::Control::Velocity => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
+                    scenario::Control::RotorSpeed => ControlMode::RotorSpeed,
+                };
+                std::iter::repeat_n(mode, t.count as usize)
+            })
+            .collect(),
+    }
+}
+
+/// Draws initial states: positions uniform in each team's spawn box (resampled until airframes
+/// keep [`SPAWN_CLEARANCE`]), headings uniform in [0, 2π), horizontal speed uniform in the team's
+/// range along the heading (the paper's Table 2).
+#[derive(Clone, Debug)]
+pub struct Spawner {
+    seed: u64,
+    /// Per UAV: spawn box and speed range.
+    boxes: Vec<([f64; 3], [f64; 3], [f64; 2])>,
+    min_separation: f64,
+}
+
+impl Spawner {
+    pub fn new(s: &Scenario, vehicle: &Vehicle) -> Self {
+        let boxes = s
+            .teams
+            .iter()
+            .flat_map(|t| std::iter::repeat_n((t.spawn_min, t.spawn_max, t.initial_speed), t.count as usize))
+            .collect();
+        Self { seed: s.seed, boxes, min_separation: 2.0 * vehicle.collision_radius + SPAWN_CLEARANCE }
+    }
+
+    /// The initial states of episode `episode` of arena `arena`: the same for the same seed,
+    /// whatever happened in other arenas or episodes.
+    pub fn draw(&self, arena: u64, episode: u64, out: &mut Vec<InitialState>) {
+        const TRIES: usize = 1000;
+        let mut rng = rng::stream(self.seed, Stream::InitialStates, arena, episode);
+        out.clear();
+        for &(min, max, speed) in &self.boxes {
+            let mut position = DVec3::ZERO;
+            for _ in 0..TRIES {
+                position = DVec3::new(
+                    rng.random_range(min[0]..=max[0]),
+                    rng.random_range(min[1]..=max[1]),
+                    rng.random_range(min[2]..=max[2]),
+                );
+                if out.iter().all(|o| o.position.distance(position) >= self.min_separation) {
+                    break;
+                }
+            }
+            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            let speed = if speed[0] < speed[1] { rng.random_range(speed[0]..=speed[1]) } else { speed[0] };
+            out.push(InitialState {
+                position,
+                rotation: DQuat::from_rotation_z(yaw),
+                linvel: DVec3::new(yaw.cos(), yaw.sin(), 0.0) * speed,
+                angvel: DVec3::ZERO,
+            });
+        }
+    }
+}
+
+/// All arenas of one physics process.
+pub struct Arenas {
+    arenas: Vec<Arena>,
+    spawner: Spawner,
+    /// Episodes started so far, per arena.
+    episodes: Vec<u64>,
+    scratch: Vec<InitialState>,
+}
+
+impl Arenas {
+    /// `arena.count` arenas of the scenario, each at the initial state of its episode 0.
+    pub fn new(s: &Scenario) -> Result<Self, ArenaError> {
+        let spec = Arc::new(arena_spec(s));
+        let spawner = Spawner::new(s, &spec.vehicle);
+        let arenas = (0..s.arena.count).map(|_| Arena::new(spec.clone())).collect::<Result<Vec<_>, _>>()?;
+        let mut env = Self { episodes: vec![0; arenas.len()], arenas, spawner, scratch: Vec::new() };
+        for i in 0..env.arenas.len() {
+            env.reset(i)?;
+        }
+        Ok(env)
+    }
+
+    pub fn len(&self) -> usize {
+        self.arenas.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.arenas.is_empty()
+    }
+
+    pub fn uavs_per_arena(&self) -> usize {
+        self.arenas[0].uav_count()
+    }
+
+    /// Starts arena `index`'s next episode from the seed.
+    pub fn reset(&mut self, index: usize) -> Result<(), ArenaError> {
+        self.spawner.draw(index as u64, self.episodes[index], &mut self.scratch);
+        self.episodes[index] += 1;
+        self.arenas[index].reset(&self.scratch)
+    }
+
+    /// Episodes started in arena `index` (the current one included).
+    pub fn episode(&self, index: usize) -> u64 {
+        self.episodes[index]
+    }
+
+    /// One control tick of every arena; `commands` holds `len() × uavs_per_arena()` commands,
+    /// arena by arena.
+    pub fn step(&mut self, commands: &[[f32; 4]]) {
+        debug_assert_eq!(commands.len(), self.arenas.len() * self.uavs_per_arena());
+        let n = self.uavs_per_arena();
+        for (arena, commands) in self.arenas.iter_mut().zip(commands.chunks_exact(n)) {
+            arena.step(commands);
+        }
+    }
+
+    pub fn arena(&self, index: usize) -> &Arena {
+        &self.arenas[index]
+    }
+
+    pub fn arena_mut(&mut self, index: usize) -> &mut Arena {
+        &mut self.arenas[index]
+    }
+}

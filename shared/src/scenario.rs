@@ -1,0 +1,557 @@
+//! The scenario file: TOML parsed into a raw form that remembers where every value stood, then
+//! validated into typed values. Every failure is one [`ScenarioError`] naming the file, the line
+//! and the key.
+//!
+//! The sections and their defaults are documented in `scenarios/README.md`.
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// What is wrong with a scenario file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// The file cannot be read.
+    Io,
+    /// The file has no settings at all.
+    Empty,
+    /// Not valid TOML.
+    Syntax,
+    /// A key the scenario format does not have.
+    UnknownKey,
+    /// A required key is absent.
+    MissingKey,
+    /// A value of the wrong type (a string for a number, …).
+    WrongType,
+    /// A value outside its allowed range or set of names.
+    OutOfRange,
+    /// Values that contradict each other (rates that do not divide, counts that do not add up).
+    Inconsistent,
+}
+
+/// One failure, located in the file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub struct ScenarioError {
+    pub file: PathBuf,
+    /// 1-based; 0 when the failure has no place in the file (unreadable, empty).
+    pub line: usize,
+    /// Dotted key, e.g. `physics.control_hz` or `team[1].max_speed`.
+    pub key: String,
+    pub kind: ErrorKind,
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if self.line > 0 {
+            write!(f, ":{}", self.line)?;
+        }
+        if !self.key.is_empty() {
+            write!(f, ": key `{}`", self.key)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// Which side a team plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Role {
+    Pursuer,
+    Evader,
+}
+
+/// How a team's commands drive the rotors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Control {
+    /// The paper's velocity action [v_x, v_y, v_z, v_m] through the DSLPID cascade.
+    Velocity,
+    /// Four rotor speeds in RPM.
+    RotorSpeed,
+}
+
+/// Where the DSLPID attitude loop runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AttitudeRate {
+    /// At the control rate, as the reference platform (limit-cycles under perturbation).
+    Control,
+    /// At every physics sub-step (settles).
+    Physics,
+}
+
+/// Downwash model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Downwash {
+    Off,
+    /// The published formula with its 1/dz² singularity.
+    Reference,
+    /// The published formula capped at the upper drone's thrust.
+    Capped,
+}
+
+/// What the arena's bounds are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Boundary {
+    /// Floor, walls and ceiling are colliders.
+    Colliders,
+    /// No colliders; leaving the box is out of bounds.
+    Terminate,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Physics {
+    pub physics_hz: u32,
+    pub control_hz: u32,
+    pub solver_iterations: u32,
+    pub attitude_rate: AttitudeRate,
+    pub drag: bool,
+    pub ground_effect: bool,
+    pub downwash: Downwash,
+    pub base_damping: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Obstacle {
+    Box { center: [f64; 3], half_extents: [f64; 3] },
+    Cylinder { center: [f64; 3], radius: f64, half_height: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arena {
+    /// Independent arenas stepped together by one physics process.
+    pub count: u32,
+    pub bounds_min: [f64; 3],
+    pub bounds_max: [f64; 3],
+    pub boundary: Boundary,
+    pub obstacles: Vec<Obstacle>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Team {
+    pub role: Role,
+    pub count: u32,
+    pub control: Control,
+    /// m/s at |v_m| = 1.
+    pub max_speed: f64,
+    pub spawn_min: [f64; 3],
+    pub spawn_max: [f64; 3],
+    /// Initial horizontal speed along the initial heading, drawn uniformly from this range.
+    pub initial_speed: [f64; 2],
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub seed: u64,
+    pub physics: Physics,
+    pub arena: Arena,
+    pub teams: Vec<Team>,
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.into(),
+            line: 0,
+            key: String::new(),
+            kind: ErrorKind::Io,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses `text` as the contents of `file` (the name only labels errors).
+    pub fn parse(text: &str, file: &Path) -> Result<Self, ScenarioError> {
+        let source = Source { text, file };
+        if text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) {
+            return Err(source.error(None, "", ErrorKind::Empty, "the file has no settings".into()));
+        }
+        let raw: RawScenario = toml::from_str(text).map_err(|e| source.toml_error(&e))?;
+        raw.validate(&source)
+    }
+
+    /// UAVs per arena, all teams together.
+    pub fn uavs_per_arena(&self) -> u32 {
+        self.teams.iter().map(|t| t.count).sum()
+    }
+}
+
+/// Default bounds: the paper's Table 2.
+pub const DEFAULT_BOUNDS_MIN: [f64; 3] = [-3.0, -3.0, 0.0];
+pub const DEFAULT_BOUNDS_MAX: [f64; 3] = [3.0, 3.0, 3.0];
+/// Default spawn box: the bounds, inset so that no airframe starts inside the floor or a wall.
+pub const SPAWN_INSET: f64 = 0.1;
+/// Most UAVs in one arena.
+pub const MAX_UAVS_PER_ARENA: u32 = 64;
+/// Most arenas one physics process steps.
+pub const MAX_ARENAS: u32 = 4096;
+
+// ---------------------------------------------------------------------------------------------
+// Raw form: what the file says, with spans.
+
+type S<T> = Spanned<T>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: Option<S<String>>,
+    seed: Option<S<u64>>,
+    physics: Option<S<RawPhysics>>,
+    arena: Option<S<RawArena>>,
+    team: Option<S<Vec<S<RawTeam>>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawPhysics {
+    physics_hz: Option<S<u32>>,
+    control_hz: Option<S<u32>>,
+    solver_iterations: Option<S<u32>>,
+    attitude_rate: Option<S<AttitudeRate>>,
+    drag: Option<S<bool>>,
+    ground_effect: Option<S<bool>>,
+    downwash: Option<S<Downwash>>,
+    base_damping: Option<S<bool>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawArena {
+    count: Option<S<u32>>,
+    bounds_min: Option<S<[f64; 3]>>,
+    bounds_max: Option<S<[f64; 3]>>,
+    boundary: Option<S<Boundary>>,
+    obstacles: Option<Vec<S<RawObstacle>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, tag = "shape", rename_all = "kebab-case")]
+enum RawObstacle {
+    Box { center: S<[f64; 3]>, half_extents: S<[f64; 3]> },
+    Cylinder { center: S<[f64; 3]>, radius: S<f64>, half_height: S<f64> },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTeam {
+    role: S<Role>,
+    count: Option<S<u32>>,
+    control: Option<S<Control>>,
+    max_speed: Option<S<f64>>,
+    spawn_min: Option<S<[f64; 3]>>,
+    spawn_max: Option<S<[f64; 3]>>,
+    initial_speed: Option<S<[f64; 2]>>,
+}
+
+struct Source<'a> {
+    text: &'a str,
+    file: &'a Path,
+}
+
+impl Source<'_> {
+    fn line_of(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+    }
+
+    fn error(&self, span: Option<Range<usize>>, key: &str, kind: ErrorKind, message: String) -> ScenarioError {
+        ScenarioError { file: self.file.into(), line: span.map_or(0, |s| self.line_of(s.start)), key: key.into(), kind, message }
+    }
+
+    /// A deserialisation error, classified, with the key read off the line it points at.
+    fn toml_error(&self, e: &toml::de::Error) -> ScenarioError {
+        let message = e.message().trim().to_string();
+        let kind = if message.starts_with("unknown field") {
+            ErrorKind::UnknownKey
+        } else if message.starts_with("missing field") {
+            ErrorKind::MissingKey
+        } else if message.starts_with("invalid type") || message.starts_with("invalid length") {
+            ErrorKind::WrongType
+        } else if message.starts_with("invalid value") || message.starts_with("unknown variant") {
+            ErrorKind::OutOfRange
+        } else {
+            ErrorKind::Syntax
+        };
+        let span = e.span();
+        let key = span.clone().map(|s| self.key_at(s.start, &message)).unwrap_or_default();
+        self.error(span, &key, kind, message)
+    }
+
+    /// The dotted key of the line holding `offset`: the last table header above it, then the key
+    /// on the line itself (or the unknown/missing field the message names).
+    fn key_at(&self, offset: usize, message: &str) -> String {
+        let line_start = self.text[..offset.min(self.text.len())].rfind('\n').map_or(0, |i| i + 1);
+        let line = self.text[line_start..].lines().next().unwrap_or_default().trim();
+        let table = self.text[..line_start]
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        let named = message.split('`').nth(1).filter(|_| message.contains("field `"));
+        let on_line = line.split_once('=').map(|(k, _)| k.trim().to_string()).filter(|k| !k.starts_with('['));
+        let own = named.map(str::to_string).or(on_line);
+        let header = line.strip_prefix('[').map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        match (table.or(header), own) {
+            (Some(t), Some(k)) => format!("{t}.{k}"),
+            (Some(t), None) => t,
+            (None, Some(k)) => k,
+            (None, None) => String::new(),
+        }
+    }
+}
+
+/// Checks a spanned number against a range.
+fn in_range<T: PartialOrd + Copy + fmt::Display>(
+    source: &Source,
+    key: &str,
+    value: &S<T>,
+    range: std::ops::RangeInclusive<T>,
+) -> Result<T, ScenarioError> {
+    let v = *value.get_ref();
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(source.error(
+            Some(value.span()),
+            key,
+            ErrorKind::OutOfRange,
+            format!("{v} is outside [{}, {}]", range.start(), range.end()),
+        ))
+    }
+}
+
+fn finite3(source: &Source, key: &str, value: &S<[f64; 3]>) -> Result<[f64; 3], ScenarioError> {
+    let v = *value.get_ref();
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(v)
+    } else {
+        Err(source.error(Some(value.span()), key, ErrorKind::OutOfRange, format!("{v:?} has a non-finite component")))
+    }
+}
+
+fn positive(source: &Source, key: &str, value: &S<f64>) -> Result<f64, ScenarioError> {
+    let v = *value.get_ref();
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(source.error(Some(value.span()), key, ErrorKind::OutOfRange, format!("{v} must be a positive finite number")))
+    }
+}
+
+fn below(source: &Source, key: &str, min: &[f64; 3], max: &S<[f64; 3]>) -> Result<(), ScenarioError> {
+    if min.iter().zip(max.get_ref()).all(|(a, b)| a < b) {
+        Ok(())
+    } else {
+        Err(source.error(
+            Some(max.span()),
+            key,
+            ErrorKind::Inconsistent,
+            format!("{:?} must exceed the minimum {min:?} on every axis", max.get_ref()),
+        ))
+    }
+}
+
+fn opt<T: Copy>(v: &Option<S<T>>, default: T) -> T {
+    v.as_ref().map_or(default, |s| *s.get_ref())
+}
+
+impl RawScenario {
+    fn validate(self, source: &Source) -> Result<Scenario, ScenarioError> {
+        let name = self.name.map(|n| n.into_inner()).unwrap_or_else(|| {
+            source.file.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
+        });
+        let seed = opt(&self.seed, 0);
+        let physics = validate_physics(source, self.physics.map(|p| p.into_inner()).unwrap_or_default())?;
+        let arena = validate_arena(source, self.arena.map(|a| a.into_inner()).unwrap_or_default())?;
+        let Some(raw_teams) = self.team else {
+            return Err(source.error(None, "team", ErrorKind::MissingKey, "at least one [[team]] is required".into()));
+        };
+        let teams_span = raw_teams.span();
+        let mut teams = Vec::new();
+        for (i, t) in raw_teams.into_inner().into_iter().enumerate() {
+            teams.push(validate_team(source, i, &arena, t.into_inner())?);
+        }
+        let total: u32 = teams.iter().map(|t| t.count).sum();
+        if teams.is_empty() || total > MAX_UAVS_PER_ARENA {
+            return Err(source.error(
+                Some(teams_span),
+                "team",
+                ErrorKind::Inconsistent,
+                format!("the teams hold {total} UAVs per arena; 1 to {MAX_UAVS_PER_ARENA} are supported"),
+            ));
+        }
+        Ok(Scenario { name, seed, physics, arena, teams })
+    }
+}
+
+fn validate_physics(source: &Source, raw: RawPhysics) -> Result<Physics, ScenarioError> {
+    let physics_hz = raw.physics_hz.as_ref().map_or(Ok(240), |v| in_range(source, "physics.physics_hz", v, 1..=100_000))?;
+    let control_hz = raw.control_hz.as_ref().map_or(Ok(48), |v| in_range(source, "physics.control_hz", v, 1..=100_000))?;
+    if physics_hz % control_hz != 0 {
+        let span = raw.control_hz.as_ref().or(raw.physics_hz.as_ref()).map(|s| s.span());
+        return Err(source.error(
+            span,
+            "physics.control_hz",
+            ErrorKind::Inconsistent,
+            format!("physics_hz {physics_hz} must be a whole multiple of control_hz {control_hz}"),
+        ));
+    }
+    let solver_iterations =
+        raw.solver_iterations.as_ref().map_or(Ok(1), |v| in_range(source, "physics.solver_iterations", v, 1..=64))?;
+    Ok(Physics {
+        physics_hz,
+        control_hz,
+        solver_iterations,
+        attitude_rate: opt(&raw.attitude_rate, AttitudeRate::Control),
+        drag: opt(&raw.drag, true),
+        ground_effect: opt(&raw.ground_effect, true),
+        downwash: opt(&raw.downwash, Downwash::Capped),
+        base_damping: opt(&raw.base_damping, false),
+    })
+}
+
+fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, ScenarioError> {
+    let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, "arena.count", v, 1..=MAX_ARENAS))?;
+    let bounds_min = raw.bounds_min.as_ref().map_or(Ok(DEFAULT_BOUNDS_MIN), |v| finite3(source, "arena.bounds_min", v))?;
+    let bounds_max = match &raw.bounds_max {
+        Some(v) => {
+            let max = finite3(source, "arena.bounds_max", v)?;
+            below(source, "arena.bounds_max", &bounds_min, v)?;
+            max
+        }
+        None if bounds_min.iter().zip(DEFAULT_BOUNDS_MAX).all(|(a, b)| *a < b) => DEFAULT_BOUNDS_MAX,
+        None => {
+            return Err(source.error(
+                raw.bounds_min.as_ref().map(|s| s.span()),
+                "arena.bounds_min",
+                ErrorKind::Inconsistent,
+                format!("{bounds_min:?} must be below the default maximum {DEFAULT_BOUNDS_MAX:?}; set arena.bounds_max"),
+            ));
+        }
+    };
+    let mut obstacles = Vec::new();
+    for (i, o) in raw.obstacles.unwrap_or_default().into_iter().enumerate() {
+        let key = |k: &str| format!("arena.obstacles[{i}].{k}");
+        obstacles.push(match o.into_inner() {
+            RawObstacle::Box { center, half_extents } => {
+                let center = finite3(source, &key("center"), &center)?;
+                let he = *half_extents.get_ref();
+                if !he.iter().all(|c| c.is_finite() && *c > 0.0) {
+                    return Err(source.error(
+                        Some(half_extents.span()),
+                        &key("half_extents"),
+                        ErrorKind::OutOfRange,
+                        format!("{he:?}: every half extent must be positive"),
+                    ));
+                }
+                Obstacle::Box { center, half_extents: he }
+            }
+            RawObstacle::Cylinder { center, radius, half_height } => Obstacle::Cylinder {
+                center: finite3(source, &key("center"), &center)?,
+                radius: positive(source, &key("radius"), &radius)?,
+                half_height: positive(source, &key("half_height"), &half_height)?,
+            },
+        });
+    }
+    Ok(Arena { count, bounds_min, bounds_max, boundary: opt(&raw.boundary, Boundary::Colliders), obstacles })
+}
+
+fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {
+    let key = |k: &str| format!("team[{index}].{k}");
+    let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, &key("count"), v, 1..=MAX_UAVS_PER_ARENA))?;
+    let max_speed = raw.max_speed.as_ref().map_or(Ok(0.5), |v| in_range(source, &key("max_speed"), v, 0.0..=10.0))?;
+    let inset = |b: [f64; 3], sign: f64| b.map(|c| c + sign * SPAWN_INSET);
+    let spawn_min = raw.spawn_min.as_ref().map_or(Ok(inset(arena.bounds_min, 1.0)), |v| finite3(source, &key("spawn_min"), v))?;
+    let spawn_max = match &raw.spawn_max {
+        Some(v) => {
+            below(source, &key("spawn_max"), &spawn_min, v)?;
+            finite3(source, &key("spawn_max"), v)?
+        }
+        None => inset(arena.bounds_max, -1.0),
+    };
+    let inside = |p: &[f64; 3]| p.iter().enumerate().all(|(a, c)| (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
+    for (name, corner, span) in [("spawn_min", spawn_min, &raw.spawn_min), ("spawn_max", spawn_max, &raw.spawn_max)] {
+        if !inside(&corner) {
+            return Err(source.error(
+                span.as_ref().map(|s| s.span()),
+                &key(name),
+                ErrorKind::Inconsistent,
+                format!("{corner:?} lies outside the arena bounds {:?}..{:?}", arena.bounds_min, arena.bounds_max),
+            ));
+        }
+    }
+    let initial_speed = opt(&raw.initial_speed, [0.0, 0.0]);
+    if let Some(s) = &raw.initial_speed
+        && !(initial_speed[0] >= 0.0 && initial_speed[0] <= initial_speed[1] && initial_speed[1] <= 10.0)
+    {
+        return Err(source.error(
+            Some(s.span()),
+            &key("initial_speed"),
+            ErrorKind::OutOfRange,
+            format!("{initial_speed:?} must be a range [low, high] with 0 ≤ low ≤ high ≤ 10 m/s"),
+        ));
+    }
+    Ok(Team {
+        role: *raw.role.get_ref(),
+        count,
+        control: opt(&raw.control, Control::Velocity),
+        max_speed,
+        spawn_min,
+        spawn_max,
+        initial_speed,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::parse(text, Path::new("s.toml"))
+    }
+
+    const MINIMAL: &str = "seed = 3\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n";
+
+    #[test]
+    fn a_minimal_file_gets_the_documented_defaults() {
+        let s = parse(MINIMAL).unwrap();
+        assert_eq!(s.name, "s");
+        assert_eq!((s.physics.physics_hz, s.physics.control_hz, s.physics.solver_iterations), (240, 48, 1));
+        assert_eq!(s.arena.bounds_min, DEFAULT_BOUNDS_MIN);
+        assert_eq!(s.teams[1].spawn_min, [-2.9, -2.9, 0.1]);
+        assert_eq!(s.uavs_per_arena(), 2);
+    }
+
+    fn fails(text: &str, line: usize, key: &str, kind: ErrorKind) {
+        let e = parse(text).unwrap_err();
+        assert_eq!((e.line, e.key.as_str(), e.kind), (line, key, kind), "{e}");
+        assert!(e.to_string().starts_with("s.toml"), "{e}");
+    }
+
+    #[test]
+    fn each_kind_of_broken_file_names_its_line_and_key() {
+        fails("", 0, "", ErrorKind::Empty);
+        fails("# only a comment\n", 0, "", ErrorKind::Empty);
+        fails("seed = \n", 1, "seed", ErrorKind::Syntax);
+        fails(&format!("{MINIMAL}[physics]\nphysic_hz = 3\n"), 7, "physics.physic_hz", ErrorKind::UnknownKey);
+        fails(&format!("{MINIMAL}[physics]\ncontrol_hz = \"fast\"\n"), 7, "physics.control_hz", ErrorKind::WrongType);
+        fails(&format!("{MINIMAL}[physics]\nsolver_iterations = 0\n"), 7, "physics.solver_iterations", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[physics]\nphysics_hz = 240\ncontrol_hz = 50\n"), 8, "physics.control_hz", ErrorKind::Inconsistent);
+        fails("seed = 1\n", 0, "team", ErrorKind::MissingKey);
+        fails(&format!("{MINIMAL}max_speed = -1.0\n"), 6, "team[1].max_speed", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"), 6, "team[1].spawn_min", ErrorKind::Inconsistent);
+        fails(&format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"), 7, "arena.bounds_max", ErrorKind::Inconsistent);
+        fails(&format!("{MINIMAL}[arena]\nboundary = \"rubber\"\n"), 7, "arena.boundary", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles.shape", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}count = 70\n"), 6, "team[1].count", ErrorKind::OutOfRange);
+    }
+}
