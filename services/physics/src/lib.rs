@@ -2,7 +2,7 @@
 //!
 //! - [`vehicle`]: the cf2x constants; [`forces`]: rotor, aero and damping forces as one wrench;
 //! - [`control`]: the DSLPID velocity cascade; [`arena`]: one rapier world stepped per control tick;
-//! - [`env`]: many arenas of a scenario with seeded resets; [`fidelity`]: replaying
+//! - [`mod@env`]: many arenas of a scenario with seeded resets; [`fidelity`]: replaying
 //!   gym-pybullet-drones reference trajectories (`physics fly`).
 //!
 //! Deliberate differences from the reference platform (gym-pybullet-drones on PyBullet):
