@@ -8,7 +8,7 @@ use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 /// What is wrong with a scenario file.
@@ -58,7 +58,7 @@ impl fmt::Display for ScenarioError {
 }
 
 /// Which side a team plays.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Role {
     Pursuer,
@@ -66,7 +66,7 @@ pub enum Role {
 }
 
 /// How a team's commands drive the rotors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Control {
     /// The paper's velocity action [v_x, v_y, v_z, v_m] through the DSLPID cascade.
@@ -76,7 +76,7 @@ pub enum Control {
 }
 
 /// Where the DSLPID attitude loop runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum AttitudeRate {
     /// At the control rate, as the reference platform (limit-cycles under perturbation).
@@ -86,7 +86,7 @@ pub enum AttitudeRate {
 }
 
 /// Downwash model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Downwash {
     Off,
@@ -97,7 +97,7 @@ pub enum Downwash {
 }
 
 /// What the arena's bounds are.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Boundary {
     /// Floor, walls and ceiling are colliders.
@@ -106,7 +106,7 @@ pub enum Boundary {
     Terminate,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Physics {
     pub physics_hz: u32,
     pub control_hz: u32,
@@ -118,13 +118,14 @@ pub struct Physics {
     pub base_damping: bool,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "shape", rename_all = "kebab-case")]
 pub enum Obstacle {
     Box { center: [f64; 3], half_extents: [f64; 3] },
     Cylinder { center: [f64; 3], radius: f64, half_height: f64 },
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Arena {
     /// Independent arenas stepped together by one physics process.
     pub count: u32,
@@ -134,7 +135,7 @@ pub struct Arena {
     pub obstacles: Vec<Obstacle>,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Team {
     pub role: Role,
     pub count: u32,
@@ -145,15 +146,74 @@ pub struct Team {
     pub spawn_max: [f64; 3],
     /// Initial horizontal speed along the initial heading, drawn uniformly from this range.
     pub initial_speed: [f64; 2],
+    pub brain: Brain,
+    /// Seconds between the random brain's direction changes.
+    pub random_change_s: f64,
 }
 
-/// A validated scenario.
-#[derive(Clone, Debug, PartialEq)]
+/// A scripted brain (learned ones come with the learning issue).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Brain {
+    /// Holds its position.
+    Hover,
+    /// Flies at its initial heading and full speed, reflecting off the arena's faces.
+    Linear,
+    /// A seeded random direction every `random_change_s`, reflecting off the faces.
+    Random,
+    /// Straight at the evader, full speed.
+    PurePursuit,
+    /// Away from every pursuer (∝ 1/distance) and from the six faces (∝ 1/distance), at full speed.
+    PotentialField,
+}
+
+/// Kinds of collision, as counted per episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CollisionClass {
+    Uav,
+    Floor,
+    Wall,
+    Obstacle,
+}
+
+/// When an episode ends.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Episode {
+    /// Capture: a pursuer's centre within this distance of the evader's (m)…
+    pub capture_radius: f64,
+    /// …for this long without a break (s).
+    pub hold_s: f64,
+    /// Timeout (s).
+    pub max_s: f64,
+    /// Collisions that end the episode as a crash.
+    pub end_on_collision: Vec<CollisionClass>,
+    /// Leaving the arena's box ends the episode.
+    pub end_on_out_of_bounds: bool,
+}
+
+/// What `orchestrator up` does.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Run {
+    /// Episodes to finish, all arenas together; physics stops after the last.
+    pub episodes: u32,
+    /// Write the per-tick trajectory recording.
+    pub record: bool,
+    /// Seconds without progress after which the run counts as hung.
+    pub stall_timeout_s: f64,
+}
+
+/// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
+/// default filled in, and it parses back to the same value.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Scenario {
     pub name: String,
     pub seed: u64,
     pub physics: Physics,
     pub arena: Arena,
+    pub episode: Episode,
+    pub run: Run,
+    #[serde(rename = "team")]
     pub teams: Vec<Team>,
 }
 
@@ -183,6 +243,16 @@ impl Scenario {
     pub fn uavs_per_arena(&self) -> u32 {
         self.teams.iter().map(|t| t.count).sum()
     }
+
+    /// The team of each UAV of an arena, in UAV order.
+    pub fn uav_teams(&self) -> impl Iterator<Item = &Team> {
+        self.teams.iter().flat_map(|t| std::iter::repeat_n(t, t.count as usize))
+    }
+
+    /// The resolved scenario as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a validated scenario serialises")
+    }
 }
 
 /// Default bounds: the paper's Table 2.
@@ -207,7 +277,27 @@ struct RawScenario {
     seed: Option<S<u64>>,
     physics: Option<S<RawPhysics>>,
     arena: Option<S<RawArena>>,
-    team: Option<S<Vec<S<RawTeam>>>>,
+    episode: Option<S<RawEpisode>>,
+    run: Option<S<RawRun>>,
+    team: Option<Vec<S<RawTeam>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawEpisode {
+    capture_radius: Option<S<f64>>,
+    hold_s: Option<S<f64>>,
+    max_s: Option<S<f64>>,
+    end_on_collision: Option<S<Vec<CollisionClass>>>,
+    end_on_out_of_bounds: Option<S<bool>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawRun {
+    episodes: Option<S<u32>>,
+    record: Option<S<bool>>,
+    stall_timeout_s: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -233,11 +323,23 @@ struct RawArena {
     obstacles: Option<Vec<S<RawObstacle>>>,
 }
 
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum Shape {
+    Box,
+    Cylinder,
+}
+
+/// One table for both shapes (serde's tagged enums would lose the spans); validation checks
+/// that each shape has exactly its own keys.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields, tag = "shape", rename_all = "kebab-case")]
-enum RawObstacle {
-    Box { center: S<[f64; 3]>, half_extents: S<[f64; 3]> },
-    Cylinder { center: S<[f64; 3]>, radius: S<f64>, half_height: S<f64> },
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    shape: S<Shape>,
+    center: S<[f64; 3]>,
+    half_extents: Option<S<[f64; 3]>>,
+    radius: Option<S<f64>>,
+    half_height: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -250,6 +352,8 @@ struct RawTeam {
     spawn_min: Option<S<[f64; 3]>>,
     spawn_max: Option<S<[f64; 3]>>,
     initial_speed: Option<S<[f64; 2]>>,
+    brain: Option<S<Brain>>,
+    random_change_s: Option<S<f64>>,
 }
 
 struct Source<'a> {
@@ -290,12 +394,17 @@ impl Source<'_> {
     fn key_at(&self, offset: usize, message: &str) -> String {
         let line_start = self.text[..offset.min(self.text.len())].rfind('\n').map_or(0, |i| i + 1);
         let line = self.text[line_start..].lines().next().unwrap_or_default().trim();
-        let table = self.text[..line_start]
-            .lines()
-            .rev()
-            .map(str::trim)
-            .find(|l| l.starts_with('['))
-            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        let before = &self.text[..line_start];
+        let table = before.lines().rev().map(str::trim).find(|l| l.starts_with('[')).map(|header| {
+            let name = header.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            if header.starts_with("[[") {
+                // The n-th table of an array: `team[n]`.
+                let index = before.lines().filter(|l| l.trim() == header).count() - 1;
+                format!("{name}[{index}]")
+            } else {
+                name
+            }
+        });
         let named = message.split('`').nth(1).filter(|_| message.contains("field `"));
         let on_line = line.split_once('=').map(|(k, _)| k.trim().to_string()).filter(|k| !k.starts_with('['));
         let own = named.map(str::to_string).or(on_line);
@@ -375,21 +484,36 @@ impl RawScenario {
         let Some(raw_teams) = self.team else {
             return Err(source.error(None, "team", ErrorKind::MissingKey, "at least one [[team]] is required".into()));
         };
-        let teams_span = raw_teams.span();
+        let teams_span = raw_teams.first().map(|t| t.span());
         let mut teams = Vec::new();
-        for (i, t) in raw_teams.into_inner().into_iter().enumerate() {
+        for (i, t) in raw_teams.into_iter().enumerate() {
             teams.push(validate_team(source, i, &arena, t.into_inner())?);
         }
         let total: u32 = teams.iter().map(|t| t.count).sum();
         if teams.is_empty() || total > MAX_UAVS_PER_ARENA {
             return Err(source.error(
-                Some(teams_span),
+                teams_span.clone(),
                 "team",
                 ErrorKind::Inconsistent,
                 format!("the teams hold {total} UAVs per arena; 1 to {MAX_UAVS_PER_ARENA} are supported"),
             ));
         }
-        Ok(Scenario { name, seed, physics, arena, teams })
+        let count = |role| teams.iter().filter(|t| t.role == role).map(|t| t.count).sum::<u32>();
+        if count(Role::Evader) != 1 || count(Role::Pursuer) == 0 {
+            return Err(source.error(
+                teams_span.clone(),
+                "team",
+                ErrorKind::Inconsistent,
+                format!(
+                    "an arena needs one evader and at least one pursuer; the teams give {} evaders and {} pursuers",
+                    count(Role::Evader),
+                    count(Role::Pursuer)
+                ),
+            ));
+        }
+        let episode = validate_episode(source, self.episode.map(|e| e.into_inner()).unwrap_or_default(), &physics)?;
+        let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
+        Ok(Scenario { name, seed, physics, arena, episode, run, teams })
     }
 }
 
@@ -441,9 +565,20 @@ fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, ScenarioError
     let mut obstacles = Vec::new();
     for (i, o) in raw.obstacles.unwrap_or_default().into_iter().enumerate() {
         let key = |k: &str| format!("arena.obstacles[{i}].{k}");
-        obstacles.push(match o.into_inner() {
-            RawObstacle::Box { center, half_extents } => {
-                let center = finite3(source, &key("center"), &center)?;
+        let span = o.span();
+        let o = o.into_inner();
+        let center = finite3(source, &key("center"), &o.center)?;
+        let missing = |k: &str| source.error(Some(span.clone()), &key(k), ErrorKind::MissingKey, format!("a {k} is required for this shape"));
+        let extra = |k: &str, sp: Range<usize>| source.error(Some(sp), &key(k), ErrorKind::UnknownKey, format!("`{k}` does not apply to this shape"));
+        obstacles.push(match *o.shape.get_ref() {
+            Shape::Box => {
+                if let Some(r) = &o.radius {
+                    return Err(extra("radius", r.span()));
+                }
+                if let Some(h) = &o.half_height {
+                    return Err(extra("half_height", h.span()));
+                }
+                let half_extents = o.half_extents.as_ref().ok_or_else(|| missing("half_extents"))?;
                 let he = *half_extents.get_ref();
                 if !he.iter().all(|c| c.is_finite() && *c > 0.0) {
                     return Err(source.error(
@@ -455,14 +590,52 @@ fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, ScenarioError
                 }
                 Obstacle::Box { center, half_extents: he }
             }
-            RawObstacle::Cylinder { center, radius, half_height } => Obstacle::Cylinder {
-                center: finite3(source, &key("center"), &center)?,
-                radius: positive(source, &key("radius"), &radius)?,
-                half_height: positive(source, &key("half_height"), &half_height)?,
-            },
+            Shape::Cylinder => {
+                if let Some(h) = &o.half_extents {
+                    return Err(extra("half_extents", h.span()));
+                }
+                Obstacle::Cylinder {
+                    center,
+                    radius: positive(source, &key("radius"), o.radius.as_ref().ok_or_else(|| missing("radius"))?)?,
+                    half_height: positive(source, &key("half_height"), o.half_height.as_ref().ok_or_else(|| missing("half_height"))?)?,
+                }
+            }
         });
     }
     Ok(Arena { count, bounds_min, bounds_max, boundary: opt(&raw.boundary, Boundary::Colliders), obstacles })
+}
+
+fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physics) -> Result<Episode, ScenarioError> {
+    let capture_radius = raw.capture_radius.as_ref().map_or(Ok(0.2), |v| in_range(source, "episode.capture_radius", v, 0.0..=10.0))?;
+    let hold_s = raw.hold_s.as_ref().map_or(Ok(0.5), |v| in_range(source, "episode.hold_s", v, 0.0..=3600.0))?;
+    let max_s = raw.max_s.as_ref().map_or(Ok(20.0), |v| in_range(source, "episode.max_s", v, 0.0..=86_400.0))?;
+    let tick = 1.0 / f64::from(physics.control_hz);
+    if max_s < tick {
+        return Err(source.error(
+            raw.max_s.as_ref().map(|s| s.span()),
+            "episode.max_s",
+            ErrorKind::OutOfRange,
+            format!("{max_s} s is shorter than one control tick ({tick} s)"),
+        ));
+    }
+    Ok(Episode {
+        capture_radius,
+        hold_s,
+        max_s,
+        end_on_collision: raw
+            .end_on_collision
+            .map(|v| v.into_inner())
+            .unwrap_or_else(|| vec![CollisionClass::Floor, CollisionClass::Wall, CollisionClass::Obstacle]),
+        end_on_out_of_bounds: opt(&raw.end_on_out_of_bounds, true),
+    })
+}
+
+fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
+    Ok(Run {
+        episodes: raw.episodes.as_ref().map_or(Ok(10), |v| in_range(source, "run.episodes", v, 1..=10_000_000))?,
+        record: opt(&raw.record, true),
+        stall_timeout_s: raw.stall_timeout_s.as_ref().map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
+    })
 }
 
 fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {
@@ -500,9 +673,13 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
             format!("{initial_speed:?} must be a range [low, high] with 0 ≤ low ≤ high ≤ 10 m/s"),
         ));
     }
+    let role = *raw.role.get_ref();
+    let default_brain = if role == Role::Pursuer { Brain::PurePursuit } else { Brain::Linear };
     Ok(Team {
-        role: *raw.role.get_ref(),
+        role,
         count,
+        brain: opt(&raw.brain, default_brain),
+        random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
         control: opt(&raw.control, Control::Velocity),
         max_speed,
         spawn_min,
@@ -529,6 +706,15 @@ mod tests {
         assert_eq!(s.arena.bounds_min, DEFAULT_BOUNDS_MIN);
         assert_eq!(s.teams[1].spawn_min, [-2.9, -2.9, 0.1]);
         assert_eq!(s.uavs_per_arena(), 2);
+        assert_eq!((s.teams[0].brain, s.teams[1].brain), (Brain::PurePursuit, Brain::Linear));
+    }
+
+    #[test]
+    fn the_resolved_copy_parses_back_to_the_same_scenario() {
+        let text = format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nhalf_extents = [0.1, 0.1, 0.1]\n");
+        let s = parse(&text).unwrap();
+        let resolved = s.to_toml();
+        assert_eq!(parse(&resolved).unwrap(), s, "{resolved}");
     }
 
     fn fails(text: &str, line: usize, key: &str, kind: ErrorKind) {
@@ -551,7 +737,16 @@ mod tests {
         fails(&format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"), 6, "team[1].spawn_min", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"), 7, "arena.bounds_max", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[arena]\nboundary = \"rubber\"\n"), 7, "arena.boundary", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles.shape", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles[0].shape", ErrorKind::OutOfRange);
+        fails(
+            &format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nradius = 1.0\n"),
+            9,
+            "arena.obstacles[0].radius",
+            ErrorKind::UnknownKey,
+        );
         fails(&format!("{MINIMAL}count = 70\n"), 6, "team[1].count", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}count = 2\n"), 2, "team", ErrorKind::Inconsistent);
+        fails(&format!("{MINIMAL}[episode]\nmax_s = 0.001\n"), 7, "episode.max_s", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}brain = \"telepathy\"\n"), 6, "team[1].brain", ErrorKind::OutOfRange);
     }
 }

@@ -1,0 +1,358 @@
+//! Typed ports over iceoryx2: one domain per run (a file prefix derived from the run id), every
+//! topic a publish-subscribe service plus an event service of the same name, created by the
+//! orchestrator with attributes (protocol version, scenario hash) that every opener must match.
+//!
+//! Generic over the iceoryx2 service type: `ipc::Service` between processes, `local::Service`
+//! when tests run the whole pipeline as threads of one process.
+
+use std::fmt::Debug;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, PROTOCOL_VERSION, Topic};
+
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    #[error("iceoryx2: {what} `{topic}`: {detail}")]
+    Service { what: &'static str, topic: &'static str, detail: String },
+    #[error("iceoryx2: {0}")]
+    Node(String),
+}
+
+fn err(what: &'static str, topic: &'static str) -> impl FnOnce(&dyn Debug) -> BusError {
+    move |e| BusError::Service { what, topic, detail: format!("{e:?}") }
+}
+
+/// The iceoryx2 configuration of run `run_id`: its own file prefix, so that runs never meet.
+pub fn domain_config(run_id: &str) -> Config {
+    let mut config = Config::default();
+    let prefix = format!("bpe_{:016x}_", fnv1a(run_id.as_bytes()));
+    config.global.prefix = FileName::new(prefix.as_bytes()).expect("a short ASCII prefix is a valid file name");
+    config
+}
+
+/// The prefix of every file a run leaves in `/dev/shm` and iceoryx2's folders.
+pub fn domain_prefix(run_id: &str) -> String {
+    format!("bpe_{:016x}_", fnv1a(run_id.as_bytes()))
+}
+
+/// FNV-1a, 64 bits: a stable hash for run ids and scenario texts (not for security).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// How many of each port a run has: every count follows from the number of agents.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Topology {
+    /// UAVs per arena; one policy process each.
+    pub agents: usize,
+}
+
+impl Topology {
+    /// (publishers, subscribers) of a topic.
+    fn ports(&self, topic: &Topic) -> (usize, usize) {
+        let n = self.agents;
+        match topic.name {
+            n_ if n_ == crate::messages::FRAME.name => (1, n + 1),
+            n_ if n_ == crate::messages::ACTION.name => (n, 1),
+            n_ if n_ == crate::messages::HEALTH.name => (n + 2, 1),
+            n_ if n_ == crate::messages::CONTROL.name => (1, n + 2),
+            _ => (1, 1),
+        }
+    }
+
+    fn nodes(&self) -> usize {
+        self.agents + 3
+    }
+}
+
+/// One process's (or thread's) attachment to a run's domain.
+pub struct Bus<S: Service> {
+    node: Node<S>,
+    topology: Topology,
+    scenario_hash: u64,
+}
+
+impl<S: Service> Bus<S> {
+    /// Joins run `run_id` as node `name`. `scenario_hash` is [`fnv1a`] of the resolved scenario.
+    pub fn join(run_id: &str, name: &str, topology: Topology, scenario_hash: u64) -> Result<Self, BusError> {
+        let config = domain_config(run_id);
+        let node_name = NodeName::new(name).map_err(|e| BusError::Node(format!("node name `{name}`: {e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&config)
+            .create::<S>()
+            .map_err(|e| BusError::Node(format!("cannot create node `{name}`: {e:?}")))?;
+        Ok(Self { node, topology, scenario_hash })
+    }
+
+    pub fn node(&self) -> &Node<S> {
+        &self.node
+    }
+
+    fn service_name(topic: &Topic) -> Result<ServiceName, BusError> {
+        ServiceName::new(topic.name).map_err(|e| err("invalid service name", topic.name)(&e))
+    }
+
+    fn attributes(&self) -> Result<AttributeSpecifier, BusError> {
+        let protocol = PROTOCOL_VERSION.to_string();
+        let scenario = format!("{:016x}", self.scenario_hash);
+        let map = |e: &dyn Debug| BusError::Node(format!("attribute: {e:?}"));
+        AttributeSpecifier::new()
+            .define(&ATTR_PROTOCOL.try_into().map_err(|e| map(&e))?, &protocol.as_str().try_into().map_err(|e| map(&e))?)
+            .map_err(|e| map(&e))?
+            .define(&ATTR_SCENARIO.try_into().map_err(|e| map(&e))?, &scenario.as_str().try_into().map_err(|e| map(&e))?)
+            .map_err(|e| map(&e))
+    }
+
+    fn verifier(&self) -> Result<AttributeVerifier, BusError> {
+        let protocol = PROTOCOL_VERSION.to_string();
+        let scenario = format!("{:016x}", self.scenario_hash);
+        let map = |e: &dyn Debug| BusError::Node(format!("attribute: {e:?}"));
+        AttributeVerifier::new()
+            .require(&ATTR_PROTOCOL.try_into().map_err(|e| map(&e))?, &protocol.as_str().try_into().map_err(|e| map(&e))?)
+            .map_err(|e| map(&e))?
+            .require(&ATTR_SCENARIO.try_into().map_err(|e| map(&e))?, &scenario.as_str().try_into().map_err(|e| map(&e))?)
+            .map_err(|e| map(&e))
+    }
+
+    fn pubsub<P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
+        &self,
+        topic: &Topic,
+    ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<P, H, S>, BusError> {
+        let (publishers, subscribers) = self.topology.ports(topic);
+        Ok(self
+            .node
+            .service_builder(&Self::service_name(topic)?)
+            .publish_subscribe::<P>()
+            .user_header::<H>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(topic.buffer)
+            .history_size(topic.history)
+            .max_publishers(publishers)
+            .max_subscribers(subscribers)
+            .max_nodes(self.topology.nodes()))
+    }
+
+    fn event(&self, topic: &Topic) -> Result<iceoryx2::service::builder::event::Builder<S>, BusError> {
+        let (notifiers, listeners) = self.topology.ports(topic);
+        Ok(self
+            .node
+            .service_builder(&Self::service_name(topic)?)
+            .event()
+            .max_notifiers(notifiers)
+            .max_listeners(listeners)
+            .max_nodes(self.topology.nodes()))
+    }
+
+    /// Creates a topic whose samples are a slice of `T` after a header `H` (the orchestrator
+    /// does this for every topic before any process starts).
+    pub fn create_slice_topic<H, T>(&self, topic: &'static Topic) -> Result<TopicOwner<S, [T], H>, BusError>
+    where
+        H: Debug + ZeroCopySend,
+        T: Debug + ZeroCopySend + 'static,
+    {
+        let attributes = self.attributes()?;
+        Ok(TopicOwner {
+            pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic.name)(&e))?,
+            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic.name)(&e))?,
+        })
+    }
+
+    /// Creates a topic whose samples are one `T`.
+    pub fn create_topic<T: Debug + ZeroCopySend + 'static>(&self, topic: &'static Topic) -> Result<TopicOwner<S, T, ()>, BusError> {
+        let attributes = self.attributes()?;
+        Ok(TopicOwner {
+            pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic.name)(&e))?,
+            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic.name)(&e))?,
+        })
+    }
+
+    fn open_slice<H, T>(&self, topic: &'static Topic) -> Result<TopicOwner<S, [T], H>, BusError>
+    where
+        H: Debug + ZeroCopySend,
+        T: Debug + ZeroCopySend + 'static,
+    {
+        let verifier = self.verifier()?;
+        Ok(TopicOwner {
+            pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic.name)(&e))?,
+            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic.name)(&e))?,
+        })
+    }
+
+    fn open_plain<T: Debug + ZeroCopySend + 'static>(&self, topic: &'static Topic) -> Result<TopicOwner<S, T, ()>, BusError> {
+        let verifier = self.verifier()?;
+        Ok(TopicOwner {
+            pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic.name)(&e))?,
+            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic.name)(&e))?,
+        })
+    }
+
+    /// A sender of slices of up to `max_len` elements.
+    pub fn slice_outlet<H, T>(&self, topic: &'static Topic, max_len: usize) -> Result<SliceOutlet<S, H, T>, BusError>
+    where
+        H: Debug + ZeroCopySend,
+        T: Debug + ZeroCopySend + Copy + Default + 'static,
+    {
+        let owner = self.open_slice::<H, T>(topic)?;
+        Ok(SliceOutlet {
+            publisher: owner.pubsub.publisher_builder().initial_max_slice_len(max_len).create().map_err(|e| err("publisher", topic.name)(&e))?,
+            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic.name)(&e))?,
+            topic,
+            _owner: owner,
+        })
+    }
+
+    pub fn slice_inlet<H, T>(&self, topic: &'static Topic) -> Result<SliceInlet<S, H, T>, BusError>
+    where
+        H: Debug + ZeroCopySend,
+        T: Debug + ZeroCopySend + 'static,
+    {
+        let owner = self.open_slice::<H, T>(topic)?;
+        Ok(SliceInlet {
+            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic.name)(&e))?,
+            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic.name)(&e))?,
+            topic,
+            _owner: owner,
+        })
+    }
+
+    pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &'static Topic) -> Result<Outlet<S, T>, BusError> {
+        let owner = self.open_plain::<T>(topic)?;
+        Ok(Outlet {
+            publisher: owner.pubsub.publisher_builder().create().map_err(|e| err("publisher", topic.name)(&e))?,
+            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic.name)(&e))?,
+            topic,
+            _owner: owner,
+        })
+    }
+
+    pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &'static Topic) -> Result<Inlet<S, T>, BusError> {
+        let owner = self.open_plain::<T>(topic)?;
+        Ok(Inlet {
+            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic.name)(&e))?,
+            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic.name)(&e))?,
+            topic,
+            _owner: owner,
+        })
+    }
+
+    /// A WaitSet of this bus's service type (termination signals end its waits).
+    pub fn waitset(&self) -> Result<WaitSet<S>, BusError> {
+        WaitSetBuilder::new().create::<S>().map_err(|e| BusError::Node(format!("waitset: {e:?}")))
+    }
+}
+
+/// The services of a topic; whoever holds it keeps them alive.
+pub struct TopicOwner<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> {
+    pubsub: publish_subscribe::PortFactory<S, P, H>,
+    event: event::PortFactory<S>,
+}
+
+impl<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> TopicOwner<S, P, H> {
+    pub fn publishers(&self) -> usize {
+        self.pubsub.dynamic_config().number_of_publishers()
+    }
+    pub fn subscribers(&self) -> usize {
+        self.pubsub.dynamic_config().number_of_subscribers()
+    }
+}
+
+/// Sends `header + [T]` samples, each followed by a notification.
+pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<S, [T], H>,
+    notifier: Notifier<S>,
+    topic: &'static Topic,
+    _owner: TopicOwner<S, [T], H>,
+}
+
+impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static> SliceOutlet<S, H, T> {
+    /// Publishes `len` elements made by `fill` after `header`, zero-copy, and notifies.
+    pub fn publish(&self, header: H, len: usize, fill: impl FnMut(usize) -> T) -> Result<(), BusError> {
+        let mut sample = self.publisher.loan_slice_uninit(len).map_err(|e| err("loan", self.topic.name)(&e))?;
+        *sample.user_header_mut() = header;
+        let sample = sample.write_from_fn(fill);
+        sample.send().map_err(|e| err("send", self.topic.name)(&e))?;
+        self.notifier.notify().map_err(|e| err("notify", self.topic.name)(&e))?;
+        Ok(())
+    }
+
+    pub fn subscribers(&self) -> usize {
+        self._owner.subscribers()
+    }
+}
+
+/// Receives `header + [T]` samples; its listener is what a WaitSet waits on.
+pub struct SliceInlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<S, [T], H>,
+    listener: Listener<S>,
+    topic: &'static Topic,
+    _owner: TopicOwner<S, [T], H>,
+}
+
+impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> SliceInlet<S, H, T> {
+    pub fn listener(&self) -> &Listener<S> {
+        &self.listener
+    }
+
+    /// Consumes pending notifications (the samples are what counts).
+    pub fn drain_notifications(&self) -> Result<(), BusError> {
+        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", self.topic.name)(&e))
+    }
+
+    pub fn receive(&self) -> Result<Option<Sample<S, [T], H>>, BusError> {
+        self.subscriber.receive().map_err(|e| err("receive", self.topic.name)(&e))
+    }
+
+    pub fn publishers(&self) -> usize {
+        self._owner.publishers()
+    }
+}
+
+/// Sends single `T` samples, each followed by a notification.
+pub struct Outlet<S: Service, T: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<S, T, ()>,
+    notifier: Notifier<S>,
+    topic: &'static Topic,
+    _owner: TopicOwner<S, T, ()>,
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outlet<S, T> {
+    pub fn send(&self, value: T) -> Result<(), BusError> {
+        self.publisher.send_copy(value).map_err(|e| err("send", self.topic.name)(&e))?;
+        self.notifier.notify().map_err(|e| err("notify", self.topic.name)(&e))?;
+        Ok(())
+    }
+}
+
+/// Receives single `T` samples.
+pub struct Inlet<S: Service, T: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<S, T, ()>,
+    listener: Listener<S>,
+    topic: &'static Topic,
+    _owner: TopicOwner<S, T, ()>,
+}
+
+impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inlet<S, T> {
+    pub fn listener(&self) -> &Listener<S> {
+        &self.listener
+    }
+
+    pub fn drain_notifications(&self) -> Result<(), BusError> {
+        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", self.topic.name)(&e))
+    }
+
+    pub fn receive(&self) -> Result<Option<T>, BusError> {
+        Ok(self.subscriber.receive().map_err(|e| err("receive", self.topic.name)(&e))?.map(|s| *s.payload()))
+    }
+}
+
+/// How long a stage waits for input before it reports itself idle.
+pub const IDLE_REPORT: Duration = Duration::from_millis(250);

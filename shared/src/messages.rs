@@ -1,0 +1,215 @@
+//! Every type that crosses a process boundary, the one table of topics (service names and QoS)
+//! and the protocol version. The layouts are `#[repr(C)]` and self-contained, so that any program
+//! that speaks iceoryx2 (the Python bindings included) can read and write them; `docs/protocol.md`
+//! spells them out.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bumped whenever a payload layout or a topic's meaning changes; carried as a service attribute,
+/// so that a process of another version cannot attach.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// One UAV in a frame: the paper's state (position, orientation, angular and linear velocity),
+/// the RPMs last applied, and where its arena's episode stands.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.UavState.v1")]
+pub struct UavState {
+    pub position: [f32; 3],
+    /// Body → world, (x, y, z, w).
+    pub orientation: [f32; 4],
+    /// World frame, rad/s.
+    pub angvel: [f32; 3],
+    /// World frame, m/s.
+    pub linvel: [f32; 3],
+    pub rpm: [f32; 4],
+    /// Episode index of the arena (counts from 0 per arena).
+    pub episode: u32,
+    /// Control ticks since the episode began (0 on its first frame).
+    pub episode_tick: u32,
+}
+
+/// Header of a frame: the slice holds `arenas × uavs_per_arena` [`UavState`]s, arena by arena.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.FrameHeader.v1")]
+pub struct FrameHeader {
+    pub tick: u64,
+    pub arenas: u32,
+    pub uavs_per_arena: u32,
+}
+
+/// Header of one agent's actions for a tick: the slice holds one `[f32; 4]` per arena.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.ActionHeader.v1")]
+pub struct ActionHeader {
+    pub tick: u64,
+    /// The UAV index within an arena this agent drives.
+    pub agent: u32,
+    pub arenas: u32,
+}
+
+/// Header of the controller's commands to physics: the slice holds `arenas × uavs_per_arena`
+/// commands (velocity actions in [−1, 1]⁴, or RPMs for rotor-speed teams).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.CommandHeader.v1")]
+pub struct CommandHeader {
+    pub tick: u64,
+}
+
+/// How an episode ended.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    Capture = 1,
+    Timeout = 2,
+    Crash = 3,
+    OutOfBounds = 4,
+}
+
+impl Outcome {
+    pub fn from_u32(value: u32) -> Option<Self> {
+        [Self::Capture, Self::Timeout, Self::Crash, Self::OutOfBounds].into_iter().find(|o| *o as u32 == value)
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Capture => "capture",
+            Self::Timeout => "timeout",
+            Self::Crash => "crash",
+            Self::OutOfBounds => "out_of_bounds",
+        }
+    }
+}
+
+/// One finished episode, published by physics.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.EpisodeEnd.v1")]
+pub struct EpisodeEnd {
+    pub arena: u32,
+    pub episode: u32,
+    /// An [`Outcome`] as its `u32`.
+    pub outcome: u32,
+    /// Global tick at which it ended.
+    pub end_tick: u64,
+    /// Control ticks it lasted.
+    pub ticks: u32,
+    /// Simulated seconds to capture (when the hold began); NaN unless captured.
+    pub capture_s: f32,
+    /// Smallest pursuer–evader distance over the episode, m.
+    pub min_distance: f32,
+    /// Collisions per class: UAV–UAV, UAV–floor, UAV–wall, UAV–obstacle.
+    pub collisions: [u32; 4],
+    /// Non-zero on the last episode of the run's budget: physics stops after it.
+    pub last: u32,
+}
+
+/// What a process tells the orchestrator about itself.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.Health.v1")]
+pub struct Health {
+    /// The process's slot: see [`ProcessSlot`].
+    pub process: u32,
+    /// A [`HealthKind`] as its `u32`.
+    pub kind: u32,
+    /// Last tick the process completed.
+    pub tick: u64,
+}
+
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HealthKind {
+    /// The process has its ports and waits for input.
+    Ready = 1,
+    /// The process waited for input a whole idle interval: it is not the one holding the tick.
+    Idle = 2,
+    /// Physics completed another simulated second.
+    Progress = 3,
+}
+
+/// Which process a [`Health`] report comes from: physics 0, controller 1, policy of agent i at 2 + i.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProcessSlot {
+    Physics,
+    Controller,
+    Policy(u32),
+}
+
+impl ProcessSlot {
+    pub fn index(self) -> u32 {
+        match self {
+            Self::Physics => 0,
+            Self::Controller => 1,
+            Self::Policy(agent) => 2 + agent,
+        }
+    }
+
+    pub fn from_index(index: u32) -> Self {
+        match index {
+            0 => Self::Physics,
+            1 => Self::Controller,
+            i => Self::Policy(i - 2),
+        }
+    }
+}
+
+impl std::fmt::Display for ProcessSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Physics => write!(f, "physics"),
+            Self::Controller => write!(f, "controller"),
+            Self::Policy(agent) => write!(f, "policy-{agent}"),
+        }
+    }
+}
+
+/// Orders from the orchestrator to every process.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.Control.v1")]
+pub struct Control {
+    /// A [`ControlCommand`] as its `u32`.
+    pub command: u32,
+}
+
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControlCommand {
+    /// Finish: leave the loop, drop the ports, exit 0.
+    Stop = 1,
+}
+
+/// A topic: a publish-subscribe service and an event service of the same name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Topic {
+    pub name: &'static str,
+    /// Samples a subscriber keeps; older ones are overwritten (safe overflow).
+    pub buffer: usize,
+    /// Samples a late subscriber receives on connecting.
+    pub history: usize,
+}
+
+/// Physics → policies and controller: the state of every arena, once per tick.
+pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0 };
+/// Policies → controller: each agent's action for a tick (room for every agent's).
+pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 64, history: 0 };
+/// Controller → physics: every UAV's command for a tick.
+pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0 };
+/// Physics → orchestrator: finished episodes. Deep, so that none is lost while the orchestrator
+/// is busy printing.
+pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0 };
+/// Every process → orchestrator: readiness, idleness and progress.
+pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 256, history: 0 };
+/// Orchestrator → every process.
+pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 1 };
+
+/// Every topic, for creating and cleaning them up together.
+pub const TOPICS: [Topic; 6] = [FRAME, ACTION, COMMAND, EPISODE, HEALTH, CONTROL];
+
+/// Service attribute keys.
+pub const ATTR_PROTOCOL: &str = "boidspe.protocol";
+pub const ATTR_SCENARIO: &str = "boidspe.scenario";
