@@ -5,3 +5,4 @@ pub mod bus;
 pub mod messages;
 pub mod rng;
 pub mod scenario;
+pub mod stage;

@@ -97,7 +97,8 @@ pub struct EpisodeEnd {
     pub end_tick: u64,
     /// Control ticks it lasted.
     pub ticks: u32,
-    /// Simulated seconds to capture (when the hold began); NaN unless captured.
+    /// Simulated seconds from the episode's start to the declared capture (the hold complete);
+    /// NaN unless captured.
     pub capture_s: f32,
     /// Smallest pursuer–evader distance over the episode, m.
     pub min_distance: f32,
@@ -181,6 +182,8 @@ pub struct Control {
 pub enum ControlCommand {
     /// Finish: leave the loop, drop the ports, exit 0.
     Stop = 1,
+    /// Every stage is ready: physics publishes the first frame.
+    Start = 2,
 }
 
 /// A topic: a publish-subscribe service and an event service of the same name.
@@ -205,7 +208,7 @@ pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, histor
 /// Every process → orchestrator: readiness, idleness and progress.
 pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 256, history: 0 };
 /// Orchestrator → every process.
-pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 1 };
+pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
 
 /// Every topic, for creating and cleaning them up together.
 pub const TOPICS: [Topic; 6] = [FRAME, ACTION, COMMAND, EPISODE, HEALTH, CONTROL];

@@ -11,6 +11,13 @@ use rand_chacha::ChaCha8Rng;
 pub enum Stream {
     /// Initial states of an arena's episodes.
     InitialStates = 1,
+    /// A scripted brain's draws (index: agent and arena, see `brain_index`).
+    Brain = 2,
+}
+
+/// The stream index of agent `agent`'s brain in arena `arena`.
+pub fn brain_index(agent: u32, arena: u32) -> u64 {
+    (u64::from(agent) << 32) | u64::from(arena)
 }
 
 /// The generator for (`seed`, `stream`, `index`, `episode`).

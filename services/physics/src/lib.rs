@@ -22,7 +22,9 @@
 pub mod arena;
 pub mod control;
 pub mod env;
+pub mod episode;
 pub mod fidelity;
 pub mod forces;
 pub mod math;
+pub mod stage;
 pub mod vehicle;

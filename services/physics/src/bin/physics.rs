@@ -1,11 +1,15 @@
-//! The `physics` binary. `physics fly` replays a reference trajectory offline.
+//! The `physics` binary: `physics run` is the pipeline stage (started by the orchestrator),
+//! `physics fly` replays a reference trajectory offline.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boidspe_physics::control::AttitudeRate;
 use boidspe_physics::fidelity::{Deviation, FlyOptions, ReferenceMode, Trajectory, fly};
+use boidspe_shared::messages::ProcessSlot;
+use boidspe_shared::stage::{StageArgs, stage_main};
 use clap::{Parser, Subcommand, ValueEnum};
+use iceoryx2::prelude::ipc;
 
 #[derive(Parser)]
 #[command(name = "physics", about = "Crazyflie cf2x physics on rapier3d")]
@@ -16,6 +20,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The physics stage of a run (the orchestrator starts it).
+    Run(StageArgs),
     /// Fly a gym-pybullet-drones reference CSV through our physics and write the same rows.
     Fly {
         /// Reference trajectory (format: data/pybullet/README.md).
@@ -45,6 +51,10 @@ enum Rate {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Run(args) => stage_main(ProcessSlot::Physics, &args, |ctx| {
+            let bus = ctx.join::<ipc::Service>(ProcessSlot::Physics)?;
+            boidspe_physics::stage::run(ctx, &bus)
+        }),
         Command::Fly { reference, mode, one_tick, attitude_rate, solver_iterations, out } => {
             let attitude_rate = match attitude_rate {
                 Rate::Control => AttitudeRate::Control,

@@ -1,0 +1,107 @@
+//! When an episode ends: capture (a pursuer within `capture_radius` of the evader for `hold_s`
+//! without a break), timeout (`max_s`), crash (a collision of a class the scenario names) or out
+//! of bounds. Pure bookkeeping over the arena's state after each tick.
+
+use boidspe_shared::messages::{EpisodeEnd, Outcome};
+use boidspe_shared::scenario::{CollisionClass, Role, Scenario};
+
+use crate::arena::{Arena, CollisionCounts};
+
+/// The scenario's episode rules in ticks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rules {
+    capture_radius: f64,
+    hold_ticks: u32,
+    max_ticks: u32,
+    crash_on: [bool; 4],
+    end_on_out_of_bounds: bool,
+    control_dt: f64,
+    pursuers: Vec<usize>,
+    evader: usize,
+}
+
+impl Rules {
+    pub fn new(s: &Scenario) -> Self {
+        let hz = f64::from(s.physics.control_hz);
+        let e = &s.episode;
+        let class = |c| e.end_on_collision.contains(&c);
+        let roles: Vec<Role> = s.uav_teams().map(|t| t.role).collect();
+        Self {
+            capture_radius: e.capture_radius,
+            hold_ticks: (e.hold_s * hz).round() as u32,
+            max_ticks: ((e.max_s * hz).round() as u32).max(1),
+            crash_on: [class(CollisionClass::Uav), class(CollisionClass::Floor), class(CollisionClass::Wall), class(CollisionClass::Obstacle)],
+            end_on_out_of_bounds: e.end_on_out_of_bounds,
+            control_dt: 1.0 / hz,
+            pursuers: roles.iter().enumerate().filter(|(_, r)| **r == Role::Pursuer).map(|(i, _)| i).collect(),
+            evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
+        }
+    }
+
+    pub fn pursuers(&self) -> &[usize] {
+        &self.pursuers
+    }
+
+    pub fn evader(&self) -> usize {
+        self.evader
+    }
+}
+
+/// One arena's episode in progress.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Judge {
+    /// Consecutive ticks so far with a pursuer inside the capture radius.
+    held: u32,
+    min_distance: f64,
+}
+
+impl Default for Judge {
+    fn default() -> Self {
+        Self { held: 0, min_distance: f64::INFINITY }
+    }
+}
+
+impl Judge {
+    /// Looks at the arena after a tick; `Some` when the episode is over.
+    pub fn observe(&mut self, rules: &Rules, arena: &Arena) -> Option<Outcome> {
+        let evader = arena.uav_state(rules.evader).body.position;
+        let closest = rules
+            .pursuers
+            .iter()
+            .map(|&p| arena.uav_state(p).body.position.distance(evader))
+            .fold(f64::INFINITY, f64::min);
+        self.min_distance = self.min_distance.min(closest);
+        self.held = if closest <= rules.capture_radius { self.held + 1 } else { 0 };
+        let (counts, _) = arena.collisions();
+        let by_class = [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle];
+        if self.held > 0 && self.held >= rules.hold_ticks {
+            Some(Outcome::Capture)
+        } else if by_class.iter().zip(rules.crash_on).any(|(n, on)| on && *n > 0) {
+            Some(Outcome::Crash)
+        } else if rules.end_on_out_of_bounds && arena.out_of_bounds() != 0 {
+            Some(Outcome::OutOfBounds)
+        } else if arena.tick() >= u64::from(rules.max_ticks) {
+            Some(Outcome::Timeout)
+        } else {
+            None
+        }
+    }
+
+    /// The message for an episode that ended with `outcome`.
+    pub fn summary(&self, rules: &Rules, arena: &Arena, arena_index: u32, episode: u32, outcome: Outcome, end_tick: u64) -> EpisodeEnd {
+        let ticks = arena.tick() as u32;
+        let (counts, _): (CollisionCounts, u64) = arena.collisions();
+        EpisodeEnd {
+            arena: arena_index,
+            episode,
+            outcome: outcome as u32,
+            end_tick,
+            ticks,
+            // Capture time: when the hold completed and the capture was declared.
+            capture_s: if outcome == Outcome::Capture { (f64::from(ticks) * rules.control_dt) as f32 } else { f32::NAN },
+            min_distance: self.min_distance as f32,
+            collisions: [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle],
+            last: 0,
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! The physics process: waits for the controller's commands of tick t, steps every arena, judges
+//! and resets finished episodes, and publishes frame t+1, until the run's episode budget is spent.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+
+use boidspe_shared::bus::{Bus, SliceOutlet};
+use boidspe_shared::messages::{COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
+use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+
+use crate::arena::Arena;
+use crate::env::Arenas;
+use crate::episode::{Judge, Rules};
+
+/// The trajectory recording's file name in the run directory.
+pub const RECORDING: &str = "trajectory.csv";
+/// Its header: one row per UAV per recorded state (see the README for the meaning of each).
+pub const RECORDING_HEADER: &str = "tick,arena,episode,episode_tick,uav,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
+
+/// Writes every state physics produces: each episode's initial state and the state after every
+/// tick, its last one included.
+struct Recorder {
+    out: BufWriter<File>,
+}
+
+impl Recorder {
+    fn create(ctx: &StageContext) -> Result<Self, StageError> {
+        let path = ctx.run_dir.join(RECORDING);
+        let file = File::create(&path).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", path.display())))?;
+        let mut out = BufWriter::with_capacity(1 << 20, file);
+        writeln!(out, "{RECORDING_HEADER}").map_err(write_error)?;
+        Ok(Self { out })
+    }
+
+    fn record(&mut self, tick: u64, arena_index: usize, episode: u64, arena: &Arena) -> Result<(), StageError> {
+        for (uav, s) in arena.uav_states().enumerate() {
+            let (p, q, v, w) = (s.body.position, s.body.rotation, s.body.linvel, s.body.angvel);
+            writeln!(
+                self.out,
+                "{tick},{arena_index},{episode},{},{uav},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                arena.tick(),
+                p.x as f32,
+                p.y as f32,
+                p.z as f32,
+                q.x as f32,
+                q.y as f32,
+                q.z as f32,
+                q.w as f32,
+                v.x as f32,
+                v.y as f32,
+                v.z as f32,
+                w.x as f32,
+                w.y as f32,
+                w.z as f32,
+            )
+            .map_err(write_error)?;
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<(), StageError> {
+        self.out.flush().map_err(write_error)
+    }
+}
+
+fn write_error(e: std::io::Error) -> StageError {
+    StageError::Failure(format!("cannot write the recording: {e}"))
+}
+
+/// The message form of every UAV of every arena.
+fn fill_frame(arenas: &Arenas, index: usize) -> UavState {
+    let n = arenas.uavs_per_arena();
+    let arena = arenas.arena(index / n);
+    let s = arena.uav_state(index % n);
+    let (p, q, v, w) = (s.body.position, s.body.rotation, s.body.linvel, s.body.angvel);
+    UavState {
+        position: [p.x as f32, p.y as f32, p.z as f32],
+        orientation: [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
+        angvel: [w.x as f32, w.y as f32, w.z as f32],
+        linvel: [v.x as f32, v.y as f32, v.z as f32],
+        rpm: s.rpm.map(|r| r as f32),
+        episode: (arenas.episode(index / n) - 1) as u32,
+        episode_tick: arena.tick() as u32,
+    }
+}
+
+struct Physics<S: Service> {
+    arenas: Arenas,
+    rules: Rules,
+    judges: Vec<Judge>,
+    commands: Vec<[f32; 4]>,
+    frames: SliceOutlet<S, FrameHeader, UavState>,
+    episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
+    recorder: Option<Recorder>,
+    tick: u64,
+    finished_episodes: u64,
+    budget: u64,
+}
+
+impl<S: Service> Physics<S> {
+    fn publish_frame(&self) -> Result<(), StageError> {
+        let header = FrameHeader { tick: self.tick, arenas: self.arenas.len() as u32, uavs_per_arena: self.arenas.uavs_per_arena() as u32 };
+        self.frames.publish(header, self.commands.len(), |i| fill_frame(&self.arenas, i))?;
+        Ok(())
+    }
+
+    fn done(&self) -> bool {
+        self.finished_episodes >= self.budget
+    }
+
+    /// Applies commands of the current tick; returns the tick completed.
+    fn advance(&mut self) -> Result<(), StageError> {
+        self.arenas.step(&self.commands);
+        self.tick += 1;
+        for a in 0..self.arenas.len() {
+            let episode = self.arenas.episode(a) - 1;
+            if let Some(r) = &mut self.recorder {
+                r.record(self.tick, a, episode, self.arenas.arena(a))?;
+            }
+            let Some(outcome) = self.judges[a].observe(&self.rules, self.arenas.arena(a)) else { continue };
+            if self.done() {
+                continue;
+            }
+            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), a as u32, episode as u32, outcome, self.tick);
+            self.finished_episodes += 1;
+            end.last = u32::from(self.done());
+            self.episodes.send(end)?;
+            self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {a}: {e}")))?;
+            self.judges[a] = Judge::default();
+            if let Some(r) = &mut self.recorder {
+                r.record(self.tick, a, episode + 1, self.arenas.arena(a))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the physics stage on `bus` until the orchestrator stops it.
+pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>) -> Result<Ended, StageError>
+where
+    Listener<S>: SynchronousMultiplexing,
+{
+    let scenario = &ctx.scenario;
+    let arenas = Arenas::new(scenario).map_err(|e| StageError::Failure(format!("cannot build the arenas: {e}")))?;
+    let total = arenas.len() * arenas.uavs_per_arena();
+    let command_in = bus.slice_inlet::<CommandHeader, [f32; 4]>(&COMMAND)?;
+    let mut physics = Physics {
+        rules: Rules::new(scenario),
+        judges: vec![Judge::default(); arenas.len()],
+        commands: vec![[0.0; 4]; total],
+        frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
+        episodes: bus.outlet(&EPISODE)?,
+        recorder: if scenario.run.record { Some(Recorder::create(ctx)?) } else { None },
+        tick: 0,
+        finished_episodes: 0,
+        budget: u64::from(scenario.run.episodes),
+        arenas,
+    };
+    if let Some(r) = &mut physics.recorder {
+        for a in 0..physics.arenas.len() {
+            r.record(0, a, 0, physics.arenas.arena(a))?;
+        }
+    }
+    let links = StageLinks::new(bus, ProcessSlot::Physics)?;
+    let cell = std::cell::RefCell::new(physics);
+    let ended = links.serve(
+        bus,
+        command_in.listener(),
+        || {
+            let mut physics = cell.borrow_mut();
+            while let Some(sample) = command_in.receive()? {
+                let tick = sample.user_header().tick;
+                if tick != physics.tick || physics.done() {
+                    return Err(StageError::Failure(format!("commands for tick {tick} while at tick {}", physics.tick)));
+                }
+                let commands = sample.payload();
+                if commands.len() != physics.commands.len() {
+                    return Err(StageError::Failure(format!("{} commands for {} UAVs", commands.len(), physics.commands.len())));
+                }
+                physics.commands.copy_from_slice(commands);
+                drop(sample);
+                physics.advance()?;
+                if physics.tick % u64::from(ctx.scenario.physics.control_hz) == 0 {
+                    links.report(HealthKind::Progress, physics.tick)?;
+                }
+                if !physics.done() {
+                    physics.publish_frame()?;
+                }
+            }
+            Ok(physics.tick)
+        },
+        || cell.borrow().publish_frame(),
+    )?;
+    if let Some(r) = cell.into_inner().recorder {
+        r.finish()?;
+    }
+    Ok(ended)
+}

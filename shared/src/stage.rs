@@ -1,0 +1,240 @@
+//! The process harness every pipeline stage shares: its command line, its context (the run and
+//! the resolved scenario), the wait loop over iceoryx2 (input, control, idle reports), tracing
+//! with one span per process, exit codes, and the orphan guard.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+
+use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, Topology, fnv1a};
+use crate::messages::{CONTROL, Control, ControlCommand, HEALTH, Health, HealthKind, ProcessSlot};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// Exit status 1: the run failed at run time.
+pub const EXIT_FAILURE: u8 = 1;
+/// Exit status 2: bad input (a scenario, an argument).
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// Why a stage stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    #[error(transparent)]
+    BadInput(#[from] ScenarioError),
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error("{0}")]
+    Failure(String),
+}
+
+impl StageError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            StageError::BadInput(_) => EXIT_BAD_INPUT,
+            _ => EXIT_FAILURE,
+        }
+    }
+}
+
+/// The command line every stage process takes (the orchestrator passes it).
+#[derive(Clone, Debug, clap::Args)]
+pub struct StageArgs {
+    /// Run id: selects the run's iceoryx2 domain.
+    #[arg(long)]
+    pub run_id: String,
+    /// The resolved scenario of the run.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// The run directory (recordings go there).
+    #[arg(long)]
+    pub run_dir: PathBuf,
+}
+
+/// What a stage knows about its run.
+#[derive(Clone, Debug)]
+pub struct StageContext {
+    pub run_id: String,
+    pub scenario: Scenario,
+    /// [`fnv1a`] of the resolved scenario's text, carried as a service attribute.
+    pub scenario_hash: u64,
+    pub run_dir: PathBuf,
+}
+
+impl StageContext {
+    pub fn load(args: &StageArgs) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(&args.scenario).map_err(|e| ScenarioError {
+            file: args.scenario.clone(),
+            line: 0,
+            key: String::new(),
+            kind: crate::scenario::ErrorKind::Io,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Ok(Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)?)
+    }
+
+    /// The context of a run whose resolved scenario is `text`.
+    pub fn from_text(run_id: &str, text: &str, file: &std::path::Path, run_dir: &std::path::Path) -> Result<Self, ScenarioError> {
+        Ok(Self {
+            run_id: run_id.into(),
+            scenario: Scenario::parse(text, file)?,
+            scenario_hash: fnv1a(text.as_bytes()),
+            run_dir: run_dir.into(),
+        })
+    }
+
+    pub fn topology(&self) -> Topology {
+        Topology { agents: self.scenario.uavs_per_arena() as usize }
+    }
+
+    pub fn join<S: Service>(&self, slot: ProcessSlot) -> Result<Bus<S>, BusError> {
+        Bus::join(&self.run_id, &slot.to_string(), self.topology(), self.scenario_hash)
+    }
+}
+
+/// How a stage's loop ended without error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ended {
+    /// The orchestrator said stop.
+    Stopped,
+    /// SIGTERM or SIGINT.
+    Terminated,
+}
+
+/// A stage's links to the orchestrator: control in, health out.
+pub struct StageLinks<S: Service> {
+    slot: ProcessSlot,
+    control: Inlet<S, Control>,
+    health: Outlet<S, Health>,
+}
+
+impl<S: Service> StageLinks<S> {
+    pub fn new(bus: &Bus<S>, slot: ProcessSlot) -> Result<Self, BusError> {
+        Ok(Self { slot, control: bus.inlet(&CONTROL)?, health: bus.outlet(&HEALTH)? })
+    }
+
+    pub fn report(&self, kind: HealthKind, tick: u64) -> Result<(), BusError> {
+        self.health.send(Health { process: self.slot.index(), kind: kind as u32, tick })
+    }
+
+    /// Reports ready, then waits for `input` until the orchestrator says stop. `on_input` runs
+    /// whenever `input` fires and returns the last tick completed; `on_start` runs once, on the
+    /// orchestrator's start. A wait that sees nothing for [`IDLE_REPORT`] sends an idle report,
+    /// which is how the orchestrator tells a hung stage from the ones waiting on it.
+    pub fn serve(
+        &self,
+        bus: &Bus<S>,
+        input: &Listener<S>,
+        mut on_input: impl FnMut() -> Result<u64, StageError>,
+        mut on_start: impl FnMut() -> Result<(), StageError>,
+    ) -> Result<Ended, StageError>
+    where
+        Listener<S>: SynchronousMultiplexing,
+    {
+        let waitset = bus.waitset()?;
+        let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
+        let input_guard = waitset.attach_notification(input).map_err(|e| attach(&e))?;
+        let control_guard = waitset.attach_notification(self.control.listener()).map_err(|e| attach(&e))?;
+        self.report(HealthKind::Ready, 0)?;
+        let mut last_tick = 0;
+        loop {
+            let mut woke = false;
+            let mut outcome: Option<Result<Ended, StageError>> = None;
+            let result = waitset.wait_and_process_once_with_timeout(
+                |id| {
+                    woke = true;
+                    let step = if id.has_event_from(&input_guard) {
+                        input.try_wait(|_| {}).map_err(|e| StageError::Bus(BusError::Node(format!("listener: {e:?}"))))
+                            .and_then(|_| on_input()).map(|tick| { last_tick = tick; None })
+                    } else if id.has_event_from(&control_guard) {
+                        self.handle_control(&mut on_start)
+                    } else {
+                        Ok(None)
+                    };
+                    match step {
+                        Ok(None) => CallbackProgression::Continue,
+                        Ok(Some(ended)) => {
+                            outcome = Some(Ok(ended));
+                            CallbackProgression::Stop
+                        }
+                        Err(e) => {
+                            outcome = Some(Err(e));
+                            CallbackProgression::Stop
+                        }
+                    }
+                },
+                IDLE_REPORT,
+            );
+            match result {
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Ok(Ended::Terminated),
+                Ok(_) => {}
+                Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
+            }
+            if let Some(outcome) = outcome {
+                return outcome;
+            }
+            if !woke {
+                self.report(HealthKind::Idle, last_tick)?;
+            }
+        }
+    }
+
+    fn handle_control(&self, on_start: &mut impl FnMut() -> Result<(), StageError>) -> Result<Option<Ended>, StageError> {
+        self.control.drain_notifications()?;
+        while let Some(control) = self.control.receive()? {
+            match control.command {
+                c if c == ControlCommand::Start as u32 => on_start()?,
+                c if c == ControlCommand::Stop as u32 => return Ok(Some(Ended::Stopped)),
+                other => return Err(StageError::Failure(format!("unknown control command {other}"))),
+            }
+        }
+        Ok(None)
+    }
+}
+
+use iceoryx2::waitset::WaitSetRunResult;
+
+/// Makes the kernel send this process SIGTERM when its parent (the orchestrator) dies, so that no
+/// stage outlives its run; exits at once if the parent is already gone.
+pub fn orphan_guard() {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: prctl(PR_SET_PDEATHSIG) takes plain integers and touches no memory of ours.
+        #[allow(unsafe_code)]
+        let rc = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) };
+        if rc != 0 {
+            tracing::warn!("prctl(PR_SET_PDEATHSIG) failed; this stage will not notice its orchestrator dying");
+        }
+    }
+    if std::os::unix::process::parent_id() == 1 {
+        tracing::error!("the orchestrator is gone before this stage started");
+        std::process::exit(i32::from(EXIT_FAILURE));
+    }
+}
+
+/// Logs to stderr, `RUST_LOG` or `info`; iceoryx2's own log to warnings only.
+pub fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+    set_log_level(LogLevel::Warn);
+}
+
+/// A stage process's `main`: tracing with one span naming the process and the run, the orphan
+/// guard, then `body`; exit status 0, 1 (run time) or 2 (bad input).
+pub fn stage_main(slot: ProcessSlot, args: &StageArgs, body: impl FnOnce(&StageContext) -> Result<Ended, StageError>) -> ExitCode {
+    init_tracing();
+    let span = tracing::info_span!("stage", process = %slot, run = %args.run_id);
+    let _entered = span.enter();
+    orphan_guard();
+    let result = StageContext::load(args).map_err(StageError::from).and_then(|ctx| body(&ctx));
+    match result {
+        Ok(ended) => {
+            tracing::debug!(?ended, "stage finished");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tracing::error!("{e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
