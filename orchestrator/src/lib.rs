@@ -1,1 +1,8 @@
+//! The orchestrator: validates a scenario, creates the run's services, spawns and supervises the
+//! stage processes, collects episodes, evaluates, and writes the run directory.
 
+pub mod cleanup;
+pub mod conductor;
+pub mod eval;
+pub mod run;
+pub mod supervisor;

@@ -31,6 +31,11 @@ pub fn stream(seed: u64, stream: Stream, index: u64, episode: u64) -> ChaCha8Rng
     ChaCha8Rng::from_seed(key)
 }
 
+/// A child seed: trial `index` of a scenario seeded `seed` (evaluation trials use it).
+pub fn derive_seed(seed: u64, index: u64) -> u64 {
+    splitmix(seed ^ splitmix(index.wrapping_add(0x5EED)))
+}
+
 /// SplitMix64's finaliser: a bijective mix of 64 bits.
 fn splitmix(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);

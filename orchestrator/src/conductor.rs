@@ -1,0 +1,186 @@
+//! The orchestrator's side of a run's bus, independent of how the stages run (processes or, in
+//! tests, threads): it creates every topic, waits until every stage is ready, starts the tick,
+//! collects finished episodes, watches for a stall, and stops the stages.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
+use boidspe_shared::messages::{
+    ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME, FrameHeader,
+    HEALTH, Health, HealthKind, ProcessSlot, UavState,
+};
+use boidspe_shared::stage::StageContext;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+
+/// How long the stages may take to come up.
+pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+/// How often the conductor looks at its children when nothing arrives.
+const POLL: Duration = Duration::from_millis(20);
+
+/// Why a run did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFailure {
+    #[error("process `{name}` {how}")]
+    ProcessExited { name: String, how: String },
+    #[error("no progress for {seconds:.1} s at tick {tick}: {culprits} stopped responding")]
+    Hung { culprits: String, tick: u64, seconds: f64 },
+    #[error("{missing} did not come up within {} s", STARTUP_TIMEOUT.as_secs())]
+    StartTimeout { missing: String },
+    #[error("interrupted")]
+    Interrupted,
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error("{0}")]
+    Io(String),
+}
+
+/// What the conductor asks of whoever runs the stages, at every wake-up.
+pub trait Watch {
+    /// Fails when a stage has exited.
+    fn check(&mut self) -> Result<(), RunFailure>;
+}
+
+/// Threads need no watching beyond the stall detector.
+pub struct NoWatch;
+
+impl Watch for NoWatch {
+    fn check(&mut self) -> Result<(), RunFailure> {
+        Ok(())
+    }
+}
+
+/// Every topic of a run, held so that the services live as long as the run.
+struct Topics<S: Service> {
+    _frame: TopicOwner<S, [UavState], FrameHeader>,
+    _action: TopicOwner<S, [[f32; 4]], ActionHeader>,
+    _command: TopicOwner<S, [[f32; 4]], CommandHeader>,
+    _episode: TopicOwner<S, EpisodeEnd, ()>,
+    _health: TopicOwner<S, Health, ()>,
+    _control: TopicOwner<S, Control, ()>,
+}
+
+pub struct Conductor<S: Service> {
+    bus: Bus<S>,
+    // Dropped after the ports below (fields drop in order), which keeps the services alive to the end.
+    control: Outlet<S, Control>,
+    episodes: Inlet<S, EpisodeEnd>,
+    health: Inlet<S, Health>,
+    _topics: Topics<S>,
+    slots: Vec<ProcessSlot>,
+    stall_timeout: Duration,
+}
+
+/// What the conductor knows of a stage while it waits for it.
+#[derive(Clone, Copy, Debug, Default)]
+struct StageSeen {
+    ready: bool,
+    last_idle: Option<Instant>,
+}
+
+impl<S: Service> Conductor<S>
+where
+    Listener<S>: SynchronousMultiplexing,
+{
+    /// Creates every topic of the run (before any stage starts).
+    pub fn new(ctx: &StageContext) -> Result<Self, BusError> {
+        let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
+        let topics = Topics {
+            _frame: bus.create_slice_topic(&FRAME)?,
+            _action: bus.create_slice_topic(&ACTION)?,
+            _command: bus.create_slice_topic(&COMMAND)?,
+            _episode: bus.create_topic(&EPISODE)?,
+            _health: bus.create_topic(&HEALTH)?,
+            _control: bus.create_topic(&CONTROL)?,
+        };
+        let agents = ctx.scenario.uavs_per_arena();
+        let slots = [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).collect();
+        Ok(Self {
+            control: bus.outlet(&CONTROL)?,
+            episodes: bus.inlet(&EPISODE)?,
+            health: bus.inlet(&HEALTH)?,
+            _topics: topics,
+            bus,
+            slots,
+            stall_timeout: Duration::from_secs_f64(ctx.scenario.run.stall_timeout_s),
+        })
+    }
+
+    /// Every stage of the run, in slot order.
+    pub fn slots(&self) -> &[ProcessSlot] {
+        &self.slots
+    }
+
+    /// Waits for every stage, starts the tick, hands each finished episode to `on_episode`, and
+    /// returns after the last one of the budget. `watch` is asked at every wake-up.
+    pub fn run(&self, watch: &mut dyn Watch, on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<(), RunFailure>) -> Result<(), RunFailure> {
+        let waitset = self.bus.waitset()?;
+        let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
+        let _episode_guard = waitset.attach_notification(self.episodes.listener()).map_err(|e| attach(&e))?;
+        let _health_guard = waitset.attach_notification(self.health.listener()).map_err(|e| attach(&e))?;
+        let mut seen: HashMap<u32, StageSeen> = self.slots.iter().map(|s| (s.index(), StageSeen::default())).collect();
+        let began = Instant::now();
+        let mut started = false;
+        let mut last_progress = Instant::now();
+        let mut tick = 0u64;
+        loop {
+            match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, POLL) {
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Err(RunFailure::Interrupted),
+                Ok(_) => {}
+                Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
+            }
+            self.health.drain_notifications()?;
+            self.episodes.drain_notifications()?;
+            let now = Instant::now();
+            while let Some(h) = self.health.receive()? {
+                let Some(stage) = seen.get_mut(&h.process) else { continue };
+                match h.kind {
+                    k if k == HealthKind::Ready as u32 => stage.ready = true,
+                    k if k == HealthKind::Idle as u32 => stage.last_idle = Some(now),
+                    k if k == HealthKind::Progress as u32 => {
+                        last_progress = now;
+                        tick = tick.max(h.tick);
+                    }
+                    _ => {}
+                }
+            }
+            while let Some(end) = self.episodes.receive()? {
+                last_progress = now;
+                tick = tick.max(end.end_tick);
+                on_episode(&end)?;
+                if end.last != 0 {
+                    return Ok(());
+                }
+            }
+            watch.check()?;
+            if !started {
+                if seen.values().all(|s| s.ready) {
+                    self.control.send(Control { command: ControlCommand::Start as u32 })?;
+                    started = true;
+                    last_progress = now;
+                } else if now.duration_since(began) > STARTUP_TIMEOUT {
+                    let missing = self.slots.iter().filter(|s| !seen[&s.index()].ready).map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ");
+                    return Err(RunFailure::StartTimeout { missing });
+                }
+            } else if now.duration_since(last_progress) > self.stall_timeout {
+                // Every stage that waits for input reports idle; the silent ones hold the tick.
+                let fresh = 2 * IDLE_REPORT;
+                let culprits: Vec<String> = self
+                    .slots
+                    .iter()
+                    .filter(|s| seen[&s.index()].last_idle.is_none_or(|t| now.duration_since(t) > fresh))
+                    .map(|s| format!("`{s}`"))
+                    .collect();
+                let culprits = if culprits.is_empty() { "the pipeline".to_string() } else { culprits.join(", ") };
+                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64() });
+            }
+        }
+    }
+
+    /// Tells every stage to finish.
+    pub fn stop(&self) -> Result<(), BusError> {
+        self.control.send(Control { command: ControlCommand::Stop as u32 })
+    }
+}

@@ -1,0 +1,123 @@
+//! The paper's evaluation protocol: T trials of E episodes (default 5 × 20), learning and
+//! exploration off, each trial a run of its own with a seed derived from the scenario's; the
+//! captures per trial tabulated as in the paper's Tables 3–6.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use boidspe_shared::messages::{EpisodeEnd, Outcome};
+use boidspe_shared::rng::derive_seed;
+use boidspe_shared::scenario::{Brain, Role, Scenario};
+
+use crate::conductor::RunFailure;
+use crate::run::run;
+
+/// One trial's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trial {
+    pub episodes: u32,
+    pub captures: u32,
+    /// Mean simulated time to capture over the captured episodes; NaN when none was.
+    pub mean_capture_s: f64,
+}
+
+impl Trial {
+    pub fn from_episodes(episodes: &[EpisodeEnd]) -> Self {
+        let captured: Vec<f64> =
+            episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).map(|e| f64::from(e.capture_s)).collect();
+        Self {
+            episodes: episodes.len() as u32,
+            captures: captured.len() as u32,
+            mean_capture_s: if captured.is_empty() { f64::NAN } else { captured.iter().sum::<f64>() / captured.len() as f64 },
+        }
+    }
+}
+
+/// The scenario of trial `trial`: its own seed, `episodes` episodes, no recording.
+pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
+    let mut s = base.clone();
+    s.seed = derive_seed(base.seed, u64::from(trial));
+    s.run.episodes = episodes;
+    s.run.record = false;
+    s
+}
+
+fn brain_name(b: Brain) -> &'static str {
+    match b {
+        Brain::Hover => "hover",
+        Brain::Linear => "linear",
+        Brain::Random => "random",
+        Brain::PurePursuit => "pure pursuit",
+        Brain::PotentialField => "potential field",
+    }
+}
+
+/// "4 × pure pursuit vs 1 × linear"-style description of who plays.
+pub fn matchup(s: &Scenario) -> String {
+    let side = |role| {
+        s.teams.iter().filter(|t| t.role == role).map(|t| format!("{} × {} ({} m/s)", t.count, brain_name(t.brain), t.max_speed)).collect::<Vec<_>>().join(" + ")
+    };
+    format!("{} vs {}", side(Role::Pursuer), side(Role::Evader))
+}
+
+/// `eval.csv`: one row per trial.
+pub fn eval_csv(trials: &[Trial]) -> String {
+    let mut out = String::from("trial,episodes,captures,mean_capture_s\n");
+    for (i, t) in trials.iter().enumerate() {
+        let mean = if t.mean_capture_s.is_nan() { String::new() } else { format!("{:.3}", t.mean_capture_s) };
+        let _ = writeln!(out, "{},{},{},{mean}", i + 1, t.episodes, t.captures);
+    }
+    out
+}
+
+/// `eval.md`: the paper's table shape, with the protocol and its deviations.
+pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
+    let captures: Vec<String> = trials.iter().map(|t| t.captures.to_string()).collect();
+    let min = trials.iter().map(|t| t.captures).min().unwrap_or(0);
+    let max = trials.iter().map(|t| t.captures).max().unwrap_or(0);
+    let episodes = trials.first().map_or(0, |t| t.episodes);
+    let mut out = String::new();
+    let _ = writeln!(out, "# Evaluation: {}\n", s.name);
+    let _ = writeln!(out, "{}\n", matchup(s));
+    let _ = writeln!(out, "| Number of tests/Test episode | Duration of each test | Number of successful captures |");
+    let _ = writeln!(out, "|---|---|---|");
+    let _ = writeln!(out, "| {}/{episodes} | {} s | {} ({min}~{max}) |\n", trials.len(), s.episode.max_s, captures.join(", "));
+    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) |");
+    let _ = writeln!(out, "|---:|---:|---:|---:|");
+    for (i, t) in trials.iter().enumerate() {
+        let mean = if t.mean_capture_s.is_nan() { "–".to_string() } else { format!("{:.2}", t.mean_capture_s) };
+        let _ = writeln!(out, "| {} | {} | {} | {mean} |", i + 1, t.episodes, t.captures);
+    }
+    let e = &s.episode;
+    let _ = writeln!(out, "\n## Protocol\n");
+    let _ = writeln!(
+        out,
+        "- Capture: a pursuer's centre within {} m of the evader's for {} s without a break; timeout {} s.",
+        e.capture_radius, e.hold_s, e.max_s
+    );
+    let _ = writeln!(
+        out,
+        "- Deviation from the paper (3 cm held 5 s, 20 s): two cf2x airframes touch at 0.12 m centre to centre, so 3 cm \
+         cannot be held while they are apart; this scenario's radius and hold are the ones above."
+    );
+    let _ = writeln!(out, "- Crash (episode ends, not a capture): collisions of class {:?}; out of bounds ends it: {}.", e.end_on_collision, e.end_on_out_of_bounds);
+    let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off (scripted brains).", s.seed);
+    let _ = writeln!(out, "\nRegenerate: `{command}`");
+    out
+}
+
+/// Runs the protocol and writes `eval.md` and `eval.csv` into `dir`.
+pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes: u32, command: &str) -> Result<(PathBuf, Vec<Trial>), RunFailure> {
+    let mut results = Vec::new();
+    for trial in 0..trials {
+        let scenario = trial_scenario(base, trial, episodes);
+        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true)?;
+        let t = Trial::from_episodes(&report.episodes);
+        println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
+        results.push(t);
+    }
+    let io = |e: std::io::Error| RunFailure::Io(format!("cannot write the evaluation: {e}"));
+    std::fs::write(dir.join("eval.csv"), eval_csv(&results)).map_err(io)?;
+    std::fs::write(dir.join("eval.md"), eval_markdown(base, &results, command)).map_err(io)?;
+    Ok((dir.to_path_buf(), results))
+}

@@ -1,0 +1,109 @@
+//! `orchestrator up | validate | eval`: the command a user types.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use boidspe_orchestrator::conductor::RunFailure;
+use boidspe_orchestrator::eval::evaluate;
+use boidspe_orchestrator::run::{new_run_id, run};
+use boidspe_shared::messages::Outcome;
+use boidspe_shared::scenario::Scenario;
+use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "orchestrator", about = "Runs boids-pe pursuit-evasion scenarios as a multi-process pipeline")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: every stage as its own process, episodes until the scenario's budget.
+    Up {
+        scenario: PathBuf,
+        /// Where run directories go.
+        #[arg(long, default_value = "runs")]
+        runs_dir: PathBuf,
+    },
+    /// Check a scenario file and exit (0 valid, 2 invalid).
+    Validate { scenario: PathBuf },
+    /// The paper's protocol: trials × episodes with learning and exploration off.
+    Eval {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        trials: u32,
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        episodes: u32,
+        #[arg(long, default_value = "runs")]
+        runs_dir: PathBuf,
+    },
+}
+
+/// Exit status for Ctrl-C, as shells report SIGINT.
+const EXIT_INTERRUPTED: u8 = 130;
+
+fn load(path: &PathBuf) -> Result<Scenario, ExitCode> {
+    Scenario::load(path).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_BAD_INPUT)
+    })
+}
+
+fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
+    eprintln!("error: {e}");
+    println!("run: {}", dir.display());
+    ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
+}
+
+fn main() -> ExitCode {
+    init_tracing();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Validate { scenario } => match load(&scenario) {
+            Ok(s) => {
+                println!("{}: valid ({} arenas × {} UAVs, {} episodes)", scenario.display(), s.arena.count, s.uavs_per_arena(), s.run.episodes);
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+        Command::Up { scenario, runs_dir } => {
+            let s = match load(&scenario) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let run_id = new_run_id(&s.name);
+            let dir = runs_dir.join(&run_id);
+            match run(&s, &dir, &run_id, false) {
+                Ok(report) => {
+                    let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
+                    println!("{} episodes, {captures} captures", report.episodes.len());
+                    println!("run: {}", report.dir.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => failed(&e, &dir),
+            }
+        }
+        Command::Eval { scenario, trials, episodes, runs_dir } => {
+            let s = match load(&scenario) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let run_id = new_run_id(&format!("{}-eval", s.name));
+            let dir = runs_dir.join(&run_id);
+            let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}", scenario.display());
+            match evaluate(&s, &dir, &run_id, trials, episodes, &command) {
+                Ok((dir, _)) => {
+                    match std::fs::read_to_string(dir.join("eval.md")) {
+                        Ok(table) => print!("{table}"),
+                        Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
+                    }
+                    println!("run: {}", dir.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => failed(&e, &dir),
+            }
+        }
+    }
+}

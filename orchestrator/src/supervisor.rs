@@ -1,0 +1,213 @@
+//! The stage processes of a run: spawned in one process group of their own (so that a Ctrl-C at
+//! the terminal reaches only the orchestrator, which then stops them in order), watched, stopped
+//! with a ladder (stop message → SIGTERM → SIGKILL) and reaped.
+
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use boidspe_shared::messages::ProcessSlot;
+
+use crate::conductor::{RunFailure, Watch};
+
+/// How long each rung of the stop ladder waits for the processes to exit.
+pub const LADDER_STEP: Duration = Duration::from_secs(2);
+
+/// Where a run's stage binaries are: beside the orchestrator's own executable, where cargo builds
+/// every binary of the workspace.
+pub fn stage_binaries() -> Result<PathBuf, RunFailure> {
+    let exe = std::env::current_exe().map_err(|e| RunFailure::Io(format!("cannot locate the orchestrator binary: {e}")))?;
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    for name in ["physics", "policy", "controller"] {
+        if !dir.join(name).is_file() {
+            return Err(RunFailure::Io(format!(
+                "the `{name}` binary is not beside the orchestrator in {}; build the workspace (cargo build --release --workspace)",
+                dir.display()
+            )));
+        }
+    }
+    Ok(dir)
+}
+
+/// What every stage is told about its run.
+pub struct Launch<'a> {
+    pub bin_dir: &'a Path,
+    pub run_id: &'a str,
+    pub scenario: &'a Path,
+    pub run_dir: &'a Path,
+}
+
+struct Stage {
+    slot: ProcessSlot,
+    child: Child,
+    status: Option<ExitStatus>,
+}
+
+/// The running stage processes of one run.
+pub struct Stages {
+    stages: Vec<Stage>,
+    group: i32,
+}
+
+impl Stages {
+    /// Starts physics, the controller and one policy per agent, in that order, in one new process
+    /// group. Their stderr goes to `log` in the run directory.
+    pub fn spawn(launch: &Launch, slots: &[ProcessSlot], log: &Path) -> Result<Self, RunFailure> {
+        let mut stages = Self { stages: Vec::new(), group: 0 };
+        for &slot in slots {
+            let (binary, extra): (&str, Vec<String>) = match slot {
+                ProcessSlot::Physics => ("physics", vec!["run".into()]),
+                ProcessSlot::Controller => ("controller", vec![]),
+                ProcessSlot::Policy(agent) => ("policy", vec!["--agent".into(), agent.to_string()]),
+            };
+            let stderr = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(log)
+                .map_err(|e| RunFailure::Io(format!("cannot open {}: {e}", log.display())))?;
+            let mut command = Command::new(launch.bin_dir.join(binary));
+            command
+                .args(&extra)
+                .arg("--run-id")
+                .arg(launch.run_id)
+                .arg("--scenario")
+                .arg(launch.scenario)
+                .arg("--run-dir")
+                .arg(launch.run_dir)
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(stderr)
+                .process_group(stages.group);
+            let child = match command.spawn() {
+                Ok(child) => child,
+                Err(e) => {
+                    stages.kill_all();
+                    return Err(RunFailure::Io(format!("cannot start `{slot}`: {e}")));
+                }
+            };
+            if stages.group == 0 {
+                stages.group = child.id() as i32;
+            }
+            stages.stages.push(Stage { slot, child, status: None });
+        }
+        Ok(stages)
+    }
+
+    /// Process ids by stage, for tests and diagnostics.
+    pub fn pids(&self) -> Vec<(ProcessSlot, u32)> {
+        self.stages.iter().map(|s| (s.slot, s.child.id())).collect()
+    }
+
+    fn poll(&mut self) {
+        for s in self.stages.iter_mut().filter(|s| s.status.is_none()) {
+            if let Ok(Some(status)) = s.child.try_wait() {
+                s.status = Some(status);
+            }
+        }
+    }
+
+    fn all_exited(&mut self) -> bool {
+        self.poll();
+        self.stages.iter().all(|s| s.status.is_some())
+    }
+
+    fn wait_all(&mut self, within: Duration) -> bool {
+        let deadline = Instant::now() + within;
+        while Instant::now() < deadline {
+            if self.all_exited() {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.all_exited()
+    }
+
+    fn signal_group(&self, signal: i32) {
+        if self.group > 0 {
+            // SAFETY: killpg takes plain integers; the group is the one these children were spawned in.
+            #[allow(unsafe_code)]
+            unsafe {
+                libc::killpg(self.group, signal);
+            }
+        }
+    }
+
+    fn kill_all(&mut self) {
+        self.signal_group(libc::SIGKILL);
+        for s in &mut self.stages {
+            let _ = s.child.kill();
+            if s.status.is_none() {
+                s.status = s.child.wait().ok();
+            }
+        }
+    }
+
+    /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait, then SIGTERM
+    /// the group, wait, then SIGKILL it; reap every child. Returns the rung that ended it.
+    pub fn stop(&mut self) -> Rung {
+        if self.wait_all(LADDER_STEP) {
+            return Rung::Message;
+        }
+        self.signal_group(libc::SIGTERM);
+        if self.wait_all(LADDER_STEP) {
+            return Rung::Terminate;
+        }
+        self.kill_all();
+        Rung::Kill
+    }
+
+    /// Stages that ended with a failure status (after the ladder), named.
+    pub fn failures(&self) -> Vec<String> {
+        self.stages
+            .iter()
+            .filter_map(|s| s.status.filter(|st| !st.success()).map(|st| format!("`{}` {}", s.slot, describe(st))))
+            .collect()
+    }
+}
+
+/// Which rung of the stop ladder stopped the stages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rung {
+    Message,
+    Terminate,
+    Kill,
+}
+
+fn describe(status: ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(signal)) => format!("was killed by signal {signal} ({})", signal_name(signal)),
+        _ => "ended".into(),
+    }
+}
+
+fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGINT => "SIGINT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        _ => "signal",
+    }
+}
+
+impl Watch for Stages {
+    fn check(&mut self) -> Result<(), RunFailure> {
+        self.poll();
+        match self.stages.iter().find(|s| s.status.is_some()) {
+            Some(s) => Err(RunFailure::ProcessExited { name: s.slot.to_string(), how: describe(s.status.expect("found with a status")) }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Stages {
+    fn drop(&mut self) {
+        if !self.all_exited() {
+            self.kill_all();
+        }
+    }
+}
