@@ -118,9 +118,10 @@ impl<S: Service> StageLinks<S> {
     }
 
     /// Reports ready, then waits for `input` until the orchestrator says stop. `on_input` runs
-    /// whenever `input` fires and returns the last tick completed; `on_start` runs once, on the
-    /// orchestrator's start. A wait that sees nothing for [`IDLE_REPORT`] sends an idle report,
-    /// which is how the orchestrator tells a hung stage from the ones waiting on it.
+    /// whenever `input` fires (and after every quiet [`IDLE_REPORT`], in case a notification was
+    /// lost) and returns the last tick completed; `on_start` runs once, on the orchestrator's
+    /// start. A wait that finds nothing for [`IDLE_REPORT`] sends an idle report, which is how the
+    /// orchestrator tells a hung stage from the ones waiting on it.
     pub fn serve(
         &self,
         bus: &Bus<S>,
@@ -174,7 +175,15 @@ impl<S: Service> StageLinks<S> {
                 return outcome;
             }
             if !woke {
-                self.report(HealthKind::Idle, last_tick)?;
+                // Samples are the truth, notifications only a hint: look at the input once more,
+                // so that a notification lost by the transport costs one idle interval, not the run.
+                let tick = on_input()?;
+                if tick != last_tick {
+                    tracing::debug!(tick, "input found without a notification");
+                    last_tick = tick;
+                } else {
+                    self.report(HealthKind::Idle, last_tick)?;
+                }
             }
         }
     }

@@ -1,1 +1,98 @@
+//! Helpers for the end-to-end tests: the workspace's binaries, the repository's files, and the
+//! whole pipeline run as threads of this process.
 
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
+use boidspe_shared::messages::{EpisodeEnd, ProcessSlot};
+use boidspe_shared::scenario::Scenario;
+use boidspe_shared::stage::StageContext;
+use iceoryx2::prelude::ipc;
+
+/// The repository's root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ sits in the repository").to_path_buf()
+}
+
+/// A binary of the workspace, built beside this test's executable (cargo builds every binary
+/// of the workspace before `cargo test --workspace` runs the tests).
+pub fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("the test knows its own path");
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps/<test>");
+    let path = dir.join(name);
+    assert!(path.is_file(), "{} is missing: build the workspace first (cargo test --workspace builds it)", path.display());
+    path
+}
+
+/// A fresh directory under the system's temp folder.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("boidspe-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// Runs the orchestrator with `args`.
+pub fn orchestrator(args: &[&str]) -> Output {
+    Command::new(binary("orchestrator")).args(args).current_dir(repo()).output().expect("orchestrator runs")
+}
+
+/// The run directory named on the orchestrator's last line of output (`run: <dir>`).
+pub fn run_dir(output: &Output) -> PathBuf {
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let last = stdout.lines().last().unwrap_or_default();
+    let dir = last.strip_prefix("run: ").unwrap_or_else(|| panic!("last line is not `run: <dir>`: {last:?}\n{stdout}"));
+    repo().join(dir)
+}
+
+/// Runs the whole pipeline (physics, controller, one policy per agent) as threads of this process,
+/// and returns its episodes. The stages talk over iceoryx2 `ipc` services in their own run domain:
+/// with iceoryx2 0.10's `local` services a stage's WaitSet stopped waking in about one run in
+/// three (see the closing note of the pipeline issue), so the threads use `ipc`.
+pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<EpisodeEnd>, RunFailure> {
+    let text = scenario.to_toml();
+    let path = run_dir.join("scenario.toml");
+    std::fs::write(&path, &text).expect("write the resolved scenario");
+    let run_id = format!("inproc-{}-{}", scenario.name, std::process::id());
+    let ctx = StageContext::from_text(&run_id, &text, &path, run_dir).expect("a valid scenario");
+    let conductor = Conductor::<ipc::Service>::new(&ctx)?;
+    let stages: Vec<_> = conductor
+        .slots()
+        .iter()
+        .map(|&slot| {
+            let ctx = ctx.clone();
+            std::thread::spawn(move || {
+                let bus = ctx.join::<ipc::Service>(slot)?;
+                match slot {
+                    ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus),
+                    ProcessSlot::Controller => boidspe_controller::stage::run(&ctx, &bus),
+                    ProcessSlot::Policy(agent) => boidspe_policy::stage::run(&ctx, &bus, agent),
+                }
+            })
+        })
+        .collect();
+    let mut episodes = Vec::new();
+    let result = conductor.run(&mut NoWatch, &mut |e| {
+        episodes.push(*e);
+        Ok(())
+    });
+    conductor.stop()?;
+    for stage in stages {
+        stage.join().expect("a stage thread panicked").map_err(|e| RunFailure::Io(e.to_string()))?;
+    }
+    result.map(|()| episodes)
+}
+
+/// Processes whose command line mentions `needle` (other than this test's own).
+pub fn processes_mentioning(needle: &str) -> Vec<u32> {
+    let me = std::process::id();
+    std::fs::read_dir("/proc")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().to_str().and_then(|n| n.parse::<u32>().ok()))
+        .filter(|&pid| pid != me)
+        .filter(|pid| std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| String::from_utf8_lossy(&c).contains(needle)))
+        .collect()
+}

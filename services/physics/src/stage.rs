@@ -127,6 +127,9 @@ impl<S: Service> Physics<S> {
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
             self.episodes.send(end)?;
+            if self.done() {
+                continue;
+            }
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {a}: {e}")))?;
             self.judges[a] = Judge::default();
             if let Some(r) = &mut self.recorder {

@@ -1,0 +1,154 @@
+//! The pipeline as real processes, through `orchestrator up`: the run directory, determinism,
+//! a killed stage, broken scenario files, and nothing left behind.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use boidspe_shared::bus::domain_prefix;
+use boidspe_shared::scenario::Scenario;
+use boidspe_tests::{binary, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch};
+
+fn shm_leftovers(run_dir: &Path) -> Vec<String> {
+    let run_id = run_dir.file_name().unwrap().to_string_lossy().into_owned();
+    let prefix = domain_prefix(&run_id);
+    let mut found = Vec::new();
+    for root in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
+        for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with(&prefix) {
+                found.push(format!("{root}/{name}"));
+            }
+        }
+    }
+    found
+}
+
+fn assert_clean(run_dir: &Path) {
+    let leftovers = shm_leftovers(run_dir);
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+    let alive = processes_mentioning(&run_dir.to_string_lossy());
+    assert!(alive.is_empty(), "processes of the run still alive: {alive:?}");
+}
+
+fn up(scenario: &str, runs: &Path) -> std::process::Output {
+    orchestrator(&["up", scenario, "--runs-dir", runs.to_str().unwrap()])
+}
+
+#[test]
+fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() {
+    let runs = scratch("e2e-smoke");
+    let out = up("scenarios/smoke.toml", &runs);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}\n{stderr}", out.status);
+    let dir = run_dir(&out);
+    assert!(dir.starts_with(&runs), "{}", dir.display());
+    let episodes = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
+    let golden = std::fs::read_to_string(repo().join("tests/golden/smoke-episodes.csv")).unwrap();
+    assert_eq!(episodes, golden);
+    // The resolved scenario parses back to the file it came from.
+    let resolved = Scenario::load(&dir.join("scenario.toml")).unwrap();
+    assert_eq!(resolved, Scenario::load(&repo().join("scenarios/smoke.toml")).unwrap());
+    // One row per UAV per recorded state: the initial state, then every tick of every episode.
+    let recording = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let ticks: usize = [387usize, 480, 480].iter().sum();
+    let states = 1 + ticks + 2; // episode 0's start, every tick, the starts of episodes 1 and 2
+    assert_eq!(recording.lines().count(), 1 + 2 * states);
+    assert!(recording.starts_with(boidspe_physics::stage::RECORDING_HEADER));
+    assert_clean(&dir);
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
+    let runs = scratch("e2e-determinism");
+    let (a, b) = (up("scenarios/smoke.toml", &runs), up("scenarios/smoke.toml", &runs));
+    assert!(a.status.success() && b.status.success());
+    let (da, db) = (run_dir(&a), run_dir(&b));
+    assert_ne!(da, db);
+    for file in ["episodes.csv", "trajectory.csv"] {
+        let (x, y) = (std::fs::read(da.join(file)).unwrap(), std::fs::read(db.join(file)).unwrap());
+        assert!(x == y, "{file} differs between two runs of the same seed");
+    }
+    // And the threads-in-one-process pipeline agrees with the processes.
+    let scenario = Scenario::load(&repo().join("scenarios/smoke.toml")).unwrap();
+    let inproc = scratch("e2e-inproc");
+    let episodes = run_in_process(&scenario, &inproc).unwrap();
+    let rows: Vec<String> = episodes.iter().map(|e| boidspe_orchestrator::run::episode_row(e, 48)).collect();
+    let csv = std::fs::read_to_string(da.join("episodes.csv")).unwrap();
+    assert_eq!(csv.lines().skip(1).collect::<Vec<_>>(), rows);
+    let inproc_recording = std::fs::read(inproc.join("trajectory.csv")).unwrap();
+    assert!(inproc_recording == std::fs::read(da.join("trajectory.csv")).unwrap(), "in-process recording differs");
+}
+
+/// Children of `parent` whose executable name is `comm`.
+fn child_named(parent: u32, comm: &str) -> Option<u32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        let (name, rest) = stat.split_once(") ")?;
+        let name = name.split_once(" (")?.1;
+        let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
+        (ppid == parent && name == comm).then_some(pid)
+    })
+}
+
+#[test]
+fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memory() {
+    let runs = scratch("e2e-kill");
+    let long = runs.join("long.toml");
+    let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap().replace("episodes = 3", "episodes = 100000");
+    std::fs::write(&long, text).unwrap();
+    let mut child = Command::new(binary("orchestrator"))
+        .args(["up", long.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let physics = loop {
+        if let Some(pid) = child_named(child.id(), "physics") {
+            break pid;
+        }
+        assert!(Instant::now() < deadline, "physics never started");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    // Let it run a little, then kill it hard.
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: kill takes plain integers; the pid is the orchestrator's physics child found above.
+    #[allow(unsafe_code)]
+    let rc = unsafe { libc::kill(physics as i32, libc::SIGKILL) };
+    assert_eq!(rc, 0);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("`physics`") && stderr.contains("signal 9"), "{stderr}");
+    let dir = run_dir(&out);
+    assert_clean(&dir);
+}
+
+#[test]
+fn every_broken_scenario_exits_2_naming_its_key_and_line() {
+    let cases = [
+        ("syntax-error.toml", Some(3), "physics"),
+        ("unknown-key.toml", Some(3), "physics.control_rate"),
+        ("wrong-type.toml", Some(4), "team[0].max_speed"),
+        ("out-of-range.toml", Some(3), "episode.capture_radius"),
+        ("inconsistent-counts.toml", Some(2), "team"),
+        ("inconsistent-rates.toml", Some(4), "physics.control_hz"),
+        ("empty.toml", None, ""),
+    ];
+    let runs = scratch("e2e-broken");
+    for (file, line, key) in cases {
+        let path = format!("tests/broken/{file}");
+        for command in ["validate", "up"] {
+            let out = if command == "up" { up(&path, &runs) } else { orchestrator(&["validate", &path]) };
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{command} {file}: {stderr}");
+            match line {
+                Some(line) => assert!(stderr.contains(&format!("{path}:{line}: key `{key}`")), "{command} {file}: {stderr}"),
+                None => assert!(stderr.contains("no settings"), "{command} {file}: {stderr}"),
+            }
+        }
+    }
+    assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "a refused scenario must not create a run directory");
+}
