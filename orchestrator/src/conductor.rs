@@ -55,10 +55,10 @@ impl Watch for NoWatch {
 /// Every topic of a run, held so that the services live as long as the run.
 struct Topics<S: Service> {
     _frame: TopicOwner<S, [UavState], FrameHeader>,
-    _action: TopicOwner<S, [[f32; 4]], ActionHeader>,
+    _actions: Vec<TopicOwner<S, [[f32; 4]], ActionHeader>>,
     _command: TopicOwner<S, [[f32; 4]], CommandHeader>,
     _episode: TopicOwner<S, EpisodeEnd, ()>,
-    _health: TopicOwner<S, Health, ()>,
+    _health: Vec<TopicOwner<S, Health, ()>>,
     _control: TopicOwner<S, Control, ()>,
 }
 
@@ -67,7 +67,7 @@ pub struct Conductor<S: Service> {
     // Dropped after the ports below (fields drop in order), which keeps the services alive to the end.
     control: Outlet<S, Control>,
     episodes: Inlet<S, EpisodeEnd>,
-    health: Inlet<S, Health>,
+    health: Vec<Inlet<S, Health>>,
     _topics: Topics<S>,
     slots: Vec<ProcessSlot>,
     stall_timeout: Duration,
@@ -78,6 +78,8 @@ pub struct Conductor<S: Service> {
 struct StageSeen {
     ready: bool,
     last_idle: Option<Instant>,
+    /// Last tick the stage reported completing.
+    tick: u64,
 }
 
 impl<S: Service> Conductor<S>
@@ -87,20 +89,21 @@ where
     /// Creates every topic of the run (before any stage starts).
     pub fn new(ctx: &StageContext) -> Result<Self, BusError> {
         let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
+        let agents = ctx.scenario.uavs_per_arena();
+        let slots: Vec<ProcessSlot> =
+            [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).collect();
         let topics = Topics {
             _frame: bus.create_slice_topic(&FRAME)?,
-            _action: bus.create_slice_topic(&ACTION)?,
+            _actions: (0..agents).map(|a| bus.create_slice_topic(ACTION.of(a))).collect::<Result<_, _>>()?,
             _command: bus.create_slice_topic(&COMMAND)?,
             _episode: bus.create_topic(&EPISODE)?,
-            _health: bus.create_topic(&HEALTH)?,
+            _health: slots.iter().map(|s| bus.create_topic(HEALTH.of(s.index()))).collect::<Result<_, _>>()?,
             _control: bus.create_topic(&CONTROL)?,
         };
-        let agents = ctx.scenario.uavs_per_arena();
-        let slots = [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).collect();
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
             episodes: bus.inlet(&EPISODE)?,
-            health: bus.inlet(&HEALTH)?,
+            health: slots.iter().map(|s| bus.inlet(HEALTH.of(s.index()))).collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
             slots,
@@ -119,7 +122,11 @@ where
         let waitset = self.bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
         let _episode_guard = waitset.attach_notification(self.episodes.listener()).map_err(|e| attach(&e))?;
-        let _health_guard = waitset.attach_notification(self.health.listener()).map_err(|e| attach(&e))?;
+        let _health_guards = self
+            .health
+            .iter()
+            .map(|h| waitset.attach_notification(h.listener()).map_err(|e| attach(&e)))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut seen: HashMap<u32, StageSeen> = self.slots.iter().map(|s| (s.index(), StageSeen::default())).collect();
         let began = Instant::now();
         let mut started = false;
@@ -131,14 +138,25 @@ where
                 Ok(_) => {}
                 Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
             }
-            self.health.drain_notifications()?;
             self.episodes.drain_notifications()?;
             let now = Instant::now();
-            while let Some(h) = self.health.receive()? {
+            for inlet in &self.health {
+                inlet.drain_notifications()?;
+            }
+            let mut reports = Vec::new();
+            for inlet in &self.health {
+                while let Some(h) = inlet.receive()? {
+                    reports.push(h);
+                }
+            }
+            for h in reports {
                 let Some(stage) = seen.get_mut(&h.process) else { continue };
                 match h.kind {
                     k if k == HealthKind::Ready as u32 => stage.ready = true,
-                    k if k == HealthKind::Idle as u32 => stage.last_idle = Some(now),
+                    k if k == HealthKind::Idle as u32 => {
+                        stage.last_idle = Some(now);
+                        stage.tick = h.tick;
+                    }
                     k if k == HealthKind::Progress as u32 => {
                         last_progress = now;
                         tick = tick.max(h.tick);
@@ -173,7 +191,16 @@ where
                     .filter(|s| seen[&s.index()].last_idle.is_none_or(|t| now.duration_since(t) > fresh))
                     .map(|s| format!("`{s}`"))
                     .collect();
-                let culprits = if culprits.is_empty() { "the pipeline".to_string() } else { culprits.join(", ") };
+                let waiting: Vec<String> = self
+                    .slots
+                    .iter()
+                    .filter_map(|s| seen[&s.index()].last_idle.map(|_| format!("`{s}` at tick {}", seen[&s.index()].tick)))
+                    .collect();
+                let culprits = match (culprits.is_empty(), waiting.is_empty()) {
+                    (true, _) => format!("no stage (all wait: {})", waiting.join(", ")),
+                    (false, true) => culprits.join(", "),
+                    (false, false) => format!("{} (the others wait: {})", culprits.join(", "), waiting.join(", ")),
+                };
                 return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64() });
             }
         }

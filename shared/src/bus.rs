@@ -16,17 +16,18 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, PROTOCOL_VERSION, Topic};
+use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, Channel, PROTOCOL_VERSION};
 
 #[derive(Debug, thiserror::Error)]
 pub enum BusError {
     #[error("iceoryx2: {what} `{topic}`: {detail}")]
-    Service { what: &'static str, topic: &'static str, detail: String },
+    Service { what: &'static str, topic: String, detail: String },
     #[error("iceoryx2: {0}")]
     Node(String),
 }
 
-fn err(what: &'static str, topic: &'static str) -> impl FnOnce(&dyn Debug) -> BusError {
+fn err(what: &'static str, channel: &Channel) -> impl FnOnce(&dyn Debug) -> BusError {
+    let topic = channel.to_string();
     move |e| BusError::Service { what, topic, detail: format!("{e:?}") }
 }
 
@@ -56,14 +57,13 @@ pub struct Topology {
 }
 
 impl Topology {
-    /// (publishers, subscribers) of a topic.
-    fn ports(&self, topic: &Topic) -> (usize, usize) {
+    /// (publishers, subscribers) of a topic: one publisher each; the frame reaches every policy
+    /// and the controller, control every stage.
+    fn ports(&self, channel: &Channel) -> (usize, usize) {
         let n = self.agents;
-        match topic.name {
-            n_ if n_ == crate::messages::FRAME.name => (1, n + 1),
-            n_ if n_ == crate::messages::ACTION.name => (n, 1),
-            n_ if n_ == crate::messages::HEALTH.name => (n + 2, 1),
-            n_ if n_ == crate::messages::CONTROL.name => (1, n + 2),
+        match channel.topic.name {
+            t if t == crate::messages::FRAME.name => (1, n + 1),
+            t if t == crate::messages::CONTROL.name => (1, n + 2),
             _ => (1, 1),
         }
     }
@@ -97,8 +97,8 @@ impl<S: Service> Bus<S> {
         &self.node
     }
 
-    fn service_name(topic: &Topic) -> Result<ServiceName, BusError> {
-        ServiceName::new(topic.name).map_err(|e| err("invalid service name", topic.name)(&e))
+    fn service_name(channel: &Channel) -> Result<ServiceName, BusError> {
+        ServiceName::new(&channel.to_string()).map_err(|e| err("invalid service name", channel)(&e))
     }
 
     fn attributes(&self) -> Result<AttributeSpecifier, BusError> {
@@ -125,12 +125,13 @@ impl<S: Service> Bus<S> {
 
     fn pubsub<P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
         &self,
-        topic: &Topic,
+        channel: &Channel,
     ) -> Result<iceoryx2::service::builder::publish_subscribe::Builder<P, H, S>, BusError> {
-        let (publishers, subscribers) = self.topology.ports(topic);
+        let (publishers, subscribers) = self.topology.ports(channel);
+        let topic = channel.topic;
         Ok(self
             .node
-            .service_builder(&Self::service_name(topic)?)
+            .service_builder(&Self::service_name(channel)?)
             .publish_subscribe::<P>()
             .user_header::<H>()
             .enable_safe_overflow(true)
@@ -141,11 +142,11 @@ impl<S: Service> Bus<S> {
             .max_nodes(self.topology.nodes()))
     }
 
-    fn event(&self, topic: &Topic) -> Result<iceoryx2::service::builder::event::Builder<S>, BusError> {
-        let (notifiers, listeners) = self.topology.ports(topic);
+    fn event(&self, channel: &Channel) -> Result<iceoryx2::service::builder::event::Builder<S>, BusError> {
+        let (notifiers, listeners) = self.topology.ports(channel);
         Ok(self
             .node
-            .service_builder(&Self::service_name(topic)?)
+            .service_builder(&Self::service_name(channel)?)
             .event()
             .max_notifiers(notifiers)
             .max_listeners(listeners)
@@ -154,92 +155,104 @@ impl<S: Service> Bus<S> {
 
     /// Creates a topic whose samples are a slice of `T` after a header `H` (the orchestrator
     /// does this for every topic before any process starts).
-    pub fn create_slice_topic<H, T>(&self, topic: &'static Topic) -> Result<TopicOwner<S, [T], H>, BusError>
+    pub fn create_slice_topic<H, T>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, [T], H>, BusError>
     where
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let attributes = self.attributes()?;
+        let (channel, attributes) = (channel.into(), self.attributes()?);
+        let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic.name)(&e))?,
-            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic.name)(&e))?,
+            pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
+            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
         })
     }
 
     /// Creates a topic whose samples are one `T`.
-    pub fn create_topic<T: Debug + ZeroCopySend + 'static>(&self, topic: &'static Topic) -> Result<TopicOwner<S, T, ()>, BusError> {
-        let attributes = self.attributes()?;
+    pub fn create_topic<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
+        let (channel, attributes) = (channel.into(), self.attributes()?);
+        let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic.name)(&e))?,
-            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic.name)(&e))?,
+            pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
+            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
         })
     }
 
-    fn open_slice<H, T>(&self, topic: &'static Topic) -> Result<TopicOwner<S, [T], H>, BusError>
+    fn open_slice<H, T>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, [T], H>, BusError>
     where
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let verifier = self.verifier()?;
+        let (channel, verifier) = (channel.into(), self.verifier()?);
+        let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic.name)(&e))?,
-            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic.name)(&e))?,
+            pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
+            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
         })
     }
 
-    fn open_plain<T: Debug + ZeroCopySend + 'static>(&self, topic: &'static Topic) -> Result<TopicOwner<S, T, ()>, BusError> {
-        let verifier = self.verifier()?;
+    fn open_plain<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
+        let (channel, verifier) = (channel.into(), self.verifier()?);
+        let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic.name)(&e))?,
-            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic.name)(&e))?,
+            pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
+            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
         })
     }
 
     /// A sender of slices of up to `max_len` elements.
-    pub fn slice_outlet<H, T>(&self, topic: &'static Topic, max_len: usize) -> Result<SliceOutlet<S, H, T>, BusError>
+    pub fn slice_outlet<H, T>(&self, channel: impl Into<Channel>, max_len: usize) -> Result<SliceOutlet<S, H, T>, BusError>
     where
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + Copy + Default + 'static,
     {
-        let owner = self.open_slice::<H, T>(topic)?;
+        let channel = channel.into();
+        let owner = self.open_slice::<H, T>(channel)?;
+        let topic = &channel;
         Ok(SliceOutlet {
-            publisher: owner.pubsub.publisher_builder().initial_max_slice_len(max_len).create().map_err(|e| err("publisher", topic.name)(&e))?,
-            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic.name)(&e))?,
-            topic,
+            publisher: owner.pubsub.publisher_builder().initial_max_slice_len(max_len).create().map_err(|e| err("publisher", topic)(&e))?,
+            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic)(&e))?,
+            channel,
             _owner: owner,
         })
     }
 
-    pub fn slice_inlet<H, T>(&self, topic: &'static Topic) -> Result<SliceInlet<S, H, T>, BusError>
+    pub fn slice_inlet<H, T>(&self, channel: impl Into<Channel>) -> Result<SliceInlet<S, H, T>, BusError>
     where
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let owner = self.open_slice::<H, T>(topic)?;
+        let channel = channel.into();
+        let owner = self.open_slice::<H, T>(channel)?;
+        let topic = &channel;
         Ok(SliceInlet {
-            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic.name)(&e))?,
-            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic.name)(&e))?,
-            topic,
+            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic)(&e))?,
+            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic)(&e))?,
+            channel,
             _owner: owner,
         })
     }
 
-    pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &'static Topic) -> Result<Outlet<S, T>, BusError> {
-        let owner = self.open_plain::<T>(topic)?;
+    pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Outlet<S, T>, BusError> {
+        let channel = channel.into();
+        let owner = self.open_plain::<T>(channel)?;
+        let topic = &channel;
         Ok(Outlet {
-            publisher: owner.pubsub.publisher_builder().create().map_err(|e| err("publisher", topic.name)(&e))?,
-            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic.name)(&e))?,
-            topic,
+            publisher: owner.pubsub.publisher_builder().create().map_err(|e| err("publisher", topic)(&e))?,
+            notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic)(&e))?,
+            channel,
             _owner: owner,
         })
     }
 
-    pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, topic: &'static Topic) -> Result<Inlet<S, T>, BusError> {
-        let owner = self.open_plain::<T>(topic)?;
+    pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Inlet<S, T>, BusError> {
+        let channel = channel.into();
+        let owner = self.open_plain::<T>(channel)?;
+        let topic = &channel;
         Ok(Inlet {
-            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic.name)(&e))?,
-            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic.name)(&e))?,
-            topic,
+            subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic)(&e))?,
+            listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic)(&e))?,
+            channel,
             _owner: owner,
         })
     }
@@ -269,18 +282,21 @@ impl<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> Topic
 pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, [T], H>,
     notifier: Notifier<S>,
-    topic: &'static Topic,
+    channel: Channel,
     _owner: TopicOwner<S, [T], H>,
 }
 
 impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static> SliceOutlet<S, H, T> {
     /// Publishes `len` elements made by `fill` after `header`, zero-copy, and notifies.
     pub fn publish(&self, header: H, len: usize, fill: impl FnMut(usize) -> T) -> Result<(), BusError> {
-        let mut sample = self.publisher.loan_slice_uninit(len).map_err(|e| err("loan", self.topic.name)(&e))?;
+        let mut sample = self.publisher.loan_slice_uninit(len).map_err(|e| err("loan", &self.channel)(&e))?;
         *sample.user_header_mut() = header;
         let sample = sample.write_from_fn(fill);
-        sample.send().map_err(|e| err("send", self.topic.name)(&e))?;
-        self.notifier.notify().map_err(|e| err("notify", self.topic.name)(&e))?;
+        let delivered = sample.send().map_err(|e| err("send", &self.channel)(&e))?;
+        if delivered == 0 {
+            return Err(BusError::Service { what: "send", topic: self.channel.to_string(), detail: "no subscriber received the sample".into() });
+        }
+        self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
         Ok(())
     }
 
@@ -293,7 +309,7 @@ impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Co
 pub struct SliceInlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, [T], H>,
     listener: Listener<S>,
-    topic: &'static Topic,
+    channel: Channel,
     _owner: TopicOwner<S, [T], H>,
 }
 
@@ -304,11 +320,11 @@ impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> Sli
 
     /// Consumes pending notifications (the samples are what counts).
     pub fn drain_notifications(&self) -> Result<(), BusError> {
-        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", self.topic.name)(&e))
+        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", &self.channel)(&e))
     }
 
     pub fn receive(&self) -> Result<Option<Sample<S, [T], H>>, BusError> {
-        self.subscriber.receive().map_err(|e| err("receive", self.topic.name)(&e))
+        self.subscriber.receive().map_err(|e| err("receive", &self.channel)(&e))
     }
 
     pub fn publishers(&self) -> usize {
@@ -320,14 +336,14 @@ impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> Sli
 pub struct Outlet<S: Service, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, T, ()>,
     notifier: Notifier<S>,
-    topic: &'static Topic,
+    channel: Channel,
     _owner: TopicOwner<S, T, ()>,
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outlet<S, T> {
     pub fn send(&self, value: T) -> Result<(), BusError> {
-        self.publisher.send_copy(value).map_err(|e| err("send", self.topic.name)(&e))?;
-        self.notifier.notify().map_err(|e| err("notify", self.topic.name)(&e))?;
+        self.publisher.send_copy(value).map_err(|e| err("send", &self.channel)(&e))?;
+        self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
         Ok(())
     }
 }
@@ -336,7 +352,7 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outlet<S, T> {
 pub struct Inlet<S: Service, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, T, ()>,
     listener: Listener<S>,
-    topic: &'static Topic,
+    channel: Channel,
     _owner: TopicOwner<S, T, ()>,
 }
 
@@ -346,11 +362,11 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inlet<S, T> {
     }
 
     pub fn drain_notifications(&self) -> Result<(), BusError> {
-        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", self.topic.name)(&e))
+        self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", &self.channel)(&e))
     }
 
     pub fn receive(&self) -> Result<Option<T>, BusError> {
-        Ok(self.subscriber.receive().map_err(|e| err("receive", self.topic.name)(&e))?.map(|s| *s.payload()))
+        Ok(self.subscriber.receive().map_err(|e| err("receive", &self.channel)(&e))?.map(|s| *s.payload()))
     }
 }
 

@@ -196,17 +196,49 @@ pub struct Topic {
     pub history: usize,
 }
 
+/// A topic, or one instance of a per-agent or per-process topic (a service of its own).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Channel {
+    pub topic: &'static Topic,
+    pub instance: Option<u32>,
+}
+
+impl Topic {
+    /// Instance `instance` of a per-agent ([`ACTION`]) or per-process ([`HEALTH`]) topic.
+    pub const fn of(&'static self, instance: u32) -> Channel {
+        Channel { topic: self, instance: Some(instance) }
+    }
+}
+
+impl From<&'static Topic> for Channel {
+    fn from(topic: &'static Topic) -> Self {
+        Channel { topic, instance: None }
+    }
+}
+
+impl std::fmt::Display for Channel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.instance {
+            Some(i) => write!(f, "{}/{i}", self.topic.name),
+            None => write!(f, "{}", self.topic.name),
+        }
+    }
+}
+
 /// Physics → policies and controller: the state of every arena, once per tick.
 pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0 };
-/// Policies → controller: each agent's action for a tick (room for every agent's).
-pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 64, history: 0 };
+/// Policy → controller: one agent's actions for a tick, one service per agent (`ACTION.of(agent)`).
+/// Every topic has a single publisher: with several publishers on one service, iceoryx2 0.10 let
+/// the subscriber stop seeing one of them after 10⁴–10⁶ samples (measured here: the run stalled).
+pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 2, history: 0 };
 /// Controller → physics: every UAV's command for a tick.
 pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0 };
 /// Physics → orchestrator: finished episodes. Deep, so that none is lost while the orchestrator
 /// is busy printing.
 pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0 };
-/// Every process → orchestrator: readiness, idleness and progress.
-pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 256, history: 0 };
+/// Each process → orchestrator: readiness, idleness and progress, one service per process
+/// (`HEALTH.of(slot.index())`).
+pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0 };
 /// Orchestrator → every process.
 pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
 

@@ -157,7 +157,7 @@ pub struct Team {
 pub enum Brain {
     /// Holds its position.
     Hover,
-    /// Flies at its initial heading and full speed, reflecting off the arena's faces.
+    /// Uniform linear motion at its initial velocity, reflecting off the arena's faces.
     Linear,
     /// A seeded random direction every `random_change_s`, reflecting off the faces.
     Random,

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -101,6 +102,9 @@ pub enum Ended {
     Terminated,
 }
 
+/// Most input listeners one stage waits on (the controller waits on every agent's).
+pub const MAX_INPUTS: usize = crate::scenario::MAX_UAVS_PER_ARENA as usize;
+
 /// A stage's links to the orchestrator: control in, health out.
 pub struct StageLinks<S: Service> {
     slot: ProcessSlot,
@@ -110,7 +114,7 @@ pub struct StageLinks<S: Service> {
 
 impl<S: Service> StageLinks<S> {
     pub fn new(bus: &Bus<S>, slot: ProcessSlot) -> Result<Self, BusError> {
-        Ok(Self { slot, control: bus.inlet(&CONTROL)?, health: bus.outlet(&HEALTH)? })
+        Ok(Self { slot, control: bus.inlet(&CONTROL)?, health: bus.outlet(HEALTH.of(slot.index()))? })
     }
 
     pub fn report(&self, kind: HealthKind, tick: u64) -> Result<(), BusError> {
@@ -118,14 +122,14 @@ impl<S: Service> StageLinks<S> {
     }
 
     /// Reports ready, then waits for `input` until the orchestrator says stop. `on_input` runs
-    /// whenever `input` fires (and after every quiet [`IDLE_REPORT`], in case a notification was
-    /// lost) and returns the last tick completed; `on_start` runs once, on the orchestrator's
-    /// start. A wait that finds nothing for [`IDLE_REPORT`] sends an idle report, which is how the
-    /// orchestrator tells a hung stage from the ones waiting on it.
+    /// after every wake-up and every quiet [`IDLE_REPORT`] and returns the last tick completed;
+    /// `on_start` runs once, on the orchestrator's start. A stage that makes no progress for
+    /// [`IDLE_REPORT`] sends an idle report, which is how the orchestrator tells a hung stage from
+    /// the ones waiting on it.
     pub fn serve(
         &self,
         bus: &Bus<S>,
-        input: &Listener<S>,
+        inputs: &[&Listener<S>],
         mut on_input: impl FnMut() -> Result<u64, StageError>,
         mut on_start: impl FnMut() -> Result<(), StageError>,
     ) -> Result<Ended, StageError>
@@ -134,62 +138,65 @@ impl<S: Service> StageLinks<S> {
     {
         let waitset = bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
-        let input_guard = waitset.attach_notification(input).map_err(|e| attach(&e))?;
+        let input_guards =
+            inputs.iter().map(|input| waitset.attach_notification(*input).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
         let control_guard = waitset.attach_notification(self.control.listener()).map_err(|e| attach(&e))?;
         self.report(HealthKind::Ready, 0)?;
         let mut last_tick = 0;
-        loop {
-            let mut woke = false;
-            let mut outcome: Option<Result<Ended, StageError>> = None;
+        let mut quiet_since: Option<Instant> = None;
+        let mut unannounced = 0u64;
+        let ended = loop {
+            // Notifications only wake the stage; the samples are the truth. Every wake-up, and
+            // every quiet interval, looks at control and input alike, so that neither a lost nor a
+            // spurious notification can stall the tick.
+            // Draining costs a system call, so only the listeners that fired are drained; receiving
+            // reads shared memory only, so both inputs are always looked at.
+            let (mut fired, mut control_fired) = ([false; MAX_INPUTS], false);
             let result = waitset.wait_and_process_once_with_timeout(
                 |id| {
-                    woke = true;
-                    let step = if id.has_event_from(&input_guard) {
-                        input.try_wait(|_| {}).map_err(|e| StageError::Bus(BusError::Node(format!("listener: {e:?}"))))
-                            .and_then(|_| on_input()).map(|tick| { last_tick = tick; None })
-                    } else if id.has_event_from(&control_guard) {
-                        self.handle_control(&mut on_start)
-                    } else {
-                        Ok(None)
-                    };
-                    match step {
-                        Ok(None) => CallbackProgression::Continue,
-                        Ok(Some(ended)) => {
-                            outcome = Some(Ok(ended));
-                            CallbackProgression::Stop
-                        }
-                        Err(e) => {
-                            outcome = Some(Err(e));
-                            CallbackProgression::Stop
-                        }
+                    for (flag, guard) in fired.iter_mut().zip(&input_guards) {
+                        *flag |= id.has_event_from(guard);
                     }
+                    control_fired |= id.has_event_from(&control_guard);
+                    CallbackProgression::Continue
                 },
                 IDLE_REPORT,
             );
             match result {
-                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Ok(Ended::Terminated),
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break Ended::Terminated,
                 Ok(_) => {}
                 Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
             }
-            if let Some(outcome) = outcome {
-                return outcome;
+            let input_fired = fired.iter().any(|f| *f);
+            for (input, _) in inputs.iter().zip(fired).filter(|(_, f)| *f) {
+                input.try_wait(|_| {}).map_err(|e| BusError::Node(format!("listener: {e:?}")))?;
             }
-            if !woke {
-                // Samples are the truth, notifications only a hint: look at the input once more,
-                // so that a notification lost by the transport costs one idle interval, not the run.
-                let tick = on_input()?;
-                if tick != last_tick {
-                    tracing::debug!(tick, "input found without a notification");
-                    last_tick = tick;
-                } else {
+            if control_fired {
+                self.control.drain_notifications()?;
+            }
+            if let Some(ended) = self.handle_control(&mut on_start)? {
+                break ended;
+            }
+            let tick = on_input()?;
+            if tick != last_tick {
+                unannounced += u64::from(!input_fired);
+                last_tick = tick;
+                quiet_since = None;
+            } else {
+                let since = *quiet_since.get_or_insert_with(Instant::now);
+                if since.elapsed() >= IDLE_REPORT {
                     self.report(HealthKind::Idle, last_tick)?;
+                    quiet_since = Some(Instant::now());
                 }
             }
+        };
+        if unannounced > 0 {
+            tracing::info!(unannounced, "inputs found without their notification");
         }
+        Ok(ended)
     }
 
     fn handle_control(&self, on_start: &mut impl FnMut() -> Result<(), StageError>) -> Result<Option<Ended>, StageError> {
-        self.control.drain_notifications()?;
         while let Some(control) = self.control.receive()? {
             match control.command {
                 c if c == ControlCommand::Start as u32 => on_start()?,

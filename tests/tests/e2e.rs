@@ -51,7 +51,7 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     assert_eq!(resolved, Scenario::load(&repo().join("scenarios/smoke.toml")).unwrap());
     // One row per UAV per recorded state: the initial state, then every tick of every episode.
     let recording = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
-    let ticks: usize = [387usize, 480, 480].iter().sum();
+    let ticks: usize = [399usize, 480, 480].iter().sum();
     let states = 1 + ticks + 2; // episode 0's start, every tick, the starts of episodes 1 and 2
     assert_eq!(recording.lines().count(), 1 + 2 * states);
     assert!(recording.starts_with(boidspe_physics::stage::RECORDING_HEADER));

@@ -19,7 +19,8 @@ where
     let agents = s.uavs_per_arena() as usize;
     let arenas = s.arena.count as usize;
     let controls: Vec<Control> = s.uav_teams().map(|t| t.control).collect();
-    let actions = bus.slice_inlet::<ActionHeader, [f32; 4]>(&ACTION)?;
+    let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
+    let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;
     let links = StageLinks::new(bus, ProcessSlot::Controller)?;
     let mut commands = vec![[0.0f32; 4]; arenas * agents];
@@ -29,11 +30,13 @@ where
     let mut rejected = 0u64;
     let ended = links.serve(
         bus,
-        actions.listener(),
+        &listeners,
         || {
-            while let Some(sample) = actions.receive()? {
+            for sample in inlets.iter().map(|i| i.receive()).filter_map(Result::transpose) {
+                let sample = sample?;
                 let header = *sample.user_header();
                 let agent = header.agent as usize;
+                tracing::trace!(tick = header.tick, agent, "action received");
                 if header.tick != tick || agent >= agents || received[agent] || sample.payload().len() != arenas {
                     return Err(StageError::Failure(format!(
                         "unexpected action (tick {}, agent {agent}, {} arenas) at tick {tick}",
@@ -50,6 +53,7 @@ where
                 waiting -= 1;
                 if waiting == 0 {
                     commands_out.publish(CommandHeader { tick }, commands.len(), |i| commands[i])?;
+                    tracing::trace!(tick, "commands published");
                     received.fill(false);
                     waiting = agents;
                     tick += 1;

@@ -170,11 +170,12 @@ where
     let cell = std::cell::RefCell::new(physics);
     let ended = links.serve(
         bus,
-        command_in.listener(),
+        &[command_in.listener()],
         || {
             let mut physics = cell.borrow_mut();
             while let Some(sample) = command_in.receive()? {
                 let tick = sample.user_header().tick;
+                tracing::trace!(tick, "commands received");
                 if tick != physics.tick || physics.done() {
                     return Err(StageError::Failure(format!("commands for tick {tick} while at tick {}", physics.tick)));
                 }
@@ -190,6 +191,7 @@ where
                 }
                 if !physics.done() {
                     physics.publish_frame()?;
+                    tracing::trace!(tick = physics.tick, "frame published");
                 }
             }
             Ok(physics.tick)

@@ -2,8 +2,9 @@
 //! [d_x, d_y, d_z, v_m] (a direction and a speed fraction; physics scales by the team's `max_speed`).
 //!
 //! - hover: zero velocity;
-//! - linear: the initial heading at full speed (uniform linear motion), reflected off the arena's
-//!   faces so that it does not fly into them;
+//! - linear: uniform linear motion at the initial velocity (heading and speed as the episode
+//!   drew them; from rest, it stays put), reflected off the arena's faces so that it does not fly
+//!   into them;
 //! - random: a seeded direction, uniform on the sphere, drawn every `random_change_s`, reflected
 //!   likewise;
 //! - pure pursuit: straight at the nearest UAV of the other side, full speed;
@@ -89,6 +90,9 @@ pub struct AgentBrain {
     /// Episode whose state this holds (`u32::MAX` before the first frame).
     episode: u32,
     dir: V3,
+    /// Speed fraction of the linear brain: the initial speed over the team's maximum.
+    speed: f32,
+    max_speed: f64,
     rng: ChaCha8Rng,
 }
 
@@ -103,6 +107,8 @@ impl AgentBrain {
             change_ticks: ((team.random_change_s * f64::from(s.physics.control_hz)).round() as u32).max(1),
             episode: u32::MAX,
             dir: [0.0; 3],
+            speed: 1.0,
+            max_speed: team.max_speed,
             rng: rng::stream(s.seed, Stream::Brain, rng::brain_index(agent, arena), 0),
         }
     }
@@ -118,15 +124,10 @@ impl AgentBrain {
         self.rng = rng::stream(self.seed, Stream::Brain, rng::brain_index(self.agent, self.arena), u64::from(episode));
         self.dir = match self.kind {
             Brain::Linear => {
-                // The initial heading: the initial velocity if there is one, else the body's yaw.
+                // The initial velocity: its heading, and its speed as a fraction of the maximum.
                 let v = me.linvel.map(f64::from);
-                if norm(v) > 1e-6 {
-                    v
-                } else {
-                    let [x, y, z, w] = me.orientation.map(f64::from);
-                    let yaw = (2.0 * (x * y + w * z)).atan2(w * w + x * x - y * y - z * z);
-                    [yaw.cos(), yaw.sin(), 0.0]
-                }
+                self.speed = if self.max_speed > 0.0 { (norm(v) / self.max_speed).min(1.0) as f32 } else { 0.0 };
+                v
             }
             Brain::Random => self.random_direction(),
             _ => [0.0; 3],
@@ -144,7 +145,8 @@ impl AgentBrain {
             Brain::Hover => [0.0; 4],
             Brain::Linear => {
                 self.dir = view.reflect(at, self.dir);
-                full_speed(self.dir)
+                let [x, y, z, _] = full_speed(self.dir);
+                [x, y, z, self.speed]
             }
             Brain::Random => {
                 if own.episode_tick > 0 && own.episode_tick % self.change_ticks == 0 {
@@ -220,11 +222,12 @@ mod tests {
         let view = ArenaView::new(&s);
         let mut brain = AgentBrain::new(&s, 1, 0);
         let mut me = at(0.0, 0.0, 1.5);
-        me.linvel = [0.3, 0.0, 0.0];
-        assert_eq!(brain.act(&view, 1, &[at(-2.0, 0.0, 1.0), me]), [1.0, 0.0, 0.0, 1.0]);
+        me.linvel = [0.25, 0.0, 0.0];
+        // The initial speed, 0.25 m/s of the team's 0.5 m/s.
+        assert_eq!(brain.act(&view, 1, &[at(-2.0, 0.0, 1.0), me]), [1.0, 0.0, 0.0, 0.5]);
         me.position = [2.8, 0.0, 1.5];
         me.episode_tick = 50;
-        assert_eq!(brain.act(&view, 1, &[at(-2.0, 0.0, 1.0), me]), [-1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(brain.act(&view, 1, &[at(-2.0, 0.0, 1.0), me]), [-1.0, 0.0, 0.0, 0.5]);
     }
 
     #[test]

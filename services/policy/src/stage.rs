@@ -22,12 +22,12 @@ where
     let view = ArenaView::new(s);
     let mut brains: Vec<AgentBrain> = (0..arenas).map(|a| AgentBrain::new(s, agent, a)).collect();
     let frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;
-    let actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(&ACTION, arenas as usize)?;
+    let actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), arenas as usize)?;
     let links = StageLinks::new(bus, ProcessSlot::Policy(agent))?;
     let mut last_tick = 0;
     links.serve(
         bus,
-        frames.listener(),
+        &[frames.listener()],
         || {
             while let Some(frame) = frames.receive()? {
                 let header = *frame.user_header();
@@ -39,6 +39,7 @@ where
                         header.arenas, header.uavs_per_arena
                     )));
                 }
+                tracing::trace!(tick = header.tick, "frame received");
                 let out = ActionHeader { tick: header.tick, agent, arenas };
                 actions.publish(out, arenas as usize, |a| brains[a].act(&view, agent as usize, &states[a * n..(a + 1) * n]))?;
                 last_tick = header.tick;
