@@ -26,6 +26,9 @@ enum Command {
         /// Where run directories go.
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
+        /// Time every tick in physics (wall clock) and report the distribution (timing.json).
+        #[arg(long)]
+        timing: bool,
     },
     /// Check a scenario file and exit (0 valid, 2 invalid).
     Validate { scenario: PathBuf },
@@ -68,17 +71,23 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Up { scenario, runs_dir } => {
+        Command::Up { scenario, runs_dir, timing } => {
             let s = match load(&scenario) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
             let run_id = new_run_id(&s.name);
             let dir = runs_dir.join(&run_id);
-            match run(&s, &dir, &run_id, false) {
+            match run(&s, &dir, &run_id, false, timing) {
                 Ok(report) => {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());
+                    if timing {
+                        match std::fs::read_to_string(report.dir.join("timing.json")) {
+                            Ok(t) => print!("tick timing: {t}"),
+                            Err(e) => eprintln!("warning: no timing.json: {e}"),
+                        }
+                    }
                     println!("run: {}", report.dir.display());
                     ExitCode::SUCCESS
                 }

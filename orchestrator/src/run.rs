@@ -55,8 +55,9 @@ pub struct RunReport {
 
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
 /// stages, prints and tabulates the episodes, stops and reaps the stages, and removes the run's
-/// shared memory. `quiet` hides the per-episode lines (evaluation prints its own).
-pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool) -> Result<RunReport, RunFailure> {
+/// shared memory. `quiet` hides the per-episode lines (evaluation prints its own); `timing` has
+/// physics time every tick into `timing.json`.
+pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: bool) -> Result<RunReport, RunFailure> {
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
     let text = scenario.to_toml();
@@ -66,7 +67,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool) -> Result
     let bin_dir = stage_binaries()?;
 
     let conductor = Conductor::<ipc::Service>::new(&ctx)?;
-    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir };
+    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing };
     let mut stages = Stages::spawn(&launch, conductor.slots(), &dir.join("stages.log"))?;
 
     let mut table = BufWriter::new(File::create(dir.join("episodes.csv")).map_err(|e| io("cannot create episodes.csv", e))?);

@@ -36,6 +36,8 @@ pub struct Launch<'a> {
     pub run_id: &'a str,
     pub scenario: &'a Path,
     pub run_dir: &'a Path,
+    /// Ask physics to time every tick (`timing.json`).
+    pub timing: bool,
 }
 
 struct Stage {
@@ -57,6 +59,7 @@ impl Stages {
         let mut stages = Self { stages: Vec::new(), group: 0 };
         for &slot in slots {
             let (binary, extra): (&str, Vec<String>) = match slot {
+                ProcessSlot::Physics if launch.timing => ("physics", vec!["run".into(), "--timing".into()]),
                 ProcessSlot::Physics => ("physics", vec!["run".into()]),
                 ProcessSlot::Controller => ("controller", vec![]),
                 ProcessSlot::Policy(agent) => ("policy", vec!["--agent".into(), agent.to_string()]),

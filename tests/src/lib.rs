@@ -65,7 +65,7 @@ pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<Episode
             std::thread::spawn(move || {
                 let bus = ctx.join::<ipc::Service>(slot)?;
                 match slot {
-                    ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus),
+                    ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus, None),
                     ProcessSlot::Controller => boidspe_controller::stage::run(&ctx, &bus),
                     ProcessSlot::Policy(agent) => boidspe_policy::stage::run(&ctx, &bus, agent),
                 }

@@ -140,8 +140,67 @@ impl<S: Service> Physics<S> {
     }
 }
 
-/// Runs the physics stage on `bus` until the orchestrator stops it.
-pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>) -> Result<Ended, StageError>
+/// Wall-clock time between consecutive commands, for benchmarks: it reads the clock once per
+/// tick, so runs only measure it when asked (`orchestrator up --timing`).
+pub struct TickTimer {
+    last: Option<std::time::Instant>,
+    periods_ns: Vec<u64>,
+    started: Option<std::time::Instant>,
+}
+
+/// Ticks a timer keeps (preallocated, so that timing does not allocate per tick).
+const TIMED_TICKS: usize = 1 << 20;
+
+/// The timing summary's file name in the run directory.
+pub const TIMING: &str = "timing.json";
+
+impl TickTimer {
+    pub fn new() -> Self {
+        Self { last: None, periods_ns: Vec::with_capacity(TIMED_TICKS), started: None }
+    }
+
+    fn tick(&mut self) {
+        let now = std::time::Instant::now();
+        if let Some(last) = self.last
+            && self.periods_ns.len() < TIMED_TICKS
+        {
+            self.periods_ns.push(now.duration_since(last).as_nanos() as u64);
+        }
+        self.started.get_or_insert(now);
+        self.last = Some(now);
+    }
+
+    /// `{"ticks": …, "p50_us": …, "p99_us": …, "p999_us": …, "max_us": …, "ticks_per_s": …}`.
+    pub fn summary(&self) -> String {
+        let mut sorted = self.periods_ns.clone();
+        sorted.sort_unstable();
+        let pct = |p: f64| sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).map_or(0.0, |ns| *ns as f64 / 1e3);
+        let elapsed = match (self.started, self.last) {
+            (Some(a), Some(b)) => b.duration_since(a).as_secs_f64(),
+            _ => 0.0,
+        };
+        let rate = if elapsed > 0.0 { sorted.len() as f64 / elapsed } else { 0.0 };
+        format!(
+            "{{\"ticks\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"ticks_per_s\": {:.0}}}\n",
+            sorted.len(),
+            pct(0.5),
+            pct(0.99),
+            pct(0.999),
+            pct(1.0),
+            rate
+        )
+    }
+}
+
+impl Default for TickTimer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Runs the physics stage on `bus` until the orchestrator stops it; with `timer`, times every
+/// tick and writes [`TIMING`] into the run directory at the end.
+pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>, mut timer: Option<TickTimer>) -> Result<Ended, StageError>
 where
     Listener<S>: SynchronousMultiplexing,
 {
@@ -176,6 +235,9 @@ where
             while let Some(sample) = command_in.receive()? {
                 let tick = sample.user_header().tick;
                 tracing::trace!(tick, "commands received");
+                if let Some(t) = &mut timer {
+                    t.tick();
+                }
                 if tick != physics.tick || physics.done() {
                     return Err(StageError::Failure(format!("commands for tick {tick} while at tick {}", physics.tick)));
                 }
@@ -200,6 +262,10 @@ where
     )?;
     if let Some(r) = cell.into_inner().recorder {
         r.finish()?;
+    }
+    if let Some(t) = &timer {
+        let path = ctx.run_dir.join(TIMING);
+        std::fs::write(&path, t.summary()).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
     }
     Ok(ended)
 }

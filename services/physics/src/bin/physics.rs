@@ -21,7 +21,13 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// The physics stage of a run (the orchestrator starts it).
-    Run(StageArgs),
+    Run {
+        #[command(flatten)]
+        stage: StageArgs,
+        /// Time every tick and write timing.json into the run directory.
+        #[arg(long)]
+        timing: bool,
+    },
     /// Fly a gym-pybullet-drones reference CSV through our physics and write the same rows.
     Fly {
         /// Reference trajectory (format: data/pybullet/README.md).
@@ -51,9 +57,9 @@ enum Rate {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run(args) => stage_main(ProcessSlot::Physics, &args, |ctx| {
+        Command::Run { stage, timing } => stage_main(ProcessSlot::Physics, &stage, |ctx| {
             let bus = ctx.join::<ipc::Service>(ProcessSlot::Physics)?;
-            boidspe_physics::stage::run(ctx, &bus)
+            boidspe_physics::stage::run(ctx, &bus, timing.then(boidspe_physics::stage::TickTimer::new))
         }),
         Command::Fly { reference, mode, one_tick, attitude_rate, solver_iterations, out } => {
             let attitude_rate = match attitude_rate {
