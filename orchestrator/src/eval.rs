@@ -17,6 +17,9 @@ use crate::run::run;
 pub struct Trial {
     pub episodes: u32,
     pub captures: u32,
+    pub timeouts: u32,
+    pub crashes: u32,
+    pub out_of_bounds: u32,
     /// Mean simulated time to capture over the captured episodes; NaN when none was.
     pub mean_capture_s: f64,
 }
@@ -25,9 +28,13 @@ impl Trial {
     pub fn from_episodes(episodes: &[EpisodeEnd]) -> Self {
         let captured: Vec<f64> =
             episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).map(|e| f64::from(e.capture_s)).collect();
+        let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o as u32).count() as u32;
         Self {
             episodes: episodes.len() as u32,
             captures: captured.len() as u32,
+            timeouts: count(Outcome::Timeout),
+            crashes: count(Outcome::Crash),
+            out_of_bounds: count(Outcome::OutOfBounds),
             mean_capture_s: if captured.is_empty() { f64::NAN } else { captured.iter().sum::<f64>() / captured.len() as f64 },
         }
     }
@@ -82,11 +89,20 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let _ = writeln!(out, "| Number of tests/Test episode | Duration of each test | Number of successful captures |");
     let _ = writeln!(out, "|---|---|---|");
     let _ = writeln!(out, "| {}/{episodes} | {} s | {} ({min}~{max}) |\n", trials.len(), s.episode.max_s, captures.join(", "));
-    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) |");
-    let _ = writeln!(out, "|---:|---:|---:|---:|");
+    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Out of bounds |");
+    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|");
     for (i, t) in trials.iter().enumerate() {
         let mean = if t.mean_capture_s.is_nan() { "–".to_string() } else { format!("{:.2}", t.mean_capture_s) };
-        let _ = writeln!(out, "| {} | {} | {} | {mean} |", i + 1, t.episodes, t.captures);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {mean} | {} | {} | {} |",
+            i + 1,
+            t.episodes,
+            t.captures,
+            t.timeouts,
+            t.crashes,
+            t.out_of_bounds
+        );
     }
     let e = &s.episode;
     let _ = writeln!(out, "\n## Protocol\n");
@@ -100,7 +116,22 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
         "- Deviation from the paper (3 cm held 5 s, 20 s): two cf2x airframes touch at 0.12 m centre to centre, so 3 cm \
          cannot be held while they are apart; this scenario's radius and hold are the ones above."
     );
-    let _ = writeln!(out, "- Crash (episode ends, not a capture): collisions of class {:?}; out of bounds ends it: {}.", e.end_on_collision, e.end_on_out_of_bounds);
+    let classes: Vec<String> = e.end_on_collision.iter().map(|c| format!("{c:?}").to_lowercase()).collect();
+    let _ = writeln!(
+        out,
+        "- Crash (the episode ends, not a capture): a UAV collision with {}; leaving the arena ends it: {}.",
+        classes.join(", "),
+        e.end_on_out_of_bounds
+    );
+    let _ = writeln!(
+        out,
+        "- Physics: cf2x on rapier3d, {} Hz physics / {} Hz control, drag {}, ground effect {}, downwash {:?}.",
+        s.physics.physics_hz,
+        s.physics.control_hz,
+        s.physics.drag,
+        s.physics.ground_effect,
+        s.physics.downwash
+    );
     let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off (scripted brains).", s.seed);
     let _ = writeln!(out, "\nRegenerate: `{command}`");
     out

@@ -9,9 +9,8 @@ use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{binary, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch};
 
-fn shm_leftovers(run_dir: &Path) -> Vec<String> {
-    let run_id = run_dir.file_name().unwrap().to_string_lossy().into_owned();
-    let prefix = domain_prefix(&run_id);
+fn shm_leftovers(run_id: &str) -> Vec<String> {
+    let prefix = domain_prefix(run_id);
     let mut found = Vec::new();
     for root in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
         for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
@@ -24,11 +23,17 @@ fn shm_leftovers(run_dir: &Path) -> Vec<String> {
     found
 }
 
-fn assert_clean(run_dir: &Path) {
-    let leftovers = shm_leftovers(run_dir);
+/// Nothing of run `run_id` (directory `run_dir`) is left in shared memory or alive.
+fn assert_clean_run(run_id: &str, run_dir: &Path) {
+    let leftovers = shm_leftovers(run_id);
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
     let alive = processes_mentioning(&run_dir.to_string_lossy());
     assert!(alive.is_empty(), "processes of the run still alive: {alive:?}");
+}
+
+/// A run of `orchestrator up`, whose id is its directory's name.
+fn assert_clean(run_dir: &Path) {
+    assert_clean_run(&run_dir.file_name().unwrap().to_string_lossy(), run_dir);
 }
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
@@ -151,4 +156,29 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
         }
     }
     assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "a refused scenario must not create a run directory");
+}
+
+#[test]
+fn eval_writes_the_papers_table_and_a_csv_per_trial() {
+    let runs = scratch("e2e-eval");
+    let out = orchestrator(&["eval", "scenarios/smoke.toml", "--trials", "2", "--episodes", "2", "--runs-dir", runs.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let dir = run_dir(&out);
+    let csv = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "trial,episodes,captures,mean_capture_s");
+    assert_eq!(lines.len(), 3);
+    for (i, line) in lines[1..].iter().enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!((fields[0], fields[1]), (format!("{}", i + 1).as_str(), "2"), "{line}");
+        let captures: u32 = fields[2].parse().unwrap();
+        assert_eq!(fields[3].is_empty(), captures == 0, "{line}");
+    }
+    let table = std::fs::read_to_string(dir.join("eval.md")).unwrap();
+    assert!(table.contains("| 2/2 | 10 s |"), "{table}");
+    assert!(table.contains("Regenerate: `orchestrator eval scenarios/smoke.toml --trials 2 --episodes 2`"), "{table}");
+    let eval_id = dir.file_name().unwrap().to_string_lossy().into_owned();
+    for trial in [1, 2] {
+        assert_clean_run(&format!("{eval_id}-t{trial}"), &dir.join(format!("trial-{trial}")));
+    }
 }
