@@ -78,9 +78,10 @@ pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<Episode
         Ok(())
     });
     conductor.stop()?;
-    for stage in stages {
-        stage.join().expect("a stage thread panicked").map_err(|e| RunFailure::Io(e.to_string()))?;
-    }
+    let joined: Result<Vec<_>, _> = stages.into_iter().map(|s| s.join().expect("a stage thread panicked")).collect();
+    drop(conductor);
+    boidspe_orchestrator::cleanup::clean_run(&run_id);
+    joined.map_err(|e| RunFailure::Io(e.to_string()))?;
     result.map(|()| episodes)
 }
 

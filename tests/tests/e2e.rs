@@ -97,13 +97,13 @@ fn child_named(parent: u32, comm: &str) -> Option<u32> {
     })
 }
 
-#[test]
-fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memory() {
-    let runs = scratch("e2e-kill");
+/// Starts `orchestrator up` on a long version of the smoke scenario; returns it and its physics
+/// child's pid once physics runs.
+fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
     let long = runs.join("long.toml");
     let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap().replace("episodes = 3", "episodes = 100000");
     std::fs::write(&long, text).unwrap();
-    let mut child = Command::new(binary("orchestrator"))
+    let child = Command::new(binary("orchestrator"))
         .args(["up", long.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -117,12 +117,35 @@ fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memor
         assert!(Instant::now() < deadline, "physics never started");
         std::thread::sleep(Duration::from_millis(20));
     };
-    // Let it run a little, then kill it hard.
+    // Let it run a little.
     std::thread::sleep(Duration::from_millis(500));
-    // SAFETY: kill takes plain integers; the pid is the orchestrator's physics child found above.
+    (child, physics)
+}
+
+fn signal(pid: u32, signal: i32) {
+    // SAFETY: kill takes plain integers; the pid is a process this test started or found.
     #[allow(unsafe_code)]
-    let rc = unsafe { libc::kill(physics as i32, libc::SIGKILL) };
+    let rc = unsafe { libc::kill(pid as i32, signal) };
     assert_eq!(rc, 0);
+}
+
+#[test]
+fn ctrl_c_stops_every_stage_and_leaves_nothing_behind() {
+    let runs = scratch("e2e-interrupt");
+    let (child, _) = start_long_run(&runs);
+    signal(child.id(), libc::SIGINT);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert_clean(&run_dir(&out));
+}
+
+#[test]
+fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memory() {
+    let runs = scratch("e2e-kill");
+    let (child, physics) = start_long_run(&runs);
+    signal(physics, libc::SIGKILL);
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
