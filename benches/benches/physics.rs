@@ -9,25 +9,16 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use boidspe_physics::arena::{Arena, ArenaSpec, Boundary, ControlMode, InitialState};
+use boidspe_physics::arena::{Arena, ArenaSpec, ControlMode, InitialState};
 use boidspe_physics::control::AttitudeRate;
 use boidspe_physics::forces::{AeroEffects, Downwash};
 use boidspe_physics::math::{DQuat, DVec3};
-use boidspe_physics::vehicle::Vehicle;
 
 fn arena(uavs: usize) -> Arena {
-    let spec = ArenaSpec {
-        vehicle: Vehicle::cf2x(),
-        aero: AeroEffects { drag: true, ground_effect: true, downwash: Downwash::Capped, base_damping: true },
-        physics_hz: 240,
-        control_hz: 48,
-        solver_iterations: 1,
-        bounds_min: DVec3::new(-3.0, -3.0, 0.0),
-        bounds_max: DVec3::new(3.0, 3.0, 3.0),
-        boundary: Boundary::Colliders,
-        obstacles: Vec::new(),
-        uavs: vec![ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Control }; uavs],
-    };
+    let spec = ArenaSpec::paper(
+        AeroEffects { drag: true, ground_effect: true, downwash: Downwash::Capped, base_damping: true },
+        vec![ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Control }; uavs],
+    );
     let mut arena = Arena::new(Arc::new(spec)).expect("valid spec");
     // A 4×4 grid 1 m apart, layers 0.5 m apart: downwash acts between layers.
     let initial: Vec<InitialState> = (0..uavs)

@@ -47,7 +47,7 @@ enum Command {
 /// Exit status for Ctrl-C, as shells report SIGINT.
 const EXIT_INTERRUPTED: u8 = 130;
 
-fn load(path: &PathBuf) -> Result<Scenario, ExitCode> {
+fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
     Scenario::load(path).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_BAD_INPUT)

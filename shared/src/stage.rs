@@ -71,7 +71,7 @@ impl StageContext {
             kind: crate::scenario::ErrorKind::Io,
             message: format!("cannot read the file: {e}"),
         })?;
-        Ok(Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)?)
+        Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)
     }
 
     /// The context of a run whose resolved scenario is `text`.

@@ -81,6 +81,23 @@ pub struct ArenaSpec {
 }
 
 impl ArenaSpec {
+    /// The paper's arena (its Table 2): the cf2x in a walled [−3, 3]×[−3, 3]×[0, 3] m box,
+    /// 240 Hz physics, 48 Hz control, no obstacles; one UAV per entry of `uavs`.
+    pub fn paper(aero: AeroEffects, uavs: Vec<ControlMode>) -> Self {
+        Self {
+            vehicle: Vehicle::cf2x(),
+            aero,
+            physics_hz: 240,
+            control_hz: 48,
+            solver_iterations: 1,
+            bounds_min: DVec3::new(-3.0, -3.0, 0.0),
+            bounds_max: DVec3::new(3.0, 3.0, 3.0),
+            boundary: Boundary::Colliders,
+            obstacles: Vec::new(),
+            uavs,
+        }
+    }
+
     pub fn substeps(&self) -> u32 {
         self.physics_hz / self.control_hz
     }
@@ -244,9 +261,11 @@ pub struct Arena {
 impl Arena {
     pub fn new(spec: Arc<ArenaSpec>) -> Result<Self, ArenaError> {
         validate(&spec)?;
-        let mut params = IntegrationParameters::default();
-        params.dt = spec.physics_dt() as Real;
-        params.num_solver_iterations = spec.solver_iterations;
+        let params = IntegrationParameters {
+            dt: spec.physics_dt() as Real,
+            num_solver_iterations: spec.solver_iterations,
+            ..IntegrationParameters::default()
+        };
         let mut world = World {
             params,
             islands: IslandManager::new(),
@@ -330,7 +349,7 @@ impl Arena {
             uav.rpm = [0.0; 4];
             uav.last_rpm = [0.0; 4];
             // Like PyBullet after a reset, the cached link frame is the initial pose.
-            uav.lagged = quat_to_f64(body.rotation().clone());
+            uav.lagged = quat_to_f64(*body.rotation());
         }
         self.collisions.write(CollisionCounts::default(), 0);
         self.tick = 0;
@@ -476,7 +495,7 @@ impl Arena {
 }
 
 fn validate(spec: &ArenaSpec) -> Result<(), ArenaError> {
-    if spec.control_hz == 0 || spec.physics_hz == 0 || spec.physics_hz % spec.control_hz != 0 {
+    if spec.control_hz == 0 || spec.physics_hz == 0 || !spec.physics_hz.is_multiple_of(spec.control_hz) {
         return Err(ArenaError::Rates { physics_hz: spec.physics_hz, control_hz: spec.control_hz });
     }
     if spec.uavs.is_empty() || spec.uavs.len() > MAX_UAVS_PER_ARENA {

@@ -90,9 +90,9 @@ pub fn own_wrench(
     let ground_effect = aero.ground_effect && rpy.x.abs() < half_pi && rpy.y.abs() < half_pi;
     let h_clip = vehicle.ground_effect_h_clip();
 
-    for i in 0..4 {
-        let rpm2 = rpm[i] * rpm[i];
-        let lever = state.rotation * vehicle.rotors[i];
+    for ((r, rotor), sign) in rpm.iter().zip(&vehicle.rotors).zip(vehicle.yaw_sign) {
+        let rpm2 = r * r;
+        let lever = state.rotation * *rotor;
         let mut f = vehicle.kf * rpm2;
         if ground_effect {
             let h = (state.position.z + lever.z).max(h_clip);
@@ -101,7 +101,7 @@ pub fn own_wrench(
         let f_world = lagged_z * f;
         force += f_world;
         torque += lever.cross(f_world);
-        yaw_torque += vehicle.yaw_sign[i] * vehicle.km * rpm2;
+        yaw_torque += sign * vehicle.km * rpm2;
     }
     torque += lagged_z * yaw_torque;
 

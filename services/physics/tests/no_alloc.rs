@@ -56,8 +56,7 @@ fn bare_rapier(n: usize, steps: usize) -> u64 {
             h
         })
         .collect();
-    let mut params = IntegrationParameters::default();
-    params.num_solver_iterations = 1;
+    let params = IntegrationParameters { num_solver_iterations: 1, ..IntegrationParameters::default() };
     let (mut pipeline, mut islands, mut broad, mut narrow) = (PhysicsPipeline::new(), IslandManager::new(), BroadPhaseBvh::new(), NarrowPhase::new());
     let (mut ij, mut mj, mut soft, mut ccd) = (ImpulseJointSet::new(), MultibodyJointSet::new(), SoftBodySet::new(), CCDSolver::new());
     let mut step = |bodies: &mut RigidBodySet, colliders: &mut ColliderSet| {

@@ -149,7 +149,7 @@ impl AgentBrain {
                 [x, y, z, self.speed]
             }
             Brain::Random => {
-                if own.episode_tick > 0 && own.episode_tick % self.change_ticks == 0 {
+                if own.episode_tick > 0 && own.episode_tick.is_multiple_of(self.change_ticks) {
                     self.dir = self.random_direction();
                 }
                 self.dir = view.reflect(at, self.dir);

@@ -4,31 +4,19 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use boidspe_physics::arena::{Arena, ArenaSpec, Boundary, ControlMode, InitialState};
+use boidspe_physics::arena::{Arena, ArenaSpec, ControlMode, InitialState};
 use boidspe_physics::control::AttitudeRate;
 use boidspe_physics::forces::AeroEffects;
 use boidspe_physics::math::{DQuat, DVec3};
-use boidspe_physics::vehicle::Vehicle;
 
 /// The reference trajectories copied from gym-pybullet-drones (see `data/pybullet/README.md`).
 pub fn reference(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/pybullet").join(name)
 }
 
-/// A walled 6×6×3 m arena of `modes.len()` UAVs.
+/// The paper's walled 6×6×3 m arena of `modes.len()` UAVs.
 pub fn spec(aero: AeroEffects, modes: Vec<ControlMode>) -> ArenaSpec {
-    ArenaSpec {
-        vehicle: Vehicle::cf2x(),
-        aero,
-        physics_hz: 240,
-        control_hz: 48,
-        solver_iterations: 1,
-        bounds_min: DVec3::new(-3.0, -3.0, 0.0),
-        bounds_max: DVec3::new(3.0, 3.0, 3.0),
-        boundary: Boundary::Colliders,
-        obstacles: Vec::new(),
-        uavs: modes,
-    }
+    ArenaSpec::paper(aero, modes)
 }
 
 pub const VELOCITY: ControlMode = ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Control };
