@@ -8,7 +8,7 @@ use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
 use boidspe_shared::messages::{EpisodeEnd, ProcessSlot};
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::StageContext;
-use iceoryx2::prelude::ipc;
+use iceoryx2::prelude::local;
 
 /// The repository's root.
 pub fn repo() -> PathBuf {
@@ -46,24 +46,22 @@ pub fn run_dir(output: &Output) -> PathBuf {
     repo().join(dir)
 }
 
-/// Runs the whole pipeline (physics, controller, one policy per agent) as threads of this process,
-/// and returns its episodes. The stages talk over iceoryx2 `ipc` services in their own run domain:
-/// with iceoryx2 0.10's `local` services a stage's WaitSet stopped waking in about one run in
-/// three (see the closing note of the pipeline issue), so the threads use `ipc`.
+/// Runs the whole pipeline (physics, controller, one policy per agent) as threads of this process
+/// over iceoryx2 `local` services, and returns its episodes.
 pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<EpisodeEnd>, RunFailure> {
     let text = scenario.to_toml();
     let path = run_dir.join("scenario.toml");
     std::fs::write(&path, &text).expect("write the resolved scenario");
     let run_id = format!("inproc-{}-{}", scenario.name, std::process::id());
     let ctx = StageContext::from_text(&run_id, &text, &path, run_dir).expect("a valid scenario");
-    let conductor = Conductor::<ipc::Service>::new(&ctx)?;
+    let conductor = Conductor::<local::Service>::new(&ctx)?;
     let stages: Vec<_> = conductor
         .slots()
         .iter()
         .map(|&slot| {
             let ctx = ctx.clone();
             std::thread::spawn(move || {
-                let bus = ctx.join::<ipc::Service>(slot)?;
+                let bus = ctx.join::<local::Service>(slot)?;
                 match slot {
                     ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus, None),
                     ProcessSlot::Controller => boidspe_controller::stage::run(&ctx, &bus),

@@ -1,4 +1,4 @@
-//! The whole pipeline in one process (a thread per stage, see `run_in_process`): the smoke
+//! The whole pipeline in one process (iceoryx2 local services, a thread per stage): the smoke
 //! scenario's episodes are the golden ones, and they match what the real processes produce.
 
 use boidspe_shared::messages::Outcome;
