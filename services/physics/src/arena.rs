@@ -134,6 +134,24 @@ pub struct CollisionCounts {
     pub uav_obstacle: u32,
 }
 
+/// Contact between two UAVs' airframes over one tick, as rapier's contact manifold reports it
+/// (its points within the prediction distance; `min_dist` < 0 is penetration).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactProbe {
+    /// Points after the first physics sub-step of the tick.
+    pub after_first: u32,
+    /// Most points after any sub-step of the tick.
+    pub most: u32,
+    /// Smallest point distance over the tick, m; NaN when there was no point.
+    pub min_dist: f64,
+}
+
+impl Default for ContactProbe {
+    fn default() -> Self {
+        Self { after_first: 0, most: 0, min_dist: f64::NAN }
+    }
+}
+
 /// Where a UAV starts an episode.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InitialState {
@@ -256,6 +274,8 @@ pub struct Arena {
     states: Vec<RigidState>,
     wrenches: Vec<Wrench>,
     tick: u64,
+    /// UAV pair whose contacts each tick records (`physics fly` of two-drone references).
+    probe: Option<(usize, usize, ContactProbe)>,
 }
 
 impl Arena {
@@ -317,6 +337,7 @@ impl Arena {
             states,
             wrenches,
             tick: 0,
+            probe: None,
         })
     }
 
@@ -395,14 +416,18 @@ impl Arena {
             }
             uav.rpm = uav.rpm.map(|r| if r.is_finite() { r.clamp(0.0, vehicle.max_rpm()) } else { 0.0 });
         }
-        for _ in 0..self.spec.substeps() {
+        if let Some((_, _, p)) = &mut self.probe {
+            *p = ContactProbe::default();
+        }
+        for s in 0..self.spec.substeps() {
             self.substep();
+            self.observe_probe(s == 0);
         }
         self.tick += 1;
     }
 
     fn substep(&mut self) {
-        let Self { spec, world, pipeline, uavs, collisions, states, wrenches, .. } = self;
+        let Self { spec, world, uavs, states, wrenches, .. } = self;
         let (vehicle, physics_dt) = (&spec.vehicle, spec.physics_dt());
         states.clear();
         states.extend(uavs.iter().map(|u| body_state(&world.bodies[u.body])));
@@ -427,6 +452,12 @@ impl Arena {
             uav.lagged = state.rotation;
             uav.last_rpm = uav.rpm;
         }
+        self.step_pipeline();
+    }
+
+    /// One rapier step of `params.dt` with the forces already applied.
+    fn step_pipeline(&mut self) {
+        let Self { world, pipeline, collisions, .. } = self;
         pipeline.step(
             Vector::new(0.0, 0.0, -GRAVITY as Real),
             &world.params,
@@ -442,6 +473,48 @@ impl Arena {
             &(),
             &*collisions,
         );
+    }
+
+    /// Records the contacts between UAVs `a` and `b` every tick from now on ([`Self::probed`]).
+    pub fn probe_contacts(&mut self, a: usize, b: usize) {
+        self.probe = Some((a, b, ContactProbe::default()));
+    }
+
+    /// The probed pair's contacts during the last tick.
+    pub fn probed(&self) -> Option<ContactProbe> {
+        self.probe.map(|(_, _, p)| p)
+    }
+
+    /// Runs collision detection at the current poses without moving anything (a zero-length
+    /// step) and returns the probed pair's contacts there.
+    pub fn probe_at_rest(&mut self) -> Option<ContactProbe> {
+        let dt = self.world.params.dt;
+        self.world.params.dt = 0.0;
+        self.step_pipeline();
+        self.world.params.dt = dt;
+        if let Some((_, _, p)) = &mut self.probe {
+            *p = ContactProbe::default();
+        }
+        self.observe_probe(true);
+        self.probed()
+    }
+
+    fn observe_probe(&mut self, first: bool) {
+        let Some((a, b, mut p)) = self.probe else { return };
+        let collider = |uav: usize| self.world.bodies[self.uavs[uav].body].colliders()[0];
+        let (mut count, mut min_dist) = (0u32, f64::NAN);
+        if let Some(pair) = self.world.narrow_phase.contact_pair(collider(a), collider(b)) {
+            for point in pair.manifolds().iter().flat_map(|m| m.points.iter()) {
+                count += 1;
+                min_dist = min_dist.min(f64::from(point.dist));
+            }
+        }
+        if first {
+            p.after_first = count;
+        }
+        p.most = p.most.max(count);
+        p.min_dist = p.min_dist.min(min_dist);
+        self.probe = Some((a, b, p));
     }
 
     /// Every UAV's current state.

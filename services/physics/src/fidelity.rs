@@ -17,6 +17,9 @@ pub const COLUMNS: [&str; 23] = [
     "rpm3", "tvx", "tvy", "tvz",
 ];
 
+/// The contact columns of two-drone contact cases, after [`COLUMNS`].
+pub const CONTACT_COLUMNS: [&str; 3] = ["contact_count", "contact_count_max", "contact_min_dist"];
+
 /// The reference platform's physics modes; both keep PyBullet's base damping.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ReferenceMode {
@@ -41,12 +44,14 @@ pub enum FidelityError {
     Read { path: PathBuf, source: std::io::Error },
     #[error("cannot write {path}: {source}")]
     Write { path: PathBuf, source: std::io::Error },
-    #[error("{path}: the header must be `{}`, found `{found}`", COLUMNS.join(","))]
+    #[error("{path}: the header must be `{}` (optionally followed by `,{}`), found `{found}`", COLUMNS.join(","), CONTACT_COLUMNS.join(","))]
     Header { path: PathBuf, found: String },
+    #[error("{path}: contact columns describe drones 0 and 1; this file has {drones} drones")]
+    ContactDrones { path: PathBuf, drones: usize },
     #[error("{path}:{line}: column `{column}`: `{value}` is not a number")]
     Number { path: PathBuf, line: usize, column: &'static str, value: String },
-    #[error("{path}:{line}: expected {} fields, found {found}", COLUMNS.len())]
-    Fields { path: PathBuf, line: usize, found: usize },
+    #[error("{path}:{line}: expected {expected} fields, found {found}")]
+    Fields { path: PathBuf, line: usize, expected: usize, found: usize },
     #[error("{path}:{line}: rows must be ordered by tick, then drone 0..n (expected tick {tick}, drone {drone})")]
     Order { path: PathBuf, line: usize, tick: u64, drone: usize },
     #[error("{path}: no data rows")]
@@ -64,12 +69,16 @@ pub struct Row {
     pub state: RigidState,
     pub rpm: [f64; 4],
     pub target_vel: DVec3,
+    /// `contact_count`, `contact_count_max`, `contact_min_dist` when the file has them.
+    pub contact: [f64; 3],
 }
 
-/// A reference trajectory: `rows[tick][drone]`.
+/// A reference trajectory: `ticks[tick][drone]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
     pub ticks: Vec<Vec<Row>>,
+    /// The file has the contact columns.
+    pub contacts: bool,
 }
 
 impl Trajectory {
@@ -85,18 +94,21 @@ impl Trajectory {
     pub fn parse(text: &str, path: &Path) -> Result<Self, FidelityError> {
         let mut lines = text.lines().enumerate();
         let header = lines.next().map(|(_, l)| l.trim()).unwrap_or_default();
-        if header != COLUMNS.join(",") {
+        let base = COLUMNS.join(",");
+        let contacts = header == format!("{base},{}", CONTACT_COLUMNS.join(","));
+        if header != base && !contacts {
             return Err(FidelityError::Header { path: path.into(), found: header.into() });
         }
+        let names: Vec<&'static str> = COLUMNS.iter().chain(if contacts { &CONTACT_COLUMNS[..] } else { &[] }).copied().collect();
         let mut rows = Vec::new();
         for (index, line) in lines.filter(|(_, l)| !l.trim().is_empty()) {
             let line_no = index + 1;
             let fields: Vec<&str> = line.trim().split(',').collect();
-            if fields.len() != COLUMNS.len() {
-                return Err(FidelityError::Fields { path: path.into(), line: line_no, found: fields.len() });
+            if fields.len() != names.len() {
+                return Err(FidelityError::Fields { path: path.into(), line: line_no, expected: names.len(), found: fields.len() });
             }
-            let mut v = [0.0f64; 23];
-            for (slot, (field, column)) in v.iter_mut().zip(fields.iter().zip(COLUMNS)) {
+            let mut v = [f64::NAN; 26];
+            for (slot, (field, column)) in v.iter_mut().zip(fields.iter().zip(names.iter().copied())) {
                 *slot = field.parse().map_err(|_| FidelityError::Number {
                     path: path.into(),
                     line: line_no,
@@ -119,6 +131,7 @@ impl Trajectory {
                     },
                     rpm: [v[16], v[17], v[18], v[19]],
                     target_vel: vec3(20),
+                    contact: [v[23], v[24], v[25]],
                 },
             ));
         }
@@ -141,12 +154,19 @@ impl Trajectory {
             let line = ticks.iter().map(Vec::len).sum::<usize>() + 2;
             return Err(FidelityError::Order { path: path.into(), line, tick: ticks.len() as u64 - 1, drone: ticks.last().map_or(0, Vec::len) });
         }
-        Ok(Self { ticks })
+        if contacts && drones != 2 {
+            return Err(FidelityError::ContactDrones { path: path.into(), drones });
+        }
+        Ok(Self { ticks, contacts })
     }
 
     /// The file's text, floats printed as C's `%.9g`, like the reference.
     pub fn to_csv(&self) -> String {
         let mut out = COLUMNS.join(",");
+        if self.contacts {
+            out.push(',');
+            out.push_str(&CONTACT_COLUMNS.join(","));
+        }
         out.push('\n');
         for row in self.ticks.iter().flatten() {
             let s = &row.state;
@@ -161,6 +181,11 @@ impl Trajectory {
             let _ = write!(out, ",{}", row.drone);
             for f in &fields[1..] {
                 let _ = write!(out, ",{}", format_g9(*f));
+            }
+            if self.contacts {
+                for f in row.contact {
+                    let _ = write!(out, ",{}", format_g9(f));
+                }
             }
             out.push('\n');
         }
@@ -212,6 +237,11 @@ pub fn reference_arena(drones: usize, options: &FlyOptions) -> Result<Arena, Are
 /// RPM columns our controller's output for that row. One tick: row k ≥ 1 is our prediction from
 /// the reference's row k−1 (its state and RPMs, with the drag of row k−2's RPMs on the first
 /// sub-step), and row 0 and the RPM and command columns are the reference's.
+///
+/// Contact columns, when the reference has them, are ours in both modes: rapier's manifold points
+/// between drones 0 and 1 after the first and over all 5 sub-steps that follow the row, and their
+/// smallest distance (NaN without a point); the last row's come from collision detection at its
+/// poses.
 pub fn fly(reference: &Trajectory, options: &FlyOptions) -> Result<Trajectory, FidelityError> {
     let drones = reference.drones();
     let mut arena = reference_arena(drones, options)?;
@@ -220,8 +250,18 @@ pub fn fly(reference: &Trajectory, options: &FlyOptions) -> Result<Trajectory, F
         .map(|r| InitialState { position: r.state.position, rotation: r.state.rotation, linvel: r.state.linvel, angvel: r.state.angvel })
         .collect();
     arena.reset(&initial)?;
+    if reference.contacts {
+        arena.probe_contacts(0, 1);
+    }
     let dt = arena.spec().physics_dt();
     let mut out = reference.clone();
+    let record_contacts = |rows: &mut Vec<Row>, probe: Option<crate::arena::ContactProbe>| {
+        if let Some(p) = probe {
+            for row in rows {
+                row.contact = [f64::from(p.after_first), f64::from(p.most), p.min_dist];
+            }
+        }
+    };
     if options.one_tick {
         for k in 1..reference.ticks.len() {
             let previous = &reference.ticks[k - 1];
@@ -233,6 +273,7 @@ pub fn fly(reference: &Trajectory, options: &FlyOptions) -> Result<Trajectory, F
             }
             let setpoints: Vec<Setpoint> = previous.iter().map(|r| Setpoint::Rpm(r.rpm)).collect();
             arena.step_setpoints(&setpoints);
+            record_contacts(&mut out.ticks[k - 1], arena.probed());
             for (slot, state) in out.ticks[k].iter_mut().zip(arena.uav_states()) {
                 slot.state = state.body;
             }
@@ -247,10 +288,19 @@ pub fn fly(reference: &Trajectory, options: &FlyOptions) -> Result<Trajectory, F
                 *setpoint = Setpoint::Velocity(row.target_vel);
             }
             arena.step_setpoints(&setpoints);
+            record_contacts(&mut out.ticks[k], arena.probed());
             for (slot, state) in out.ticks[k].iter_mut().zip(arena.uav_states()) {
                 slot.rpm = state.rpm;
             }
         }
+    }
+    if reference.contacts {
+        // The last row's state is not stepped from: detect contacts at its poses.
+        let last = out.ticks.len() - 1;
+        for (drone, row) in out.ticks[last].clone().iter().enumerate() {
+            arena.set_uav(drone, &row.state, row.state.rotation, row.rpm);
+        }
+        record_contacts(&mut out.ticks[last], arena.probe_at_rest());
     }
     Ok(out)
 }

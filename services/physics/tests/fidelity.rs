@@ -89,3 +89,54 @@ fn physics_fly_refuses_a_broken_file_with_exit_2() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("the header must be"), "{stderr}");
 }
+
+/// A two-drone reference file with contact columns: both hover `gap` m apart for 6 ticks.
+fn two_drone_reference(gap: f64) -> Trajectory {
+    use boidspe_physics::fidelity::Row;
+    use boidspe_physics::forces::RigidState;
+    use boidspe_physics::math::{DQuat, DVec3};
+    let hover = boidspe_physics::vehicle::Vehicle::cf2x().hover_rpm();
+    let ticks = (0..6u64)
+        .map(|tick| {
+            (0..2)
+                .map(|drone| Row {
+                    tick,
+                    t: tick as f64 / 48.0,
+                    drone,
+                    state: RigidState {
+                        position: DVec3::new(drone as f64 * gap, 0.0, 1.0),
+                        rotation: DQuat::IDENTITY,
+                        linvel: DVec3::ZERO,
+                        angvel: DVec3::ZERO,
+                    },
+                    rpm: [hover; 4],
+                    target_vel: DVec3::ZERO,
+                    contact: [0.0, 0.0, f64::NAN],
+                })
+                .collect()
+        })
+        .collect();
+    Trajectory { ticks, contacts: true }
+}
+
+#[test]
+fn contact_columns_report_our_own_contacts_between_two_drones() {
+    for (gap, touching) in [(0.1, true), (0.5, false)] {
+        let reference = two_drone_reference(gap);
+        // Round trip through the file format first: the columns are read back.
+        let text = reference.to_csv();
+        assert!(text.lines().next().unwrap().ends_with(",contact_count,contact_count_max,contact_min_dist"));
+        let parsed = Trajectory::parse(&text, std::path::Path::new("two.csv")).unwrap();
+        assert!(parsed.contacts);
+        let ours = fly(&parsed, &FlyOptions::new(ReferenceMode::Pyb, true)).unwrap();
+        for row in ours.ticks.iter().flatten() {
+            let [first, most, min_dist] = row.contact;
+            if touching {
+                // Airframes of radius 0.06 m 0.1 m apart overlap by 2 cm.
+                assert!(first >= 1.0 && most >= first && min_dist < 0.0, "tick {}: {:?}", row.tick, row.contact);
+            } else {
+                assert!(first == 0.0 && most == 0.0 && min_dist.is_nan(), "tick {}: {:?}", row.tick, row.contact);
+            }
+        }
+    }
+}
