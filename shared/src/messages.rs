@@ -1,7 +1,6 @@
 //! Every type that crosses a process boundary, the one table of topics (service names and QoS)
 //! and the protocol version. The layouts are `#[repr(C)]` and self-contained, so that any program
-//! that speaks iceoryx2 (the Python bindings included) can read and write them; `docs/protocol.md`
-//! spells them out.
+//! that speaks iceoryx2 (the Python bindings included) can read and write them.
 
 use iceoryx2::prelude::ZeroCopySend;
 
