@@ -15,13 +15,13 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ sits in the repository").to_path_buf()
 }
 
-/// A binary of the workspace, built beside this test's executable (cargo builds every binary
-/// of the workspace before `cargo test --workspace` runs the tests).
+/// A binary of the workspace, in the target folder this test runs from. `cargo test` builds only
+/// the tested package's own binaries, so `./scripts/test.sh` builds the workspace's first.
 pub fn binary(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test knows its own path");
     let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps/<test>");
     let path = dir.join(name);
-    assert!(path.is_file(), "{} is missing: build the workspace first (cargo test --workspace builds it)", path.display());
+    assert!(path.is_file(), "{} is missing: build the binaries first (./scripts/test.sh does: cargo build --workspace --bins)", path.display());
     path
 }
 
