@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
-use boidspe_shared::messages::{EpisodeEnd, ProcessSlot};
+use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
 use boidspe_shared::scenario::Scenario;
-use boidspe_shared::stage::StageContext;
+use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::prelude::local;
 
 /// The repository's root.
@@ -49,18 +49,44 @@ pub fn run_dir(output: &Output) -> PathBuf {
 /// Runs the whole pipeline (physics, controller, one policy per agent) as threads of this process
 /// over iceoryx2 `local` services, and returns its episodes.
 pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<EpisodeEnd>, RunFailure> {
+    run_in_process_with(scenario, run_dir, None)
+}
+
+/// A stage that comes up like the real policy of `agent` (its ports, a ready report) and then
+/// stops responding until `release` fires.
+fn hung_policy(ctx: &StageContext, agent: u32, release: std::sync::mpsc::Receiver<()>) -> Result<Ended, StageError> {
+    let bus = ctx.join::<local::Service>(ProcessSlot::Policy(agent))?;
+    let _frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;
+    let _actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), ctx.scenario.arena.count as usize)?;
+    let links = StageLinks::new(&bus, ProcessSlot::Policy(agent))?;
+    links.report(HealthKind::Ready, 0)?;
+    let _ = release.recv();
+    Ok(Ended::Stopped)
+}
+
+/// [`run_in_process`], with the stage in `hang` replaced by one that stops responding after it
+/// came up.
+pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<ProcessSlot>) -> Result<Vec<EpisodeEnd>, RunFailure> {
     let text = scenario.to_toml();
     let path = run_dir.join("scenario.toml");
     std::fs::write(&path, &text).expect("write the resolved scenario");
-    let run_id = format!("inproc-{}-{}", scenario.name, std::process::id());
+    static RUNS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let run_id = format!("inproc-{}-{}-{n}", scenario.name, std::process::id());
     let ctx = StageContext::from_text(&run_id, &text, &path, run_dir).expect("a valid scenario");
     let conductor = Conductor::<local::Service>::new(&ctx)?;
+    let (release, released) = std::sync::mpsc::channel();
+    let mut released = Some(released);
     let stages: Vec<_> = conductor
         .slots()
         .iter()
         .map(|&slot| {
             let ctx = ctx.clone();
+            let hung = if Some(slot) == hang { released.take() } else { None };
             std::thread::spawn(move || {
+                if let (Some(release), ProcessSlot::Policy(agent)) = (hung, slot) {
+                    return hung_policy(&ctx, agent, release);
+                }
                 let bus = ctx.join::<local::Service>(slot)?;
                 match slot {
                     ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus, None),
@@ -76,6 +102,7 @@ pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<Episode
         Ok(())
     });
     conductor.stop()?;
+    drop(release);
     let joined: Result<Vec<_>, _> = stages.into_iter().map(|s| s.join().expect("a stage thread panicked")).collect();
     drop(conductor);
     boidspe_orchestrator::cleanup::clean_run(&run_id);
