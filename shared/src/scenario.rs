@@ -201,6 +201,8 @@ pub struct Run {
     pub record: bool,
     /// Seconds without progress after which the run counts as hung.
     pub stall_timeout_s: f64,
+    /// Input polls (each followed by a yield) before a stage blocks; 0 always blocks.
+    pub poll_spins: u32,
 }
 
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
@@ -262,6 +264,8 @@ pub const DEFAULT_BOUNDS_MAX: [f64; 3] = [3.0, 3.0, 3.0];
 pub const SPAWN_INSET: f64 = 0.1;
 /// Most UAVs in one arena.
 pub const MAX_UAVS_PER_ARENA: u32 = 64;
+/// Input polls before a stage blocks (measurements: `stage::StageLinks::serve`).
+pub const DEFAULT_POLL_SPINS: u32 = 200;
 /// Most arenas one physics process steps.
 pub const MAX_ARENAS: u32 = 4096;
 
@@ -298,6 +302,7 @@ struct RawRun {
     episodes: Option<S<u32>>,
     record: Option<S<bool>>,
     stall_timeout_s: Option<S<f64>>,
+    poll_spins: Option<S<u32>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -635,6 +640,7 @@ fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
         episodes: raw.episodes.as_ref().map_or(Ok(10), |v| in_range(source, "run.episodes", v, 1..=10_000_000))?,
         record: opt(&raw.record, true),
         stall_timeout_s: raw.stall_timeout_s.as_ref().map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
+        poll_spins: raw.poll_spins.as_ref().map_or(Ok(DEFAULT_POLL_SPINS), |v| in_range(source, "run.poll_spins", v, 0..=1_000_000))?,
     })
 }
 

@@ -108,13 +108,16 @@ pub const MAX_INPUTS: usize = crate::scenario::MAX_UAVS_PER_ARENA as usize;
 /// A stage's links to the orchestrator: control in, health out.
 pub struct StageLinks<S: Service> {
     slot: ProcessSlot,
+    /// Polls of the input, each followed by `sched_yield`, before a wait blocks.
+    poll_spins: u32,
     control: Inlet<S, Control>,
     health: Outlet<S, Health>,
 }
 
 impl<S: Service> StageLinks<S> {
-    pub fn new(bus: &Bus<S>, slot: ProcessSlot) -> Result<Self, BusError> {
-        Ok(Self { slot, control: bus.inlet(&CONTROL)?, health: bus.outlet(HEALTH.of(slot.index()))? })
+    /// `poll_spins` is the scenario's `run.poll_spins`.
+    pub fn new(bus: &Bus<S>, slot: ProcessSlot, poll_spins: u32) -> Result<Self, BusError> {
+        Ok(Self { slot, poll_spins, control: bus.inlet(&CONTROL)?, health: bus.outlet(HEALTH.of(slot.index()))? })
     }
 
     pub fn report(&self, kind: HealthKind, tick: u64) -> Result<(), BusError> {
@@ -126,6 +129,20 @@ impl<S: Service> StageLinks<S> {
     /// `on_start` runs once, on the orchestrator's start. A stage that makes no progress for
     /// [`IDLE_REPORT`] sends an idle report, which is how the orchestrator tells a hung stage from
     /// the ones waiting on it.
+    ///
+    /// Before it blocks, a stage polls its input up to `poll_spins` times, yielding the core
+    /// between polls: in lockstep the next input is usually a few microseconds away, and a
+    /// blocking wake-up costs ~8 µs per hop here. Measured on this 2-core machine with
+    /// `orchestrator up <scenario> --timing` (recording off), p50 / p99 of the tick:
+    ///
+    /// | scenario | poll_spins = 0 | poll_spins = 200 |
+    /// |---|---|---|
+    /// | smoke (1v1) | 131–133 / 287–297 µs | 18–24 / 83–85 µs |
+    /// | 4v1, 1 arena | 187 / 386 µs | 46 / 157 µs |
+    /// | 4v1, 16 arenas | 739 / 1121 µs | 558 / 885 µs |
+    ///
+    /// Yielding keeps the spinners from starving the stage that works; after the spins the stage
+    /// blocks, so an idle pipeline costs no CPU.
     pub fn serve(
         &self,
         bus: &Bus<S>,
@@ -146,6 +163,20 @@ impl<S: Service> StageLinks<S> {
         let mut quiet_since: Option<Instant> = None;
         let mut unannounced = 0u64;
         let ended = loop {
+            let mut polled = false;
+            for _ in 0..self.poll_spins {
+                let tick = on_input()?;
+                if tick != last_tick {
+                    last_tick = tick;
+                    quiet_since = None;
+                    polled = true;
+                    break;
+                }
+                std::thread::yield_now();
+            }
+            if polled {
+                continue;
+            }
             // Notifications only wake the stage; the samples are the truth. Every wake-up, and
             // every quiet interval, looks at control and input alike, so that neither a lost nor a
             // spurious notification can stall the tick.

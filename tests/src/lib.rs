@@ -58,7 +58,7 @@ fn hung_policy(ctx: &StageContext, agent: u32, release: std::sync::mpsc::Receive
     let bus = ctx.join::<local::Service>(ProcessSlot::Policy(agent))?;
     let _frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;
     let _actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), ctx.scenario.arena.count as usize)?;
-    let links = StageLinks::new(&bus, ProcessSlot::Policy(agent))?;
+    let links = StageLinks::new(&bus, ProcessSlot::Policy(agent), ctx.scenario.run.poll_spins)?;
     links.report(HealthKind::Ready, 0)?;
     let _ = release.recv();
     Ok(Ended::Stopped)

@@ -22,7 +22,7 @@ where
     let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
     let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;
-    let links = StageLinks::new(bus, ProcessSlot::Controller)?;
+    let links = StageLinks::new(bus, ProcessSlot::Controller, ctx.scenario.run.poll_spins)?;
     let mut commands = vec![[0.0f32; 4]; arenas * agents];
     let mut received = vec![false; agents];
     let mut waiting = agents;

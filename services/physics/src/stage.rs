@@ -225,7 +225,7 @@ where
             r.record(0, a, 0, physics.arenas.arena(a))?;
         }
     }
-    let links = StageLinks::new(bus, ProcessSlot::Physics)?;
+    let links = StageLinks::new(bus, ProcessSlot::Physics, ctx.scenario.run.poll_spins)?;
     let cell = std::cell::RefCell::new(physics);
     let ended = links.serve(
         bus,

@@ -23,7 +23,7 @@ where
     let mut brains: Vec<AgentBrain> = (0..arenas).map(|a| AgentBrain::new(s, agent, a)).collect();
     let frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;
     let actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), arenas as usize)?;
-    let links = StageLinks::new(bus, ProcessSlot::Policy(agent))?;
+    let links = StageLinks::new(bus, ProcessSlot::Policy(agent), ctx.scenario.run.poll_spins)?;
     let mut last_tick = 0;
     links.serve(
         bus,
