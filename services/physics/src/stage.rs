@@ -69,8 +69,8 @@ fn write_error(e: std::io::Error) -> StageError {
     StageError::Failure(format!("cannot write the recording: {e}"))
 }
 
-/// The message form of every UAV of every arena.
-fn fill_frame(arenas: &Arenas, index: usize) -> UavState {
+/// Entry `index` of the frame: UAV `index % n` of arena `index / n`, in its message form.
+pub fn frame_entry(arenas: &Arenas, index: usize) -> UavState {
     let n = arenas.uavs_per_arena();
     let arena = arenas.arena(index / n);
     let s = arena.uav_state(index % n);
@@ -102,7 +102,7 @@ struct Physics<S: Service> {
 impl<S: Service> Physics<S> {
     fn publish_frame(&self) -> Result<(), StageError> {
         let header = FrameHeader { tick: self.tick, arenas: self.arenas.len() as u32, uavs_per_arena: self.arenas.uavs_per_arena() as u32 };
-        self.frames.publish(header, self.commands.len(), |i| fill_frame(&self.arenas, i))?;
+        self.frames.publish(header, self.commands.len(), |i| frame_entry(&self.arenas, i))?;
         Ok(())
     }
 

@@ -1,0 +1,127 @@
+//! The in-process reference of the pipeline tick: the same stages (frame building, every agent's
+//! brain, the controller's limits, physics with episode judging and resets) called in one loop of
+//! one thread, no bus. Also counts heap allocations per tick.
+//!
+//! `cargo bench -p boidspe-benches --bench inprocess -- <scenario.toml> <ticks>` prints
+//! `p50_us=… p99_us=… ticks_per_s=… allocs_per_tick=…` for `ticks` ticks after 48 of warm-up.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use boidspe_controller::limit::limit;
+use boidspe_physics::env::Arenas;
+use boidspe_physics::episode::{Judge, Rules};
+use boidspe_physics::stage::frame_entry;
+use boidspe_policy::brains::{AgentBrain, ArenaView};
+use boidspe_shared::messages::UavState;
+use boidspe_shared::scenario::{Control, Scenario};
+
+struct Counting;
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+#[allow(unsafe_code)] // a global allocator cannot be written without it
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+struct Loop {
+    arenas: Arenas,
+    rules: Rules,
+    judges: Vec<Judge>,
+    view: ArenaView,
+    brains: Vec<Vec<AgentBrain>>,
+    controls: Vec<Control>,
+    frame: Vec<UavState>,
+    commands: Vec<[f32; 4]>,
+}
+
+impl Loop {
+    fn new(s: &Scenario) -> Self {
+        let arenas = Arenas::new(s).expect("a valid scenario");
+        let n = arenas.uavs_per_arena();
+        let total = arenas.len() * n;
+        Self {
+            rules: Rules::new(s),
+            judges: vec![Judge::default(); arenas.len()],
+            view: ArenaView::new(s),
+            brains: (0..n as u32).map(|agent| (0..arenas.len() as u32).map(|a| AgentBrain::new(s, agent, a)).collect()).collect(),
+            controls: s.uav_teams().map(|t| t.control).collect(),
+            frame: vec![UavState::default(); total],
+            commands: vec![[0.0; 4]; total],
+            arenas,
+        }
+    }
+
+    fn tick(&mut self) {
+        let n = self.arenas.uavs_per_arena();
+        for (i, entry) in self.frame.iter_mut().enumerate() {
+            *entry = frame_entry(&self.arenas, i);
+        }
+        for (agent, brains) in self.brains.iter_mut().enumerate() {
+            for (a, brain) in brains.iter_mut().enumerate() {
+                let slot = a * n + agent;
+                self.commands[slot] = brain.act(&self.view, agent, &self.frame[a * n..(a + 1) * n]);
+                limit(self.controls[agent], &mut self.commands[slot]);
+            }
+        }
+        self.arenas.step(&self.commands);
+        for a in 0..self.arenas.len() {
+            if self.judges[a].observe(&self.rules, self.arenas.arena(a)).is_some() {
+                self.arenas.reset(a).expect("reset");
+                self.judges[a] = Judge::default();
+            }
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    let (Some(path), Some(ticks)) = (args.first(), args.get(1).and_then(|t| t.parse::<usize>().ok())) else {
+        eprintln!("usage: inprocess <scenario.toml> <ticks>");
+        std::process::exit(2);
+    };
+    let scenario = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
+    let mut pipeline = Loop::new(&scenario);
+    for _ in 0..48 {
+        pipeline.tick();
+    }
+    let mut periods = Vec::with_capacity(ticks);
+    let allocations_before = ALLOCATIONS.load(Ordering::Relaxed);
+    let start = Instant::now();
+    let mut last = start;
+    for _ in 0..ticks {
+        pipeline.tick();
+        let now = Instant::now();
+        periods.push(now.duration_since(last).as_nanos() as u64);
+        last = now;
+    }
+    let elapsed = start.elapsed().as_secs_f64();
+    // The periods vector was preallocated; what remains is the stages' own allocations.
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - allocations_before;
+    periods.sort_unstable();
+    let pct = |p: f64| periods[((periods.len() - 1) as f64 * p).round() as usize] as f64 / 1e3;
+    println!(
+        "p50_us={:.1} p99_us={:.1} ticks_per_s={:.0} allocs_per_tick={:.2}",
+        pct(0.5),
+        pct(0.99),
+        ticks as f64 / elapsed,
+        allocations as f64 / ticks as f64
+    );
+}

@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# The benchmark suite: physics throughput, the lockstep tick through real processes against the
+# same stages in one process, pipeline throughput at 1, 16 and 64 arenas, and allocations per tick.
+# Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly (CI uses it
+# so that the suite cannot rot; its figures are not for quoting).
+#
+# Method: the process tick is the wall time between consecutive commands arriving at physics
+# (`orchestrator up --timing`), i.e. one full physics → policies → controller → physics round,
+# physics' own step included; the in-process tick is the same stages called in one loop
+# (benches/benches/inprocess.rs). Recording is off in every case. Nothing is pinned.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+if [ $quick = 1 ]; then episodes=2; max_s=2.0; ticks=500; bench_flag=--quick; else episodes=200; max_s=10.0; ticks=50000; bench_flag=; fi
+
+cargo build --release --workspace --bins
+cargo bench --no-run -p boidspe-benches >/dev/null 2>&1 || cargo bench --no-run -p boidspe-benches
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# A scenario from a ready one: recording off, `episodes` episodes of `max_s`, `arenas` arenas.
+variant() { # source name arenas
+  sed -e "s/^episodes = .*/episodes = $episodes/" -e "s/^max_s = .*/max_s = $max_s/" \
+      -e "s/^\[run\]/[run]\nrecord = false\nstall_timeout_s = 60.0/" \
+      -e "s/^\[episode\]/[arena]\ncount = $3\n\n[episode]/" "scenarios/$1.toml" > "$work/$2.toml"
+}
+variant smoke 1v1 1
+variant 4v1-fast-evader 4v1 1
+variant 4v1-fast-evader 4v1x16 16
+variant smoke 1v1x16 16
+variant smoke 1v1x64 64
+
+json_field() { # file key
+  sed -n "s/.*\"$2\": \([0-9.]*\).*/\1/p" "$1"
+}
+
+# Process tick: prints "p50 p99 ticks_per_s".
+process_tick() {
+  local out dir
+  out=$(./target/release/orchestrator up "$work/$1.toml" --runs-dir "$work/runs" --timing)
+  dir=$(printf '%s\n' "$out" | sed -n 's/^run: //p' | tail -n 1)
+  echo "$(json_field "$dir/timing.json" p50_us) $(json_field "$dir/timing.json" p99_us) $(json_field "$dir/timing.json" ticks_per_s)"
+}
+
+# In-process tick: prints "p50 p99 ticks_per_s allocs_per_tick".
+inprocess_tick() {
+  local line
+  line=$(cargo bench -q -p boidspe-benches --bench inprocess -- "$work/$1.toml" "$2" 2>/dev/null | tail -n 1)
+  for key in p50_us p99_us ticks_per_s allocs_per_tick; do
+    printf '%s ' "$(printf '%s\n' "$line" | sed -n "s/.*$key=\([0-9.]*\).*/\1/p")"
+  done
+  echo
+}
+
+read -r p1_50 p1_99 p1_rate <<<"$(process_tick 1v1)"
+read -r i1_50 i1_99 i1_rate i1_allocs <<<"$(inprocess_tick 1v1 "$ticks")"
+read -r p4_50 p4_99 p4_rate <<<"$(process_tick 4v1)"
+read -r i4_50 i4_99 i4_rate _ <<<"$(inprocess_tick 4v1 "$ticks")"
+read -r p16_50 p16_99 p16_rate <<<"$(process_tick 4v1x16)"
+read -r i16_50 i16_99 i16_rate _ <<<"$(inprocess_tick 4v1x16 $((ticks / 10)))"
+read -r _ _ t16_rate <<<"$(process_tick 1v1x16)"
+read -r _ _ t64_rate <<<"$(process_tick 1v1x64)"
+physics_table=$(cargo bench -q -p boidspe-benches --bench physics -- $bench_flag 2>/dev/null | grep '^|')
+
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "nan" }'; }
+simrate() { awk -v r="$1" -v n="$2" 'BEGIN { printf "%.0f", r * n / 48 }'; }
+
+commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -n 1)
+kernel=$(uname -r)
+load=$(cut -d' ' -f1-3 /proc/loadavg)
+cores=$(nproc)
+mode=$([ $quick = 1 ] && echo quick || echo full)
+mkdir -p benches/results
+
+cat > benches/results/latest.json <<EOF
+{
+  "mode": "$mode",
+  "commit": "$commit",
+  "machine": {"cpu": "$cpu", "cores": $cores, "kernel": "$kernel", "load": "$load"},
+  "tick_1v1_p50_us": $p1_50,
+  "tick_1v1_p99_us": $p1_99,
+  "tick_1v1_inprocess_p50_us": $i1_50,
+  "tick_1v1_inprocess_p99_us": $i1_99,
+  "tick_4v1_p50_us": $p4_50,
+  "tick_4v1_p99_us": $p4_99,
+  "tick_4v1_inprocess_p50_us": $i4_50,
+  "tick_4v1_16arenas_p50_us": $p16_50,
+  "tick_4v1_16arenas_p99_us": $p16_99,
+  "tick_4v1_16arenas_inprocess_p50_us": $i16_50,
+  "ticks_per_s_1arena": $p1_rate,
+  "ticks_per_s_16arenas": $t16_rate,
+  "ticks_per_s_64arenas": $t64_rate,
+  "allocs_per_tick": $i1_allocs
+}
+EOF
+
+cat > benches/results/latest.md <<EOF
+# Benchmarks ($mode)
+
+Commit $commit · $cpu · $cores cores · Linux $kernel · load $load at the end.
+Regenerate: \`benches/run.sh\` (\`--quick\` for the brief version CI runs).
+
+## Lockstep tick
+
+Wall time between consecutive commands arriving at physics, recording off; the in-process
+reference calls the same stages in one loop of one thread.
+
+| case | processes p50 / p99 (µs) | in process p50 / p99 (µs) | overhead (p50) |
+|---|---|---|---|
+| 1v1, 1 arena | $p1_50 / $p1_99 | $i1_50 / $i1_99 | $(ratio "$p1_50" "$i1_50")× |
+| 4v1, 1 arena | $p4_50 / $p4_99 | $i4_50 / $i4_99 | $(ratio "$p4_50" "$i4_50")× |
+| 4v1, 16 arenas | $p16_50 / $p16_99 | $i16_50 / $i16_99 | $(ratio "$p16_50" "$i16_50")× |
+
+## Pipeline throughput (1v1, processes)
+
+| arenas | ticks/s | simulated s per wall s |
+|---:|---:|---:|
+| 1 | $p1_rate | $(simrate "$p1_rate" 1) |
+| 16 | $t16_rate | $(simrate "$t16_rate" 16) |
+| 64 | $t64_rate | $(simrate "$t64_rate" 64) |
+
+## Allocations
+
+In-process 1v1 loop: $i1_allocs heap allocations per tick (\`allocs_per_tick\`). Ten of them are
+rapier 0.36's own, inside \`PhysicsPipeline::step\` (2 per physics step, 5 steps a tick); the rest is
+the world copy at each episode reset. The tick's own code adds none
+(\`services/physics/tests/no_alloc.rs\` checks it against bare rapier steps).
+
+## Physics alone (one arena, one thread, every aero effect on)
+
+$physics_table
+
+Not measured yet: hop latency per payload size against a Unix socket and crossbeam, peak RSS per
+process, learner updates/s.
+EOF
+cat benches/results/latest.md
