@@ -97,11 +97,6 @@ impl Stages {
         Ok(stages)
     }
 
-    /// Process ids by stage, for tests and diagnostics.
-    pub fn pids(&self) -> Vec<(ProcessSlot, u32)> {
-        self.stages.iter().map(|s| (s.slot, s.child.id())).collect()
-    }
-
     fn poll(&mut self) {
         for s in self.stages.iter_mut().filter(|s| s.status.is_none()) {
             if let Ok(Some(status)) = s.child.try_wait() {

@@ -93,10 +93,6 @@ impl<S: Service> Bus<S> {
         Ok(Self { node, topology, scenario_hash })
     }
 
-    pub fn node(&self) -> &Node<S> {
-        &self.node
-    }
-
     fn service_name(channel: &Channel) -> Result<ServiceName, BusError> {
         ServiceName::new(&channel.to_string()).map_err(|e| err("invalid service name", channel)(&e))
     }
@@ -269,15 +265,6 @@ pub struct TopicOwner<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + Ze
     event: event::PortFactory<S>,
 }
 
-impl<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> TopicOwner<S, P, H> {
-    pub fn publishers(&self) -> usize {
-        self.pubsub.dynamic_config().number_of_publishers()
-    }
-    pub fn subscribers(&self) -> usize {
-        self.pubsub.dynamic_config().number_of_subscribers()
-    }
-}
-
 /// Sends `header + [T]` samples, each followed by a notification.
 pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, [T], H>,
@@ -300,9 +287,6 @@ impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Co
         Ok(())
     }
 
-    pub fn subscribers(&self) -> usize {
-        self._owner.subscribers()
-    }
 }
 
 /// Receives `header + [T]` samples; its listener is what a WaitSet waits on.
@@ -327,9 +311,6 @@ impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> Sli
         self.subscriber.receive().map_err(|e| err("receive", &self.channel)(&e))
     }
 
-    pub fn publishers(&self) -> usize {
-        self._owner.publishers()
-    }
 }
 
 /// Sends single `T` samples, each followed by a notification.

@@ -148,13 +148,6 @@ impl ProcessSlot {
         }
     }
 
-    pub fn from_index(index: u32) -> Self {
-        match index {
-            0 => Self::Physics,
-            1 => Self::Controller,
-            i => Self::Policy(i - 2),
-        }
-    }
 }
 
 impl std::fmt::Display for ProcessSlot {
@@ -241,8 +234,6 @@ pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0
 /// Orchestrator → every process.
 pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
 
-/// Every topic, for creating and cleaning them up together.
-pub const TOPICS: [Topic; 6] = [FRAME, ACTION, COMMAND, EPISODE, HEALTH, CONTROL];
 
 /// Service attribute keys.
 pub const ATTR_PROTOCOL: &str = "boidspe.protocol";

@@ -182,7 +182,4 @@ impl Arenas {
         &self.arenas[index]
     }
 
-    pub fn arena_mut(&mut self, index: usize) -> &mut Arena {
-        &mut self.arenas[index]
-    }
 }

@@ -38,13 +38,6 @@ impl Rules {
         }
     }
 
-    pub fn pursuers(&self) -> &[usize] {
-        &self.pursuers
-    }
-
-    pub fn evader(&self) -> usize {
-        self.evader
-    }
 }
 
 /// One arena's episode in progress.
