@@ -56,8 +56,9 @@ fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
 
 fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
     eprintln!("error: {e}");
-    if matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. }) {
-        eprintln!("the stages' log: {}", dir.join("stages.log").display());
+    let log = dir.join("stages.log");
+    if log.is_file() && matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. }) {
+        eprintln!("the stages' log: {}", log.display());
     }
     println!("run: {}", dir.display());
     ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
