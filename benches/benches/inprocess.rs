@@ -5,8 +5,6 @@
 //! `cargo bench -p boidspe-benches --bench inprocess -- <scenario.toml> <ticks>` prints
 //! `p50_us=… p99_us=… ticks_per_s=… allocs_per_tick=…` for `ticks` ticks after 48 of warm-up.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use boidspe_controller::limit::limit;
@@ -14,29 +12,12 @@ use boidspe_physics::env::Arenas;
 use boidspe_physics::episode::{Judge, Rules};
 use boidspe_physics::stage::frame_entry;
 use boidspe_policy::brains::{AgentBrain, ArenaView};
+use boidspe_shared::alloc_count::CountingAllocator;
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Control, Scenario};
 
-struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-#[allow(unsafe_code)] // a global allocator cannot be written without it
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 struct Loop {
     arenas: Arenas,
@@ -103,7 +84,7 @@ fn main() {
         pipeline.tick();
     }
     let mut periods = Vec::with_capacity(ticks);
-    let allocations_before = ALLOCATIONS.load(Ordering::Relaxed);
+    let allocations_before = CountingAllocator::allocations();
     let start = Instant::now();
     let mut last = start;
     for _ in 0..ticks {
@@ -114,7 +95,7 @@ fn main() {
     }
     let elapsed = start.elapsed().as_secs_f64();
     // The periods vector was preallocated; what remains is the stages' own allocations.
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - allocations_before;
+    let allocations = CountingAllocator::allocations() - allocations_before;
     periods.sort_unstable();
     let pct = |p: f64| periods[((periods.len() - 1) as f64 * p).round() as usize] as f64 / 1e3;
     println!(
