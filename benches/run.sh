@@ -38,11 +38,12 @@ json_field() { # file key
   sed -n "s/.*\"$2\": \([0-9.]*\).*/\1/p" "$1"
 }
 
-# Process tick: prints "p50 p99 ticks_per_s".
+# Process tick: prints "p50 p99 ticks_per_s"; keeps the run's memory.json as $work/$1.memory.json.
 process_tick() {
   local out dir
   out=$(./target/release/orchestrator up "$work/$1.toml" --runs-dir "$work/runs" --timing)
   dir=$(printf '%s\n' "$out" | sed -n 's/^run: //p' | tail -n 1)
+  cp "$dir/memory.json" "$work/$1.memory.json"
   echo "$(json_field "$dir/timing.json" p50_us) $(json_field "$dir/timing.json" p99_us) $(json_field "$dir/timing.json" ticks_per_s)"
 }
 
@@ -95,7 +96,8 @@ cat > benches/results/latest.json <<EOF
   "ticks_per_s_1arena": $p1_rate,
   "ticks_per_s_16arenas": $t16_rate,
   "ticks_per_s_64arenas": $t64_rate,
-  "allocs_per_tick": $i1_allocs
+  "allocs_per_tick": $i1_allocs,
+  "peak_rss_kib_4v1": $(cat "$work/4v1.memory.json")
 }
 EOF
 
@@ -131,11 +133,16 @@ rapier 0.36's own, inside \`PhysicsPipeline::step\` (2 per physics step, 5 steps
 the world copy at each episode reset. The tick's own code adds none
 (\`services/physics/tests/no_alloc.rs\` checks it against bare rapier steps).
 
+## Memory
+
+Peak resident memory (VmHWM) of every process of the 4v1 run, KiB, read just before the stop:
+\`$(cat "$work/4v1.memory.json")\`
+
 ## Physics alone (one arena, one thread, every aero effect on)
 
 $physics_table
 
-Not measured yet: hop latency per payload size against a Unix socket and crossbeam, peak RSS per
-process, learner updates/s.
+Not measured yet: hop latency per payload size against a Unix socket and crossbeam, learner
+updates/s.
 EOF
 cat benches/results/latest.md

@@ -26,7 +26,8 @@ enum Command {
         /// Where run directories go.
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
-        /// Time every tick in physics (wall clock) and report the distribution (timing.json).
+        /// Time every tick in physics (wall clock) and report the distribution (timing.json), and
+        /// every process's peak resident memory (memory.json).
         #[arg(long)]
         timing: bool,
     },
@@ -87,9 +88,11 @@ fn main() -> ExitCode {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());
                     if timing {
-                        match std::fs::read_to_string(report.dir.join("timing.json")) {
-                            Ok(t) => print!("tick timing: {t}"),
-                            Err(e) => eprintln!("warning: no timing.json: {e}"),
+                        for (label, file) in [("tick timing", "timing.json"), ("peak RSS (KiB)", "memory.json")] {
+                            match std::fs::read_to_string(report.dir.join(file)) {
+                                Ok(t) => print!("{label}: {t}"),
+                                Err(e) => eprintln!("warning: no {file}: {e}"),
+                            }
                         }
                     }
                     println!("run: {}", report.dir.display());

@@ -89,6 +89,20 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
         Ok(())
     });
     bar.finish_and_clear();
+    if timing {
+        // Read while the stages still run: the kernel forgets a process's peak once it is reaped.
+        let mut own = String::new();
+        if let Ok(status) = std::fs::read_to_string("/proc/self/status")
+            && let Some(line) = status.lines().find(|l| l.starts_with("VmHWM:"))
+        {
+            own = line.split_whitespace().nth(1).unwrap_or("0").to_string();
+        }
+        let mut fields: Vec<String> = stages.peak_rss_kib().iter().map(|(slot, kib)| format!("\"{slot}\": {kib}")).collect();
+        fields.push(format!("\"orchestrator\": {}", if own.is_empty() { "0" } else { &own }));
+        if let Err(e) = std::fs::write(dir.join("memory.json"), format!("{{{}}}\n", fields.join(", "))) {
+            tracing::warn!("cannot write memory.json: {e}");
+        }
+    }
     let _ = conductor.stop();
     stages.stop();
     let stage_failures = stages.failures();

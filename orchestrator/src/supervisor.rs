@@ -97,6 +97,19 @@ impl Stages {
         Ok(stages)
     }
 
+    /// Peak resident memory (VmHWM, KiB) of every stage still running, from `/proc`.
+    pub fn peak_rss_kib(&self) -> Vec<(ProcessSlot, u64)> {
+        self.stages
+            .iter()
+            .filter_map(|s| {
+                let status = std::fs::read_to_string(format!("/proc/{}/status", s.child.id())).ok()?;
+                let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+                let kib = line.split_whitespace().nth(1)?.parse().ok()?;
+                Some((s.slot, kib))
+            })
+            .collect()
+    }
+
     fn poll(&mut self) {
         for s in self.stages.iter_mut().filter(|s| s.status.is_none()) {
             if let Ok(Some(status)) = s.child.try_wait() {
