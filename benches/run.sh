@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The benchmark suite: physics throughput, the lockstep tick through real processes against the
-# same stages in one process, pipeline throughput at 1, 16 and 64 arenas, and allocations per tick.
+# same stages in one process, pipeline throughput at 1, 16 and 64 arenas, allocations per tick,
+# peak memory per process, and hop latency per payload size against two other transports.
 # Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly (CI uses it
 # so that the suite cannot rot; its figures are not for quoting).
 #
@@ -66,6 +67,9 @@ read -r i16_50 i16_99 i16_rate _ <<<"$(inprocess_tick 4v1x16 $((ticks / 10)))"
 read -r _ _ t16_rate <<<"$(process_tick 1v1x16)"
 read -r _ _ t64_rate <<<"$(process_tick 1v1x64)"
 physics_table=$(cargo bench -q -p boidspe-benches --bench physics -- $bench_flag 2>/dev/null | grep '^|')
+hop_csv=$(cargo bench -q -p boidspe-benches --bench hop -- $bench_flag 2>/dev/null | grep -E '^[a-z0-9+-]+,[0-9]')
+hop_table=$(printf '%s\n' "$hop_csv" | awk -F, '{ printf "| %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6 }')
+hop_json=$(printf '%s\n' "$hop_csv" | awk -F, 'BEGIN { sep = "" } { printf "%s\n    {\"transport\": \"%s\", \"payload_bytes\": %s, \"p50_us\": %s, \"p99_us\": %s, \"p999_us\": %s, \"max_us\": %s}", sep, $1, $2, $3, $4, $5, $6; sep = "," }')
 
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "nan" }'; }
 simrate() { awk -v r="$1" -v n="$2" 'BEGIN { printf "%.0f", r * n / 48 }'; }
@@ -97,7 +101,9 @@ cat > benches/results/latest.json <<EOF
   "ticks_per_s_16arenas": $t16_rate,
   "ticks_per_s_64arenas": $t64_rate,
   "allocs_per_tick": $i1_allocs,
-  "peak_rss_kib_4v1": $(cat "$work/4v1.memory.json")
+  "peak_rss_kib_4v1": $(cat "$work/4v1.memory.json"),
+  "hop_oneway": [$hop_json
+  ]
 }
 EOF
 
@@ -133,6 +139,17 @@ rapier 0.36's own, inside \`PhysicsPipeline::step\` (2 per physics step, 5 steps
 the world copy at each episode reset. The tick's own code adds none
 (\`services/physics/tests/no_alloc.rs\` checks it against bare rapier steps).
 
+## Hop latency
+
+One-way latency (round trip / 2) of a ping-pong between two processes (iceoryx2: the project's
+bus, the receiver blocking on its listener; a Unix socket carrying serde/bincode messages) and
+between two threads (crossbeam channels). The sender writes every byte of the payload each hop.
+Method in \`benches/benches/hop.rs\`.
+
+| transport | payload (bytes) | p50 (µs) | p99 (µs) | p99.9 (µs) | max (µs) |
+|---|---:|---:|---:|---:|---:|
+$hop_table
+
 ## Memory
 
 Peak resident memory (VmHWM) of every process of the 4v1 run, KiB, read just before the stop:
@@ -142,7 +159,6 @@ Peak resident memory (VmHWM) of every process of the 4v1 run, KiB, read just bef
 
 $physics_table
 
-Not measured yet: hop latency per payload size against a Unix socket and crossbeam, learner
-updates/s.
+Not measured yet: learner updates/s (there is no learner yet).
 EOF
 cat benches/results/latest.md

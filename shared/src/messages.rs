@@ -235,6 +235,10 @@ pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0
 pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
 
 
+/// Benchmarks only: the two directions of the hop benchmark (`benches/benches/hop.rs`).
+pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0 };
+pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, history: 0 };
+
 /// Service attribute keys.
 pub const ATTR_PROTOCOL: &str = "boidspe.protocol";
 pub const ATTR_SCENARIO: &str = "boidspe.scenario";
