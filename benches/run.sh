@@ -40,9 +40,10 @@ json_field() { # file key
 }
 
 # Process tick: prints "p50 p99 ticks_per_s"; keeps the run's memory.json as $work/$1.memory.json.
+# A second argument runs the whole run under that command prefix (e.g. "taskset -c 0").
 process_tick() {
   local out dir
-  out=$(./target/release/orchestrator up "$work/$1.toml" --runs-dir "$work/runs" --timing)
+  out=$(${2:-} ./target/release/orchestrator up "$work/$1.toml" --runs-dir "$work/runs" --timing)
   dir=$(printf '%s\n' "$out" | sed -n 's/^run: //p' | tail -n 1)
   cp "$dir/memory.json" "$work/$1.memory.json"
   echo "$(json_field "$dir/timing.json" p50_us) $(json_field "$dir/timing.json" p99_us) $(json_field "$dir/timing.json" ticks_per_s)"
@@ -60,6 +61,8 @@ inprocess_tick() {
 
 read -r p1_50 p1_99 p1_rate <<<"$(process_tick 1v1)"
 read -r i1_50 i1_99 i1_rate i1_allocs <<<"$(inprocess_tick 1v1 "$ticks")"
+# Every process of the run on one core: sched_yield then hands the core straight to the next stage.
+read -r pin_50 pin_99 pin_rate <<<"$(process_tick 1v1 "taskset -c 0")"
 read -r p4_50 p4_99 p4_rate <<<"$(process_tick 4v1)"
 read -r i4_50 i4_99 i4_rate _ <<<"$(inprocess_tick 4v1 "$ticks")"
 read -r p16_50 p16_99 p16_rate <<<"$(process_tick 4v1x16)"
@@ -91,6 +94,8 @@ cat > benches/results/latest.json <<EOF
   "tick_1v1_p99_us": $p1_99,
   "tick_1v1_inprocess_p50_us": $i1_50,
   "tick_1v1_inprocess_p99_us": $i1_99,
+  "tick_1v1_one_core_p50_us": $pin_50,
+  "tick_1v1_one_core_p99_us": $pin_99,
   "tick_4v1_p50_us": $p4_50,
   "tick_4v1_p99_us": $p4_99,
   "tick_4v1_inprocess_p50_us": $i4_50,
@@ -121,6 +126,7 @@ reference calls the same stages in one loop of one thread.
 | case | processes p50 / p99 (µs) | in process p50 / p99 (µs) | overhead (p50) |
 |---|---|---|---|
 | 1v1, 1 arena | $p1_50 / $p1_99 | $i1_50 / $i1_99 | $(ratio "$p1_50" "$i1_50")× |
+| 1v1, every process on core 0 (\`taskset -c 0\`) | $pin_50 / $pin_99 | $i1_50 / $i1_99 | $(ratio "$pin_50" "$i1_50")× |
 | 4v1, 1 arena | $p4_50 / $p4_99 | $i4_50 / $i4_99 | $(ratio "$p4_50" "$i4_50")× |
 | 4v1, 16 arenas | $p16_50 / $p16_99 | $i16_50 / $i16_99 | $(ratio "$p16_50" "$i16_50")× |
 

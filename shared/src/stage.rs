@@ -142,7 +142,11 @@ impl<S: Service> StageLinks<S> {
     /// | 4v1, 16 arenas | 739 / 1121 µs | 558 / 885 µs |
     ///
     /// Yielding keeps the spinners from starving the stage that works; after the spins the stage
-    /// blocks, so an idle pipeline costs no CPU.
+    /// blocks, so an idle pipeline costs no CPU. Pinning every process of a 1v1 run to one core
+    /// (`taskset -c 0 orchestrator up …`) lets each yield hand the core straight to the next
+    /// stage: p50 18 µs / p99 53 µs with 200 spins (40 / 81 µs with none); SCHED_FIFO on top
+    /// (`chrt -f 10`) changed nothing measurable (18.5 / 48 µs). `benches/run.sh` reports the
+    /// pinned case beside the unpinned one.
     pub fn serve(
         &self,
         bus: &Bus<S>,
