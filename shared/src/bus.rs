@@ -14,6 +14,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, Channel, PROTOCOL_VERSION};
@@ -97,26 +98,27 @@ impl<S: Service> Bus<S> {
         ServiceName::new(&channel.to_string()).map_err(|e| err("invalid service name", channel)(&e))
     }
 
-    fn attributes(&self) -> Result<AttributeSpecifier, BusError> {
-        let protocol = PROTOCOL_VERSION.to_string();
-        let scenario = format!("{:016x}", self.scenario_hash);
+    /// The attributes every service of the run carries: protocol version and scenario hash.
+    fn attribute_pairs(&self) -> Result<[(AttributeKey, AttributeValue); 2], BusError> {
         let map = |e: &dyn Debug| BusError::Node(format!("attribute: {e:?}"));
-        AttributeSpecifier::new()
-            .define(&ATTR_PROTOCOL.try_into().map_err(|e| map(&e))?, &protocol.as_str().try_into().map_err(|e| map(&e))?)
-            .map_err(|e| map(&e))?
-            .define(&ATTR_SCENARIO.try_into().map_err(|e| map(&e))?, &scenario.as_str().try_into().map_err(|e| map(&e))?)
-            .map_err(|e| map(&e))
+        let pair = |key: &str, value: &str| -> Result<(AttributeKey, AttributeValue), BusError> {
+            Ok((key.try_into().map_err(|e| map(&e))?, value.try_into().map_err(|e| map(&e))?))
+        };
+        Ok([pair(ATTR_PROTOCOL, &PROTOCOL_VERSION.to_string())?, pair(ATTR_SCENARIO, &format!("{:016x}", self.scenario_hash))?])
     }
 
+    /// What a creator defines.
+    fn attributes(&self) -> Result<AttributeSpecifier, BusError> {
+        self.attribute_pairs()?.iter().try_fold(AttributeSpecifier::new(), |spec, (key, value)| {
+            spec.define(key, value).map_err(|e| BusError::Node(format!("attribute: {e:?}")))
+        })
+    }
+
+    /// What an opener requires.
     fn verifier(&self) -> Result<AttributeVerifier, BusError> {
-        let protocol = PROTOCOL_VERSION.to_string();
-        let scenario = format!("{:016x}", self.scenario_hash);
-        let map = |e: &dyn Debug| BusError::Node(format!("attribute: {e:?}"));
-        AttributeVerifier::new()
-            .require(&ATTR_PROTOCOL.try_into().map_err(|e| map(&e))?, &protocol.as_str().try_into().map_err(|e| map(&e))?)
-            .map_err(|e| map(&e))?
-            .require(&ATTR_SCENARIO.try_into().map_err(|e| map(&e))?, &scenario.as_str().try_into().map_err(|e| map(&e))?)
-            .map_err(|e| map(&e))
+        self.attribute_pairs()?.iter().try_fold(AttributeVerifier::new(), |verifier, (key, value)| {
+            verifier.require(key, value).map_err(|e| BusError::Node(format!("attribute: {e:?}")))
+        })
     }
 
     fn pubsub<P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend>(
