@@ -4,5 +4,6 @@
 pub mod cleanup;
 pub mod conductor;
 pub mod eval;
+pub mod plot;
 pub mod run;
 pub mod supervisor;

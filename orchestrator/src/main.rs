@@ -1,10 +1,11 @@
-//! `orchestrator up | validate | eval`: the command a user types.
+//! `orchestrator up | validate | eval | plot`: the command a user types.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boidspe_orchestrator::conductor::RunFailure;
 use boidspe_orchestrator::eval::evaluate;
+use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{new_run_id, run};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
@@ -43,6 +44,25 @@ enum Command {
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
     },
+    /// Trajectory plots of a run directory: x, y, z against time and a top view per episode,
+    /// written to <RUN_DIR>/plots/ (`up` and `eval` do this at the end of every run).
+    Plot {
+        run_dir: PathBuf,
+        /// Plot at most this many episodes, the first ones.
+        #[arg(long, default_value_t = PLOTTED_EPISODES)]
+        max_episodes: usize,
+    },
+}
+
+/// Episodes that `up` and `eval` plot at the end of a run.
+const PLOTTED_EPISODES: usize = 20;
+
+/// Plots a finished run; a failure is reported, the run's result stands.
+fn plot_after_run(dir: &std::path::Path) {
+    match plot_run(dir, PLOTTED_EPISODES) {
+        Ok(files) => println!("plots: {} ({} files)", dir.join("plots").display(), files.len()),
+        Err(e) => eprintln!("warning: no plots: {e}"),
+    }
 }
 
 /// Exit status for Ctrl-C, as shells report SIGINT.
@@ -95,12 +115,27 @@ fn main() -> ExitCode {
                             }
                         }
                     }
+                    if s.run.record {
+                        plot_after_run(&report.dir);
+                    }
                     println!("run: {}", report.dir.display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => failed(&e, &dir),
             }
         }
+        Command::Plot { run_dir, max_episodes } => match plot_run(&run_dir, max_episodes) {
+            Ok(files) => {
+                for f in &files {
+                    println!("{}", f.display());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(if matches!(e, PlotError::Input { .. }) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
+            }
+        },
         Command::Eval { scenario, trials, episodes, runs_dir } => {
             let s = match load(&scenario) {
                 Ok(s) => s,
@@ -114,6 +149,9 @@ fn main() -> ExitCode {
                     match std::fs::read_to_string(dir.join("eval.md")) {
                         Ok(table) => print!("{table}"),
                         Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
+                    }
+                    if s.run.record {
+                        plot_after_run(&dir.join("trial-1"));
                     }
                     println!("run: {}", dir.display());
                     ExitCode::SUCCESS

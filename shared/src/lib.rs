@@ -1,8 +1,13 @@
 //! What every process of the pipeline shares: the message contract and topic table, the bus
-//! (typed iceoryx2 ports), the scenario file and seeded random streams.
+//! (typed iceoryx2 ports), the scenario file, seeded random streams, and the geometry of the
+//! controller (Apollonius circles, Boids rules, encirclement).
 
+pub mod action;
 pub mod alloc_count;
+pub mod apollonius;
+pub mod boids;
 pub mod bus;
+pub mod encircle;
 pub mod messages;
 pub mod rng;
 pub mod scenario;

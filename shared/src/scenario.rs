@@ -205,6 +205,42 @@ pub struct Run {
     pub poll_spins: u32,
 }
 
+/// How the controller fuses each pursuer's high-level action with the bio-inspired module into
+/// its velocity command: v = policy_weight·a + boids_weight·F_boids + apollonius_weight·S, where
+/// a is the action as a velocity (fraction of full speed), F_boids = K1 f_sep + K2 f_coh + K3 f_align
+/// among the pursuers, and S the encirclement steering; then limited to full speed. The
+/// evader's command passes through.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Controller {
+    pub policy_weight: f64,
+    pub boids_weight: f64,
+    pub apollonius_weight: f64,
+    pub k1_separation: f64,
+    pub k2_cohesion: f64,
+    pub k3_alignment: f64,
+    /// m: pursuers closer than this repel.
+    pub separation_radius: f64,
+    /// m: pursuers within this count for cohesion and alignment.
+    pub neighbour_radius: f64,
+    /// m: each pursuer's slot distance from the evader.
+    pub ring_radius: f64,
+    /// m: the herding corner's distance from each face.
+    pub corner_inset: f64,
+    /// m: an escape direction is open if the evader can run this far along it unmet.
+    pub escape_distance: f64,
+    /// m: inside this distance of its target a pursuer slows in proportion.
+    pub approach_radius: f64,
+    /// Fraction of escape directions blocked at which the nearest pursuer strikes.
+    pub strike_coverage: f64,
+}
+
+impl Controller {
+    /// Whether the controller needs the frame (the bio-inspired module is on).
+    pub fn uses_states(&self) -> bool {
+        self.boids_weight > 0.0 || self.apollonius_weight > 0.0
+    }
+}
+
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
 /// default filled in, and it parses back to the same value.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -215,6 +251,7 @@ pub struct Scenario {
     pub arena: Arena,
     pub episode: Episode,
     pub run: Run,
+    pub controller: Controller,
     #[serde(rename = "team")]
     pub teams: Vec<Team>,
 }
@@ -283,7 +320,26 @@ struct RawScenario {
     arena: Option<S<RawArena>>,
     episode: Option<S<RawEpisode>>,
     run: Option<S<RawRun>>,
+    controller: Option<S<RawController>>,
     team: Option<Vec<S<RawTeam>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    policy_weight: Option<S<f64>>,
+    boids_weight: Option<S<f64>>,
+    apollonius_weight: Option<S<f64>>,
+    k1_separation: Option<S<f64>>,
+    k2_cohesion: Option<S<f64>>,
+    k3_alignment: Option<S<f64>>,
+    separation_radius: Option<S<f64>>,
+    neighbour_radius: Option<S<f64>>,
+    ring_radius: Option<S<f64>>,
+    corner_inset: Option<S<f64>>,
+    escape_distance: Option<S<f64>>,
+    approach_radius: Option<S<f64>>,
+    strike_coverage: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -413,8 +469,11 @@ impl Source<'_> {
         let named = message.split('`').nth(1).filter(|_| message.contains("field `"));
         let on_line = line.split_once('=').map(|(k, _)| k.trim().to_string()).filter(|k| !k.starts_with('['));
         let own = named.map(str::to_string).or(on_line);
-        let header = line.strip_prefix('[').map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-        match (table.or(header), own) {
+        // An error on a table header is about that table itself (an unknown section, say).
+        if let Some(header) = line.strip_prefix('[').map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string()) {
+            return header;
+        }
+        match (table, own) {
             (Some(t), Some(k)) => format!("{t}.{k}"),
             (Some(t), None) => t,
             (None, Some(k)) => k,
@@ -518,7 +577,17 @@ impl RawScenario {
         }
         let episode = validate_episode(source, self.episode.map(|e| e.into_inner()).unwrap_or_default(), &physics)?;
         let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
-        Ok(Scenario { name, seed, physics, arena, episode, run, teams })
+        let controller_span = self.controller.as_ref().map(|c| c.span());
+        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default())?;
+        if controller.uses_states() && teams.iter().any(|t| t.role == Role::Pursuer && t.control == Control::RotorSpeed) {
+            return Err(source.error(
+                controller_span,
+                "controller",
+                ErrorKind::Inconsistent,
+                "the Boids and Apollonius terms steer velocity commands; a pursuer team has control = \"rotor-speed\"".into(),
+            ));
+        }
+        Ok(Scenario { name, seed, physics, arena, episode, run, controller, teams })
     }
 }
 
@@ -642,6 +711,35 @@ fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
         stall_timeout_s: raw.stall_timeout_s.as_ref().map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
         poll_spins: raw.poll_spins.as_ref().map_or(Ok(DEFAULT_POLL_SPINS), |v| in_range(source, "run.poll_spins", v, 0..=1_000_000))?,
     })
+}
+
+fn validate_controller(source: &Source, raw: RawController) -> Result<Controller, ScenarioError> {
+    let key = |k: &str| format!("controller.{k}");
+    let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
+        value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
+    };
+    let length = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v));
+    let weight = |value: &Option<S<f64>>, k: &str, default: f64| number(value, k, default, 0.0..=100.0);
+    let c = Controller {
+        policy_weight: weight(&raw.policy_weight, "policy_weight", 1.0)?,
+        boids_weight: weight(&raw.boids_weight, "boids_weight", 0.0)?,
+        apollonius_weight: weight(&raw.apollonius_weight, "apollonius_weight", 0.0)?,
+        k1_separation: weight(&raw.k1_separation, "k1_separation", 1.0)?,
+        k2_cohesion: weight(&raw.k2_cohesion, "k2_cohesion", 0.1)?,
+        k3_alignment: weight(&raw.k3_alignment, "k3_alignment", 0.1)?,
+        separation_radius: length(&raw.separation_radius, "separation_radius", 0.3)?,
+        neighbour_radius: length(&raw.neighbour_radius, "neighbour_radius", 1.5)?,
+        ring_radius: length(&raw.ring_radius, "ring_radius", 0.5)?,
+        corner_inset: number(&raw.corner_inset, "corner_inset", 0.4, 0.0..=100.0)?,
+        escape_distance: length(&raw.escape_distance, "escape_distance", 1.0)?,
+        approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
+        strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.97, 0.0..=1.0)?,
+    };
+    if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
+        let span = raw.policy_weight.as_ref().map(|v| v.span());
+        return Err(source.error(span, "controller.policy_weight", ErrorKind::Inconsistent, "the three weights are all zero: no command would move a pursuer".into()));
+    }
+    Ok(c)
 }
 
 fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {

@@ -60,6 +60,43 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     let states = 1 + ticks + 2; // episode 0's start, every tick, the starts of episodes 1 and 2
     assert_eq!(recording.lines().count(), 1 + 2 * states);
     assert!(recording.starts_with(boidspe_physics::stage::RECORDING_HEADER));
+    // The trajectory plots of every episode, as PNG.
+    for episode in 0..3 {
+        for suffix in ["", "-top"] {
+            let png = std::fs::read(dir.join(format!("plots/arena0-episode{episode}{suffix}.png"))).unwrap();
+            assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "episode {episode}{suffix}: {} bytes", png.len());
+        }
+    }
+    assert_clean(&dir);
+}
+
+#[test]
+fn plotting_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
+    let empty = scratch("e2e-plot-empty");
+    let out = orchestrator(&["plot", empty.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("scenario.toml"), "{stderr}");
+}
+
+#[test]
+fn the_bio_inspired_controller_runs_the_same_as_processes_and_in_one_process() {
+    // The Boids + Apollonius twin, two episodes: the controller reads every frame too.
+    let runs = scratch("e2e-boids");
+    let text = std::fs::read_to_string(repo().join("scenarios/4v1-fast-evader-boids.toml")).unwrap().replace("episodes = 20", "episodes = 2");
+    let file = runs.join("boids.toml");
+    std::fs::write(&file, &text).unwrap();
+    let out = up(file.to_str().unwrap(), &runs);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let dir = run_dir(&out);
+    let scenario = Scenario::load(&file).unwrap();
+    assert!(scenario.controller.uses_states());
+    let inproc = scratch("e2e-boids-inproc");
+    let episodes = run_in_process(&scenario, &inproc).unwrap();
+    let rows: Vec<String> = episodes.iter().map(|e| boidspe_orchestrator::run::episode_row(e, 48)).collect();
+    let csv = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
+    assert_eq!(csv.lines().skip(1).collect::<Vec<_>>(), rows);
+    assert!(std::fs::read(inproc.join("trajectory.csv")).unwrap() == std::fs::read(dir.join("trajectory.csv")).unwrap());
     assert_clean(&dir);
 }
 
@@ -163,6 +200,9 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
         ("out-of-range.toml", Some(3), "episode.capture_radius"),
         ("inconsistent-counts.toml", Some(2), "team"),
         ("inconsistent-rates.toml", Some(4), "physics.control_hz"),
+        ("unknown-section.toml", Some(4), "learner"),
+        ("controller-all-weights-zero.toml", Some(3), "controller.policy_weight"),
+        ("controller-rotor-speed-pursuer.toml", Some(2), "controller"),
         ("empty.toml", None, ""),
     ];
     let runs = scratch("e2e-broken");

@@ -1,6 +1,7 @@
-//! The controller service: gathers every agent's action of a tick and turns them into the
-//! commands physics flies. Today it limits them and passes them through; the Boids and Apollonius
-//! module comes with its own issue.
+//! The controller service: gathers every agent's action of a tick, fuses the pursuers' with the
+//! bio-inspired module (Boids rules and Apollonius encirclement, `fusion`), keeps every command
+//! inside what physics accepts, and publishes them.
 
+pub mod fusion;
 pub mod limit;
 pub mod stage;

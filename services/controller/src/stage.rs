@@ -1,13 +1,15 @@
-//! The controller process: waits until every agent's action of tick t is in, then publishes the
+//! The controller process: waits until every agent's action of tick t is in, fuses them with the
+//! bio-inspired module when the scenario turns it on (which needs frame t too), then publishes the
 //! commands of tick t to physics.
 
 use boidspe_shared::bus::Bus;
-use boidspe_shared::messages::{ACTION, ActionHeader, COMMAND, CommandHeader, ProcessSlot};
+use boidspe_shared::messages::{ACTION, ActionHeader, COMMAND, CommandHeader, FRAME, FrameHeader, ProcessSlot, UavState};
 use boidspe_shared::scenario::Control;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 
+use crate::fusion::Fusion;
 use crate::limit::limit;
 
 /// Runs the controller on `bus` until the orchestrator stops it.
@@ -22,6 +24,11 @@ where
     let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
     let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;
+    // The module reads frame t once the actions of tick t are in: physics published it before
+    // any policy could act on it, so it is waiting by then, and no wake-up is spent on it.
+    let mut fusion = Fusion::new(s);
+    let frames = fusion.as_ref().map(|_| bus.slice_inlet::<FrameHeader, UavState>(&FRAME)).transpose()?;
+    let mut states = vec![UavState::default(); if fusion.is_some() { arenas * agents } else { 0 }];
     let links = StageLinks::new(bus, ProcessSlot::Controller, ctx.scenario.run.poll_spins)?;
     let mut commands = vec![[0.0f32; 4]; arenas * agents];
     let mut received = vec![false; agents];
@@ -52,6 +59,12 @@ where
                 received[agent] = true;
                 waiting -= 1;
                 if waiting == 0 {
+                    if let (Some(fusion), Some(frames)) = (fusion.as_mut(), frames.as_ref()) {
+                        read_frame(frames, tick, &mut states)?;
+                        for (arena, (arena_states, arena_commands)) in states.chunks_exact(agents).zip(commands.chunks_exact_mut(agents)).enumerate() {
+                            fusion.apply(arena, arena_states, arena_commands);
+                        }
+                    }
                     commands_out.publish(CommandHeader { tick }, commands.len(), |i| commands[i])?;
                     tracing::trace!(tick, "commands published");
                     received.fill(false);
@@ -67,4 +80,27 @@ where
         tracing::warn!(rejected, "non-finite action components replaced by zero");
     }
     Ok(ended)
+}
+
+/// Copies frame `tick` into `states`, skipping none: it must be the next frame waiting.
+fn read_frame<S: Service>(
+    frames: &boidspe_shared::bus::SliceInlet<S, FrameHeader, UavState>,
+    tick: u64,
+    states: &mut [UavState],
+) -> Result<(), StageError> {
+    frames.drain_notifications()?;
+    let Some(frame) = frames.receive()? else {
+        return Err(StageError::Failure(format!("the actions of tick {tick} arrived before its frame")));
+    };
+    let header = *frame.user_header();
+    if header.tick != tick || frame.payload().len() != states.len() {
+        return Err(StageError::Failure(format!(
+            "frame of tick {} with {} UAV states, expected tick {tick} with {}",
+            header.tick,
+            frame.payload().len(),
+            states.len()
+        )));
+    }
+    states.copy_from_slice(frame.payload());
+    Ok(())
 }

@@ -7,6 +7,7 @@
 //! attitude loop at every physics sub-step (240 Hz, gain ≈ 0.8) with the same gains, which settles;
 //! `physics fly --attitude-rate physics` shows its step response beside the reference's.
 
+use boidspe_shared::action::action_velocity;
 use crate::forces::RigidState;
 use crate::math::{DMat3, DQuat, DVec3, euler_from_quat};
 use crate::vehicle::{GRAVITY, Vehicle};
@@ -116,14 +117,10 @@ impl DslPid {
     }
 }
 
-/// The paper's velocity action [v_x, v_y, v_z, v_m] ∈ [−1, 1]⁴ as a target velocity:
-/// v_d = max_speed · |a₃| · a₀..₂ / ‖a₀..₂‖, zero when the direction is zero. Components outside
-/// [−1, 1] are clipped and non-finite ones read as zero, so the result is always finite.
+/// The paper's velocity action as a target velocity in m/s ([`action_velocity`] times the
+/// team's maximum speed).
 pub fn velocity_target(action: [f32; 4], max_speed: f64) -> DVec3 {
-    let a = action.map(|c| if c.is_finite() { c.clamp(-1.0, 1.0) as f64 } else { 0.0 });
-    let dir = DVec3::new(a[0], a[1], a[2]);
-    let norm = dir.length();
-    if norm == 0.0 { DVec3::ZERO } else { dir * (max_speed * a[3].abs() / norm) }
+    action_velocity(action) * max_speed
 }
 
 #[cfg(test)]

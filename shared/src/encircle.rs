@@ -1,0 +1,385 @@
+//! Encirclement with Apollonius circles: where each pursuer should fly so that together, with the
+//! arena's faces, they leave the evader no way out, and then close in.
+//!
+//! Seen from the evader, a pursuer of a faster evader (k = v_E/v_P > 1) blocks only a cone of
+//! half-angle asin(1/k) (50.3° at k = 1.3): four such cones cannot close a sphere in free space,
+//! but near a corner of the arena three faces block the rest. Measured in a kinematic model of
+//! `scenarios/4v1-fast-evader.toml` (the controller issue): a free-space ring or tetrahedron of
+//! four pursuers captured 0%, herding the evader into a corner 92–100%. So the plan is:
+//!
+//! 1. the herding corner is the ceiling corner of the arena (inset by `corner_inset`) most nearly
+//!    ahead of the evader as it flees the pursuers' centroid, kept while it stays about as good;
+//! 2. from an evader near that corner there are four ways out: along each of the corner's three
+//!    edges and straight out along its diagonal. The slots lie `ring_radius` from the evader in
+//!    those directions (edges first; more pursuers take the directions between two edges), each
+//!    pursuer taking the nearest free slot, so that each pursuer pushes the evader into the corner
+//!    and blocks one way out;
+//! 3. pursuers fly to their slot at the evader's velocity plus a correction that saturates
+//!    beyond `approach_radius`;
+//! 4. once the escape directions are blocked ([`Encirclement::coverage`] ≥ `strike_coverage`), the
+//!    pursuer nearest the evader strikes: it aims at its interception point on the evader's present
+//!    course (its Apollonius circle), or at the evader itself when there is none; the others hold.
+//!
+//! The evader drives itself into the corner as it flees the ring. Nothing here allocates after
+//! construction.
+
+use glam::DVec3;
+
+use crate::apollonius::{interception, ray_to_boundary};
+use crate::boids::Boid;
+use crate::scenario::Controller;
+
+/// Escape directions sampled on the sphere for the coverage test.
+pub const ESCAPE_DIRECTIONS: usize = 256;
+
+/// How much better (in cosine of the angle off the evader's flight) another corner must be to
+/// replace the present one, so that the pursuers' slots do not flip back and forth.
+const CORNER_HYSTERESIS: f64 = 0.5;
+
+/// m: targets stay this far inside the faces (an airframe's radius and a margin).
+const TARGET_INSET: f64 = 0.15;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EncircleParams {
+    /// m: each slot's distance from the evader.
+    pub ring_radius: f64,
+    /// m: the herding corner's distance from each face.
+    pub corner_inset: f64,
+    /// m: a direction is open if the evader can run this far along it before a pursuer could
+    /// meet it or it hits a face.
+    pub escape_distance: f64,
+    /// m: inside this distance of its target a pursuer slows in proportion.
+    pub approach_radius: f64,
+    /// Fraction of escape directions blocked at which the nearest pursuer strikes (1: all of
+    /// the sampled ones).
+    pub strike_coverage: f64,
+}
+
+impl From<&Controller> for EncircleParams {
+    fn from(c: &Controller) -> Self {
+        Self {
+            ring_radius: c.ring_radius,
+            corner_inset: c.corner_inset,
+            escape_distance: c.escape_distance,
+            approach_radius: c.approach_radius,
+            strike_coverage: c.strike_coverage,
+        }
+    }
+}
+
+/// What the plan of one tick found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    /// Fraction of the escape directions blocked.
+    pub coverage: f64,
+    /// Every sampled escape direction is blocked.
+    pub enclosed: bool,
+    /// The pursuer (index into the pursuers given) that strikes, once the coverage reaches
+    /// `strike_coverage`.
+    pub striker: Option<usize>,
+}
+
+/// The planner of one arena; holds the sampled directions and its scratch space.
+#[derive(Clone, Debug)]
+pub struct Encirclement {
+    params: EncircleParams,
+    bounds_min: DVec3,
+    bounds_max: DVec3,
+    directions: Vec<DVec3>,
+    /// Scratch of the slot assignment: the slot of each pursuer, and which slots are taken.
+    slot_of: Vec<usize>,
+    taken: Vec<bool>,
+    /// The herding corner of the episode so far.
+    corner: Option<DVec3>,
+}
+
+/// `n` nearly uniform unit vectors (the Fibonacci sphere).
+pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            DVec3::new(r * a.cos(), r * a.sin(), z)
+        })
+        .collect()
+}
+
+/// Slot `m`'s direction from the evader, for a corner whose edges point along `inward` (±1 per
+/// axis) into the arena: the three edges, the diagonal, then between two edges; past seven, the
+/// same again farther out.
+fn slot_direction(inward: DVec3, m: usize) -> DVec3 {
+    let [x, y, z] = [DVec3::X * inward.x, DVec3::Y * inward.y, DVec3::Z * inward.z];
+    [x, y, z, x + y + z, x + y, y + z, z + x][m % 7].normalize()
+}
+
+/// Distance from `at` (inside the box) along unit `u` to the box's faces.
+fn distance_to_faces(at: DVec3, u: DVec3, min: DVec3, max: DVec3) -> f64 {
+    let mut t = f64::INFINITY;
+    for axis in 0..3 {
+        let (p, d) = (at[axis], u[axis]);
+        if d > 0.0 {
+            t = t.min((max[axis] - p).max(0.0) / d);
+        } else if d < 0.0 {
+            t = t.min((min[axis] - p).min(0.0) / d);
+        }
+    }
+    t
+}
+
+impl Encirclement {
+    /// A planner for an arena box, for up to `max_pursuers` pursuers.
+    pub fn new(params: EncircleParams, bounds_min: [f64; 3], bounds_max: [f64; 3], max_pursuers: usize) -> Self {
+        Self {
+            params,
+            bounds_min: DVec3::from_array(bounds_min),
+            bounds_max: DVec3::from_array(bounds_max),
+            directions: fibonacci_sphere(ESCAPE_DIRECTIONS),
+            slot_of: Vec::with_capacity(max_pursuers),
+            taken: Vec::with_capacity(max_pursuers),
+            corner: None,
+        }
+    }
+
+    /// The fraction of escape directions from `evader` that are blocked: by a face within the
+    /// escape distance, or by a pursuer that would meet the evader sooner. `pursuers` gives each
+    /// pursuer's position and speed ratio k = v_E / v_P.
+    pub fn coverage<I>(&self, evader: DVec3, pursuers: I) -> f64
+    where
+        I: Iterator<Item = (DVec3, f64)> + Clone,
+    {
+        let reach = self.params.escape_distance;
+        let blocked = self
+            .directions
+            .iter()
+            .filter(|&&u| {
+                distance_to_faces(evader, u, self.bounds_min, self.bounds_max) < reach
+                    || pursuers.clone().any(|(p, k)| ray_to_boundary(p, evader, u, k).is_some_and(|t| t < reach))
+            })
+            .count();
+        blocked as f64 / self.directions.len() as f64
+    }
+
+    /// Forgets the herding corner (a new episode).
+    pub fn reset(&mut self) {
+        self.corner = None;
+    }
+
+    /// The herding corner for an evader at `at` fleeing along `flee`: of the four ceiling
+    /// corners, inset from the faces, the one most nearly straight ahead (the nearest for a zero
+    /// `flee`); the present one is kept unless another is clearly better. Only ceiling corners,
+    /// because at a floor corner the pursuers' downwash presses the evader into the floor.
+    pub fn herding_corner(&mut self, at: DVec3, flee: DVec3) -> DVec3 {
+        let inset = self.params.corner_inset;
+        let (lo, hi) = (self.bounds_min, self.bounds_max);
+        let side = |a: usize, high: bool| {
+            if hi[a] - lo[a] <= 2.0 * inset {
+                (lo[a] + hi[a]) * 0.5
+            } else if high {
+                hi[a] - inset
+            } else {
+                lo[a] + inset
+            }
+        };
+        let ahead = flee.try_normalize();
+        let score = |c: DVec3| match ahead {
+            Some(f) => f.dot((c - at).normalize_or_zero()),
+            None => -c.distance(at),
+        };
+        let best = [(false, false), (false, true), (true, false), (true, true)]
+            .map(|(x, y)| DVec3::new(side(0, x), side(1, y), side(2, true)))
+            .into_iter()
+            .max_by(|a, b| score(*a).total_cmp(&score(*b)))
+            .expect("four candidates");
+        let corner = match self.corner {
+            Some(current) if score(best) < score(current) + CORNER_HYSTERESIS => current,
+            _ => best,
+        };
+        self.corner = Some(corner);
+        corner
+    }
+
+    /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
+    /// written to `out`. `speeds[i]` is pursuer i's maximum speed, `evader_speed` the evader's.
+    pub fn steer(&mut self, evader: Boid, evader_speed: f64, pursuers: &[Boid], speeds: &[f64], out: &mut [DVec3]) -> Plan {
+        let n = pursuers.len();
+        let p = self.params;
+        let e = evader.position;
+        let centroid = pursuers.iter().map(|b| b.position).sum::<DVec3>() / n.max(1) as f64;
+        let corner = self.herding_corner(e, e - centroid);
+        let centre = (self.bounds_min + self.bounds_max) * 0.5;
+        let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
+        let slot_target = |m: usize| e + slot_direction(inward, m) * (p.ring_radius * (1 + m / 7) as f64);
+
+        // Each pursuer takes the free slot nearest it, nearest pairs first.
+        self.slot_of.clear();
+        self.slot_of.resize(n, usize::MAX);
+        self.taken.clear();
+        self.taken.resize(n, false);
+        for _ in 0..n {
+            let mut best = (f64::INFINITY, 0, 0);
+            for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX) {
+                for m in (0..n).filter(|&m| !self.taken[m]) {
+                    let d = pursuers[i].position.distance(slot_target(m));
+                    if d < best.0 || best.0.is_infinite() {
+                        best = (d, i, m);
+                    }
+                }
+            }
+            self.slot_of[best.1] = best.2;
+            self.taken[best.2] = true;
+        }
+
+        let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
+        let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
+        let enclosed = coverage >= 1.0;
+        let striker = if coverage >= p.strike_coverage {
+            (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)))
+        } else {
+            None
+        };
+
+        for i in 0..n {
+            let lead = if speeds[i] > 0.0 { evader.velocity / speeds[i] } else { DVec3::ZERO };
+            let target = if Some(i) == striker {
+                interception(pursuers[i].position, e, evader.velocity, ratio(i)).unwrap_or(e)
+            } else {
+                slot_target(self.slot_of[i])
+            };
+            // No target inside a face: the slots of an evader near a face would be.
+            let target = target.clamp(self.bounds_min + TARGET_INSET, self.bounds_max - TARGET_INSET);
+            out[i] = lead + (target - pursuers[i].position) / p.approach_radius;
+        }
+        Plan { coverage, enclosed, striker }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const PARAMS: EncircleParams =
+        EncircleParams { ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0 };
+
+    /// A box so large that its faces block nothing near the origin.
+    fn open_space() -> Encirclement {
+        Encirclement::new(PARAMS, [-100.0; 3], [100.0; 3], 8)
+    }
+
+    fn arena() -> Encirclement {
+        Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8)
+    }
+
+    fn tetrahedron(r: f64) -> [DVec3; 4] {
+        [DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, -1.0, -1.0), DVec3::new(-1.0, 1.0, -1.0), DVec3::new(-1.0, -1.0, 1.0)]
+            .map(|v| v.normalize() * r)
+    }
+
+    #[test]
+    fn one_pursuer_of_a_faster_evader_blocks_its_cone_only() {
+        let c = open_space().coverage(DVec3::ZERO, [(DVec3::new(0.3, 0.0, 0.0), 1.3)].into_iter());
+        // The cap of half-angle asin(1/1.3) is (1 − cos 50.3°)/2 = 18.1% of the sphere.
+        assert!((c - 0.181).abs() < 0.02, "{c}");
+    }
+
+    #[test]
+    fn four_pursuers_cannot_close_free_space_around_a_faster_evader() {
+        let c = open_space().coverage(DVec3::ZERO, tetrahedron(0.3).into_iter().map(|p| (p, 1.3)));
+        assert!(c < 0.9, "{c}");
+    }
+
+    #[test]
+    fn the_faces_of_a_corner_close_the_ring() {
+        let a = arena();
+        let corner = DVec3::new(2.7, 2.7, 0.4);
+        // Four pursuers on the open side of an evader 0.3 m from two walls and 0.4 m above the floor.
+        let axis = (corner - DVec3::new(3.0, 3.0, 0.0)).normalize();
+        let (e1, e2) = axis.any_orthonormal_pair();
+        let ring: Vec<(DVec3, f64)> = (0..4)
+            .map(|m| {
+                let t = std::f64::consts::TAU * m as f64 / 4.0;
+                (corner + (axis * 0.87f64.cos() + (e1 * t.cos() + e2 * t.sin()) * 0.87f64.sin()) * 0.3, 1.3)
+            })
+            .collect();
+        assert_eq!(a.coverage(corner, ring.iter().copied()), 1.0);
+        // The same ring in the middle of the arena leaves gaps.
+        let shift = DVec3::new(0.0, 0.0, 1.5) - corner;
+        assert!(a.coverage(corner + shift, ring.iter().map(|(p, k)| (*p + shift, *k))) < 0.9);
+    }
+
+    #[test]
+    fn a_slower_evader_is_enclosed_by_near_pursuers_and_not_by_far_ones() {
+        let a = open_space();
+        assert_eq!(a.coverage(DVec3::ZERO, tetrahedron(0.3).into_iter().map(|p| (p, 0.8))), 1.0);
+        assert!(a.coverage(DVec3::ZERO, tetrahedron(20.0).into_iter().map(|p| (p, 0.8))) < 0.5);
+    }
+
+    #[test]
+    fn the_herding_corner_is_the_ceiling_corner_ahead_and_it_sticks() {
+        let mut a = arena();
+        let at = DVec3::new(0.5, 0.5, 1.0);
+        assert_eq!(a.herding_corner(at, DVec3::new(1.0, -1.0, 0.0)), DVec3::new(2.6, -2.6, 2.6));
+        // Fleeing a little more toward −x does not switch corners; fleeing the other way does.
+        assert_eq!(a.herding_corner(at, DVec3::new(0.2, -1.0, 0.0)), DVec3::new(2.6, -2.6, 2.6));
+        assert_eq!(a.herding_corner(at, DVec3::new(-1.0, 1.0, 0.0)), DVec3::new(-2.6, 2.6, 2.6));
+        a.reset();
+        assert_eq!(a.herding_corner(DVec3::new(-1.0, -2.0, 1.0), DVec3::ZERO), DVec3::new(-2.6, -2.6, 2.6), "the nearest");
+    }
+
+    #[test]
+    fn the_slots_block_the_corners_edges_and_diagonal_one_pursuer_each() {
+        let mut a = arena();
+        let evader = Boid { position: DVec3::new(2.0, -2.0, 2.0), velocity: DVec3::ZERO };
+        // Pursuers toward the arena's middle, one nearest each way out of the (2.6, −2.6, 2.6) corner.
+        let ways = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, -1.0), DVec3::new(-1.0, 1.0, -1.0).normalize()];
+        let pursuers = [3, 1, 0, 2].map(|w| Boid { position: evader.position + ways[w] * 0.8, velocity: DVec3::ZERO });
+        let mut out = [DVec3::ZERO; 4];
+        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.striker.is_none(), "{plan:?}");
+        for (i, w) in [3, 1, 0, 2].into_iter().enumerate() {
+            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            assert!(target.distance(evader.position + ways[w] * PARAMS.ring_radius) < 1e-9, "pursuer {i}: {target}");
+        }
+        // Once there, the corner's faces and the four block every way out.
+        let held: Vec<(DVec3, f64)> = ways.iter().map(|w| (DVec3::new(2.55, -2.55, 2.55) + *w * 0.3, 1.3)).collect();
+        assert_eq!(a.coverage(DVec3::new(2.55, -2.55, 2.55), held.iter().copied()), 1.0);
+    }
+
+    #[test]
+    fn once_enclosed_the_nearest_pursuer_strikes_at_its_interception_point() {
+        let mut a = open_space();
+        let evader = Boid { position: DVec3::ZERO, velocity: DVec3::new(0.2, 0.0, 0.0) };
+        let mut pursuers = tetrahedron(0.3).map(|p| Boid { position: p, velocity: DVec3::ZERO });
+        pursuers[2].position *= 0.5;
+        let mut out = [DVec3::ZERO; 4];
+        let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
+        let target = pursuers[2].position + (out[2] - evader.velocity / 0.5) * PARAMS.approach_radius;
+        let expected = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
+        assert!(target.distance(expected) < 1e-9);
+    }
+
+    proptest! {
+        #[test]
+        fn steering_is_finite_on_degenerate_inputs(
+            n in 1usize..6,
+            spot in prop::sample::select(vec![[0.0, 0.0, 1.5], [3.0, 3.0, 0.0], [-3.0, 3.0, 3.0], [0.0, 0.0, 0.0]]),
+            spread in prop::sample::select(vec![0.0, 1e-12, 0.2]),
+            speed in prop::sample::select(vec![0.0, 0.5]),
+            evader_speed in prop::sample::select(vec![0.0, 0.3, 0.65]),
+        ) {
+            let mut a = arena();
+            let e = DVec3::from_array(spot);
+            let evader = Boid { position: e, velocity: DVec3::ZERO };
+            let pursuers: Vec<Boid> = (0..n).map(|i| Boid { position: e + DVec3::X * spread * i as f64, velocity: DVec3::ZERO }).collect();
+            let mut out = vec![DVec3::splat(f64::NAN); n];
+            let plan = a.steer(evader, evader_speed, &pursuers, &vec![speed; n], &mut out);
+            prop_assert!(plan.coverage.is_finite());
+            for v in &out {
+                prop_assert!(v.is_finite(), "{out:?}");
+            }
+        }
+    }
+}
