@@ -32,9 +32,9 @@ use crate::scenario::Controller;
 /// Escape directions sampled on the sphere for the coverage test.
 pub const ESCAPE_DIRECTIONS: usize = 256;
 
-/// How much better (in cosine of the angle off the evader's flight) another corner must be to
-/// replace the present one, so that the pursuers' slots do not flip back and forth.
-const CORNER_HYSTERESIS: f64 = 0.5;
+/// How much nearer (m) another corner must be to replace the present one, so that the pursuers'
+/// gates do not flip back and forth.
+const CORNER_HYSTERESIS: f64 = 1.0;
 
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
 const TARGET_INSET: f64 = 0.15;
@@ -53,6 +53,8 @@ pub struct EncircleParams {
     /// Fraction of escape directions blocked at which the nearest pursuer strikes (1: all of
     /// the sampled ones).
     pub strike_coverage: f64,
+    /// m: the striker's distance from the evader (inside the capture radius).
+    pub strike_distance: f64,
 }
 
 impl From<&Controller> for EncircleParams {
@@ -63,6 +65,7 @@ impl From<&Controller> for EncircleParams {
             escape_distance: c.escape_distance,
             approach_radius: c.approach_radius,
             strike_coverage: c.strike_coverage,
+            strike_distance: c.strike_distance,
         }
     }
 }
@@ -106,10 +109,9 @@ pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
         .collect()
 }
 
-/// Slot `m`'s direction from the evader, for a corner whose edges point along `inward` (±1 per
-/// axis) into the arena: the three edges, the diagonal, then between two edges; past seven, the
-/// same again farther out.
-fn slot_direction(inward: DVec3, m: usize) -> DVec3 {
+/// Gate `m`'s direction from a corner whose edges point along `inward` (±1 per axis) into the
+/// arena: the three edges, the diagonal, then between two edges; past seven, round again.
+fn gate_direction(inward: DVec3, m: usize) -> DVec3 {
     let [x, y, z] = [DVec3::X * inward.x, DVec3::Y * inward.y, DVec3::Z * inward.z];
     [x, y, z, x + y + z, x + y, y + z, z + x][m % 7].normalize()
 }
@@ -166,11 +168,10 @@ impl Encirclement {
         self.corner = None;
     }
 
-    /// The herding corner for an evader at `at` fleeing along `flee`: of the four ceiling
-    /// corners, inset from the faces, the one most nearly straight ahead (the nearest for a zero
-    /// `flee`); the present one is kept unless another is clearly better. Only ceiling corners,
-    /// because at a floor corner the pursuers' downwash presses the evader into the floor.
-    pub fn herding_corner(&mut self, at: DVec3, flee: DVec3) -> DVec3 {
+    /// The herding corner for an evader at `at`: the nearest of the four ceiling corners, inset
+    /// from the faces; the present one is kept unless another is clearly nearer. Only ceiling
+    /// corners, because at a floor corner the pursuers' downwash presses the evader into the floor.
+    pub fn herding_corner(&mut self, at: DVec3) -> DVec3 {
         let inset = self.params.corner_inset;
         let (lo, hi) = (self.bounds_min, self.bounds_max);
         let side = |a: usize, high: bool| {
@@ -182,18 +183,13 @@ impl Encirclement {
                 lo[a] + inset
             }
         };
-        let ahead = flee.try_normalize();
-        let score = |c: DVec3| match ahead {
-            Some(f) => f.dot((c - at).normalize_or_zero()),
-            None => -c.distance(at),
-        };
         let best = [(false, false), (false, true), (true, false), (true, true)]
             .map(|(x, y)| DVec3::new(side(0, x), side(1, y), side(2, true)))
             .into_iter()
-            .max_by(|a, b| score(*a).total_cmp(&score(*b)))
+            .min_by(|a, b| a.distance(at).total_cmp(&b.distance(at)))
             .expect("four candidates");
         let corner = match self.corner {
-            Some(current) if score(best) < score(current) + CORNER_HYSTERESIS => current,
+            Some(current) if current.distance(at) < best.distance(at) + CORNER_HYSTERESIS => current,
             _ => best,
         };
         self.corner = Some(corner);
@@ -206,11 +202,13 @@ impl Encirclement {
         let n = pursuers.len();
         let p = self.params;
         let e = evader.position;
-        let centroid = pursuers.iter().map(|b| b.position).sum::<DVec3>() / n.max(1) as f64;
-        let corner = self.herding_corner(e, e - centroid);
+        let corner = self.herding_corner(e);
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
         let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
-        let slot_target = |m: usize| e + slot_direction(inward, m) * (p.ring_radius * (1 + m / 7) as f64);
+        // The gates stand on rays from the corner, `ring_radius` farther out than the evader, so
+        // that it is always between them and the corner; as it is squeezed in, they close.
+        let reach = corner.distance(e) + p.ring_radius;
+        let slot_target = |m: usize| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64);
 
         // Each pursuer takes the free slot nearest it, nearest pairs first.
         self.slot_of.clear();
@@ -234,22 +232,31 @@ impl Encirclement {
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
-        let striker = if coverage >= p.strike_coverage {
-            (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)))
-        } else {
-            None
-        };
+        // A pursuer at least as fast as the evader needs no enclosure to catch it.
+        let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
+        let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
 
         for i in 0..n {
             let lead = if speeds[i] > 0.0 { evader.velocity / speeds[i] } else { DVec3::ZERO };
-            let target = if Some(i) == striker {
-                interception(pursuers[i].position, e, evader.velocity, ratio(i)).unwrap_or(e)
+            let at = pursuers[i].position;
+            let striking = Some(i) == striker;
+            let target = if striking {
+                // Far off, head for where the evader's present course meets this pursuer's
+                // Apollonius circle, when it does; near, stay beside the evader on the striker's
+                // own side: close enough to count, not so close that it drives the evader into a
+                // face or the airframes touch.
+                match interception(at, e, evader.velocity, ratio(i)) {
+                    Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
+                    // Beside the evader at its height, on the striker's own side.
+                    _ => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
+                }
             } else {
                 slot_target(self.slot_of[i])
             };
-            // No target inside a face: the slots of an evader near a face would be.
-            let target = target.clamp(self.bounds_min + TARGET_INSET, self.bounds_max - TARGET_INSET);
-            out[i] = lead + (target - pursuers[i].position) / p.approach_radius;
+            // No target inside a face; gates no nearer a face than the corner is.
+            let inset = if striking { TARGET_INSET } else { p.corner_inset.max(TARGET_INSET) };
+            let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
+            out[i] = lead + (target - at) / p.approach_radius;
         }
         Plan { coverage, enclosed, striker }
     }
@@ -261,7 +268,7 @@ mod tests {
     use proptest::prelude::*;
 
     const PARAMS: EncircleParams =
-        EncircleParams { ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0 };
+        EncircleParams { ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0, strike_distance: 0.15 };
 
     /// A box so large that its faces block nothing near the origin.
     fn open_space() -> Encirclement {
@@ -317,48 +324,56 @@ mod tests {
     }
 
     #[test]
-    fn the_herding_corner_is_the_ceiling_corner_ahead_and_it_sticks() {
+    fn the_herding_corner_is_the_nearest_ceiling_corner_and_it_sticks() {
         let mut a = arena();
-        let at = DVec3::new(0.5, 0.5, 1.0);
-        assert_eq!(a.herding_corner(at, DVec3::new(1.0, -1.0, 0.0)), DVec3::new(2.6, -2.6, 2.6));
-        // Fleeing a little more toward −x does not switch corners; fleeing the other way does.
-        assert_eq!(a.herding_corner(at, DVec3::new(0.2, -1.0, 0.0)), DVec3::new(2.6, -2.6, 2.6));
-        assert_eq!(a.herding_corner(at, DVec3::new(-1.0, 1.0, 0.0)), DVec3::new(-2.6, 2.6, 2.6));
+        assert_eq!(a.herding_corner(DVec3::new(1.0, -0.5, 0.5)), DVec3::new(2.6, -2.6, 2.6));
+        // Across the middle, but not yet clearly nearer the other corner: kept.
+        assert_eq!(a.herding_corner(DVec3::new(-0.3, -0.5, 0.5)), DVec3::new(2.6, -2.6, 2.6));
+        assert_eq!(a.herding_corner(DVec3::new(-1.5, -0.5, 0.5)), DVec3::new(-2.6, -2.6, 2.6));
         a.reset();
-        assert_eq!(a.herding_corner(DVec3::new(-1.0, -2.0, 1.0), DVec3::ZERO), DVec3::new(-2.6, -2.6, 2.6), "the nearest");
+        assert_eq!(a.herding_corner(DVec3::new(-1.0, 2.0, 1.0)), DVec3::new(-2.6, 2.6, 2.6));
     }
 
     #[test]
-    fn the_slots_block_the_corners_edges_and_diagonal_one_pursuer_each() {
+    fn the_gates_stand_on_the_corners_edges_and_diagonal_beyond_the_evader() {
         let mut a = arena();
+        let corner = DVec3::new(2.6, -2.6, 2.6);
         let evader = Boid { position: DVec3::new(2.0, -2.0, 2.0), velocity: DVec3::ZERO };
-        // Pursuers toward the arena's middle, one nearest each way out of the (2.6, −2.6, 2.6) corner.
+        let reach = evader.position.distance(corner) + PARAMS.ring_radius;
         let ways = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, -1.0), DVec3::new(-1.0, 1.0, -1.0).normalize()];
-        let pursuers = [3, 1, 0, 2].map(|w| Boid { position: evader.position + ways[w] * 0.8, velocity: DVec3::ZERO });
+        let gates = ways.map(|w| corner + w * reach);
+        // Each pursuer a little off a different gate, in shuffled order.
+        let pursuers = [3, 1, 0, 2].map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
         let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.striker.is_none(), "{plan:?}");
-        for (i, w) in [3, 1, 0, 2].into_iter().enumerate() {
+        for (i, g) in [3, 1, 0, 2].into_iter().enumerate() {
             let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
-            assert!(target.distance(evader.position + ways[w] * PARAMS.ring_radius) < 1e-9, "pursuer {i}: {target}");
+            assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
         }
-        // Once there, the corner's faces and the four block every way out.
-        let held: Vec<(DVec3, f64)> = ways.iter().map(|w| (DVec3::new(2.55, -2.55, 2.55) + *w * 0.3, 1.3)).collect();
-        assert_eq!(a.coverage(DVec3::new(2.55, -2.55, 2.55), held.iter().copied()), 1.0);
+        // The evader is between the gates and the corner: every gate is farther from the corner.
+        assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
     }
 
     #[test]
-    fn once_enclosed_the_nearest_pursuer_strikes_at_its_interception_point() {
+    fn the_striker_cuts_the_evader_off_from_afar_and_flies_level_beside_it_when_near() {
         let mut a = open_space();
-        let evader = Boid { position: DVec3::ZERO, velocity: DVec3::new(0.2, 0.0, 0.0) };
-        let mut pursuers = tetrahedron(0.3).map(|p| Boid { position: p, velocity: DVec3::ZERO });
-        pursuers[2].position *= 0.5;
+        let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.2, 0.0, 0.0) };
+        let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
+        // Far: the interception point of its Apollonius circle (k = 0.8) on the evader's course.
+        let mut pursuers = ring;
+        pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
         let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
         let target = pursuers[2].position + (out[2] - evader.velocity / 0.5) * PARAMS.approach_radius;
-        let expected = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
-        assert!(target.distance(expected) < 1e-9);
+        let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
+        assert!(target.distance(cut) < 1e-9);
+        // Near, and 0.1 m below: beside it at the strike distance, at its height.
+        pursuers[2].position = evader.position + DVec3::new(0.0, 0.2, -0.1);
+        a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        let target = pursuers[2].position + (out[2] - evader.velocity / 0.5) * PARAMS.approach_radius;
+        assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
     }
 
     proptest! {

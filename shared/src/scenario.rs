@@ -94,6 +94,8 @@ pub enum Downwash {
     Reference,
     /// The published formula capped at the upper drone's thrust.
     Capped,
+    /// Capped, and only where the lower drone is under the upper one's wake column.
+    Wake,
 }
 
 /// What the arena's bounds are.
@@ -222,9 +224,9 @@ pub struct Controller {
     pub separation_radius: f64,
     /// m: pursuers within this count for cohesion and alignment.
     pub neighbour_radius: f64,
-    /// m: each pursuer's slot distance from the evader.
+    /// m: how much farther from the herding corner than the evader the gates stand.
     pub ring_radius: f64,
-    /// m: the herding corner's distance from each face.
+    /// m: the herding corner's distance from each face (and the gates' least).
     pub corner_inset: f64,
     /// m: an escape direction is open if the evader can run this far along it unmet.
     pub escape_distance: f64,
@@ -232,6 +234,8 @@ pub struct Controller {
     pub approach_radius: f64,
     /// Fraction of escape directions blocked at which the nearest pursuer strikes.
     pub strike_coverage: f64,
+    /// m: how close the striker flies to the evader; the default is 3/4 of the capture radius.
+    pub strike_distance: f64,
 }
 
 impl Controller {
@@ -340,6 +344,7 @@ struct RawController {
     escape_distance: Option<S<f64>>,
     approach_radius: Option<S<f64>>,
     strike_coverage: Option<S<f64>>,
+    strike_distance: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -578,7 +583,7 @@ impl RawScenario {
         let episode = validate_episode(source, self.episode.map(|e| e.into_inner()).unwrap_or_default(), &physics)?;
         let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
         let controller_span = self.controller.as_ref().map(|c| c.span());
-        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default())?;
+        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode)?;
         if controller.uses_states() && teams.iter().any(|t| t.role == Role::Pursuer && t.control == Control::RotorSpeed) {
             return Err(source.error(
                 controller_span,
@@ -612,7 +617,7 @@ fn validate_physics(source: &Source, raw: RawPhysics) -> Result<Physics, Scenari
         attitude_rate: opt(&raw.attitude_rate, AttitudeRate::Control),
         drag: opt(&raw.drag, true),
         ground_effect: opt(&raw.ground_effect, true),
-        downwash: opt(&raw.downwash, Downwash::Capped),
+        downwash: opt(&raw.downwash, Downwash::Wake),
         base_damping: opt(&raw.base_damping, false),
     })
 }
@@ -713,7 +718,7 @@ fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
     })
 }
 
-fn validate_controller(source: &Source, raw: RawController) -> Result<Controller, ScenarioError> {
+fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -> Result<Controller, ScenarioError> {
     let key = |k: &str| format!("controller.{k}");
     let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
         value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
@@ -724,16 +729,17 @@ fn validate_controller(source: &Source, raw: RawController) -> Result<Controller
         policy_weight: weight(&raw.policy_weight, "policy_weight", 1.0)?,
         boids_weight: weight(&raw.boids_weight, "boids_weight", 0.0)?,
         apollonius_weight: weight(&raw.apollonius_weight, "apollonius_weight", 0.0)?,
-        k1_separation: weight(&raw.k1_separation, "k1_separation", 1.0)?,
+        k1_separation: weight(&raw.k1_separation, "k1_separation", 0.5)?,
         k2_cohesion: weight(&raw.k2_cohesion, "k2_cohesion", 0.1)?,
         k3_alignment: weight(&raw.k3_alignment, "k3_alignment", 0.1)?,
         separation_radius: length(&raw.separation_radius, "separation_radius", 0.3)?,
         neighbour_radius: length(&raw.neighbour_radius, "neighbour_radius", 1.5)?,
-        ring_radius: length(&raw.ring_radius, "ring_radius", 0.5)?,
-        corner_inset: number(&raw.corner_inset, "corner_inset", 0.4, 0.0..=100.0)?,
-        escape_distance: length(&raw.escape_distance, "escape_distance", 1.0)?,
+        ring_radius: length(&raw.ring_radius, "ring_radius", 0.7)?,
+        corner_inset: number(&raw.corner_inset, "corner_inset", 0.5, 0.0..=100.0)?,
+        escape_distance: length(&raw.escape_distance, "escape_distance", 2.0)?,
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
-        strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.97, 0.0..=1.0)?,
+        strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
+        strike_distance: length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?,
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());

@@ -32,6 +32,7 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
                 scenario::Downwash::Off => Downwash::Off,
                 scenario::Downwash::Reference => Downwash::Reference,
                 scenario::Downwash::Capped => Downwash::Capped,
+                scenario::Downwash::Wake => Downwash::Wake,
             },
             base_damping: p.base_damping,
         },

@@ -14,6 +14,14 @@
 //!   force on the lower drone to the total thrust of the one above, the momentum its wake carries,
 //!   and evaluates the formula no closer than [`DOWNWASH_MIN_DZ`]; [`Downwash::Reference`] keeps the
 //!   platform's rule (strict dz > 0, no cap) for comparisons.
+//! - **Downwash reach.** Capped, the formula still pushes a drone level with another and 0.3–0.4 m
+//!   beside it down with the upper drone's full thrust: its peak grows as 1/dz² while its
+//!   Gaussian keeps a width of ~0.11 m, so the cap, not the Gaussian, decides the reach. Measured in
+//!   `scenarios/paper-4v1-linear-boids.toml`: a pursuer holding 0.15–0.3 m beside the evader and a
+//!   few cm above it pressed the evader into the floor in half of the episodes (0 captures of 20),
+//!   and with downwash off the same pursuers captured 19 of 20. [`Downwash::Wake`] (the scenario
+//!   default) confines the capped formula to where the lower airframe overlaps the upper drone's
+//!   wake column: horizontal offset below twice the airframe radius plus [`WAKE_SPREAD`] × dz.
 
 use crate::math::{DQuat, DVec3, euler_from_quat};
 use crate::vehicle::Vehicle;
@@ -29,7 +37,14 @@ pub enum Downwash {
     Reference,
     /// The published formula, capped at the upper drone's thrust (see the module docs).
     Capped,
+    /// Capped, and zero outside the upper drone's wake column (see the module docs).
+    Wake,
 }
+
+/// Growth of a rotor wake's radius per metre below the rotor: the spreading rate of a turbulent
+/// round jet, whose half-width grows by about 0.1 of the distance travelled (Pope, *Turbulent
+/// Flows*, 2000, §5.1: S ≈ 0.094–0.1).
+pub const WAKE_SPREAD: f64 = 0.1;
 
 /// Which aerodynamic effects act, beside rotor thrust and reaction torque.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,14 +145,17 @@ pub fn downwash_magnitude(vehicle: &Vehicle, rule: Downwash, below: DVec3, above
     if rule == Downwash::Off || dz <= 0.0 || dxy >= 10.0 {
         return 0.0;
     }
-    let dz = if rule == Downwash::Capped { dz.max(DOWNWASH_MIN_DZ) } else { dz };
+    if rule == Downwash::Wake && dxy >= 2.0 * vehicle.frame_radius() + WAKE_SPREAD * dz {
+        return 0.0;
+    }
+    let dz = if rule == Downwash::Reference { dz } else { dz.max(DOWNWASH_MIN_DZ) };
     let [c1, c2, c3] = vehicle.downwash_coeff;
     let alpha = c1 * (vehicle.prop_radius / (4.0 * dz)).powi(2);
     let beta = c2 * dz + c3;
     let magnitude = alpha * (-0.5 * (dxy / beta).powi(2)).exp();
     match rule {
-        Downwash::Capped => magnitude.min(vehicle.kf * above_rpm.iter().map(|r| r * r).sum::<f64>()),
-        _ => magnitude,
+        Downwash::Capped | Downwash::Wake => magnitude.min(vehicle.kf * above_rpm.iter().map(|r| r * r).sum::<f64>()),
+        Downwash::Off | Downwash::Reference => magnitude,
     }
 }
 
@@ -184,6 +202,26 @@ mod tests {
         assert!((capped - v.weight()).abs() < 1e-12);
         assert_eq!(downwash_magnitude(&v, Downwash::Reference, below, below, &rpm), 0.0);
         assert_eq!(downwash_magnitude(&v, Downwash::Capped, below + DVec3::Z, below, &rpm), 0.0);
+    }
+
+    #[test]
+    fn the_wake_rule_reaches_only_the_drones_under_the_wake_column() {
+        let v = Vehicle::cf2x();
+        let rpm = [v.hover_rpm(); 4];
+        let below = DVec3::new(0.0, 0.0, 1.0);
+        // 0.2 m beside and 2 cm above: the capped formula presses with the full weight, the wake
+        // rule not at all.
+        let beside = below + DVec3::new(0.2, 0.0, 0.02);
+        assert!((downwash_magnitude(&v, Downwash::Capped, below, beside, &rpm) - v.weight()).abs() < 1e-12);
+        assert_eq!(downwash_magnitude(&v, Downwash::Wake, below, beside, &rpm), 0.0);
+        // Straight above, both rules agree; the column widens with the drop.
+        for dz in [0.01, 0.1, 0.4] {
+            let above = below + DVec3::Z * dz;
+            assert_eq!(downwash_magnitude(&v, Downwash::Wake, below, above, &rpm), downwash_magnitude(&v, Downwash::Capped, below, above, &rpm));
+        }
+        let edge = 2.0 * v.frame_radius() + WAKE_SPREAD * 1.0;
+        assert!(downwash_magnitude(&v, Downwash::Wake, below, below + DVec3::new(edge - 1e-3, 0.0, 1.0), &rpm) > 0.0);
+        assert_eq!(downwash_magnitude(&v, Downwash::Wake, below, below + DVec3::new(edge + 1e-3, 0.0, 1.0), &rpm), 0.0);
     }
 
     #[test]

@@ -6,8 +6,10 @@
 //!   gym-pybullet-drones reference trajectories (`physics fly`).
 //!
 //! Deliberate differences from the reference platform (gym-pybullet-drones on PyBullet):
-//! - Downwash is capped at the upper drone's thrust by default ([`forces::Downwash::Capped`]); the
-//!   published formula is singular as dz → 0. `downwash = "reference"` restores it.
+//! - Downwash is capped at the upper drone's thrust and confined to its wake column by default
+//!   ([`forces::Downwash::Wake`]); the published formula is singular as dz → 0 and, capped only,
+//!   still presses level neighbours 0.3 m away. `downwash = "capped"` and `"reference"` restore
+//!   those.
 //! - PyBullet's base damping is off by default (`base_damping = false`): it is an artefact of the
 //!   engine, not of the vehicle. `physics fly` turns it on, as the reference data has it.
 //! - The attitude loop can run at the physics rate ([`control::AttitudeRate::Physics`]), which

@@ -64,6 +64,11 @@ impl Vehicle {
         }
     }
 
+    /// Radius of the rotor footprint: the farthest rotor axis from the centre plus a propeller.
+    pub fn frame_radius(&self) -> f64 {
+        self.rotors.iter().map(|r| r.length()).fold(0.0, f64::max) + self.prop_radius
+    }
+
     pub fn weight(&self) -> f64 {
         self.mass * GRAVITY
     }

@@ -89,7 +89,7 @@ fn ground_effect_raises_thrust_near_the_floor() {
 #[test]
 fn downwash_pushes_the_lower_of_two_stacked_drones_down() {
     let hover = Vehicle::cf2x().hover_rpm() as f32;
-    for rule in [Downwash::Reference, Downwash::Capped] {
+    for rule in [Downwash::Reference, Downwash::Capped, Downwash::Wake] {
         let aero = AeroEffects { downwash: rule, ..AeroEffects::NONE };
         let mut arena = arena(spec(aero, vec![ControlMode::RotorSpeed; 2]), &[at(0.0, 0.0, 1.0), at(0.0, 0.0, 1.4)]);
         for _ in 0..12 {
