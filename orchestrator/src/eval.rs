@@ -40,12 +40,13 @@ impl Trial {
     }
 }
 
-/// The scenario of trial `trial`: its own seed, `episodes` episodes, no recording.
+/// The scenario of trial `trial`: its own seed, `episodes` episodes, recorded (for its plots)
+/// only as the first trial of a scenario that records.
 pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
     let mut s = base.clone();
     s.seed = derive_seed(base.seed, u64::from(trial));
     s.run.episodes = episodes;
-    s.run.record = false;
+    s.run.record = base.run.record && trial == 0;
     s
 }
 
@@ -64,7 +65,16 @@ pub fn matchup(s: &Scenario) -> String {
     let side = |role| {
         s.teams.iter().filter(|t| t.role == role).map(|t| format!("{} × {} ({} m/s)", t.count, brain_name(t.brain), t.max_speed)).collect::<Vec<_>>().join(" + ")
     };
-    format!("{} vs {}", side(Role::Pursuer), side(Role::Evader))
+    let c = &s.controller;
+    let module = if c.uses_states() {
+        format!(
+            ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {})",
+            c.policy_weight, c.boids_weight, c.apollonius_weight
+        )
+    } else {
+        String::new()
+    };
+    format!("{} vs {}{module}", side(Role::Pursuer), side(Role::Evader))
 }
 
 /// `eval.csv`: one row per trial.

@@ -1,27 +1,35 @@
 //! Encirclement with Apollonius circles: where each pursuer should fly so that together, with the
-//! arena's faces, they leave the evader no way out, and then close in.
+//! arena's faces, they leave the evader no way out, and which of them closes in.
 //!
 //! Seen from the evader, a pursuer of a faster evader (k = v_E/v_P > 1) blocks only a cone of
 //! half-angle asin(1/k) (50.3° at k = 1.3): four such cones cannot close a sphere in free space,
-//! but near a corner of the arena three faces block the rest. Measured in a kinematic model of
-//! `scenarios/4v1-fast-evader.toml` (the controller issue): a free-space ring or tetrahedron of
-//! four pursuers captured 0%, herding the evader into a corner 92–100%. So the plan is:
+//! but near a corner of the arena three faces block the rest. In a kinematic model of
+//! `scenarios/4v1-fast-evader.toml` (the controller issue) a free-space ring or tetrahedron of four
+//! pursuers captured 0%, herding the evader into a corner 92–100%. The plan:
 //!
-//! 1. the herding corner is the ceiling corner of the arena (inset by `corner_inset`) most nearly
-//!    ahead of the evader as it flees the pursuers' centroid, kept while it stays about as good;
-//! 2. from an evader near that corner there are four ways out: along each of the corner's three
-//!    edges and straight out along its diagonal. The slots lie `ring_radius` from the evader in
-//!    those directions (edges first; more pursuers take the directions between two edges), each
-//!    pursuer taking the nearest free slot, so that each pursuer pushes the evader into the corner
-//!    and blocks one way out;
-//! 3. pursuers fly to their slot at the evader's velocity plus a correction that saturates
-//!    beyond `approach_radius`;
-//! 4. once the escape directions are blocked ([`Encirclement::coverage`] ≥ `strike_coverage`), the
-//!    pursuer nearest the evader strikes: it aims at its interception point on the evader's present
-//!    course (its Apollonius circle), or at the evader itself when there is none; the others hold.
+//! 1. the herding corner is the ceiling corner nearest the evader, inset by `corner_inset`, kept
+//!    until another is clearly nearer (ceiling only: at a floor corner the pursuers above would
+//!    press the evader into the floor with their downwash);
+//! 2. from that corner four rays lead out: its three edges and its diagonal. The pursuers hold
+//!    gates on them, `ring_radius` farther from the corner than the evader, so that the evader is
+//!    always between the gates and the corner and the gates close as it is squeezed in; each
+//!    pursuer takes the free gate nearest it (more pursuers take the rays between two edges);
+//! 3. [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
+//!    `escape_distance`, or by a pursuer whose Apollonius circle the evader would meet sooner.
+//!    Once it reaches `strike_coverage`, or whenever the nearest pursuer is not slower than the
+//!    evader, that pursuer strikes: from afar toward its interception point on the evader's
+//!    present course (where that course meets its Apollonius circle), near it level beside the
+//!    evader at `strike_distance`, on its own side;
+//! 4. every pursuer flies at the evader's velocity plus a correction toward its target that
+//!    saturates beyond `approach_radius`.
 //!
-//! The evader drives itself into the corner as it flees the ring. Nothing here allocates after
-//! construction.
+//! What this gives in the real physics (rapier, the DSLPID cascade, `scripts/controller-results.sh`
+//! → `docs/results/controller.md`): against a linear evader the striker shadows it and holds the
+//! paper's 5 s capture (85 of 100 episodes against 5 for pure pursuit); against the 1.3× faster
+//! potential-field evader it captures 3 of 100 (pure pursuit 0): the evader does get herded into
+//! corners and the striker within 0.2 m of it, but held there at full commanded speed it
+//! chatters at up to twice that speed and breaks away, or hits a face, before 0.5 s have passed.
+//! Nothing here allocates after construction.
 
 use glam::DVec3;
 
