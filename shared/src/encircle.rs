@@ -12,7 +12,8 @@
 //!    press the evader into the floor with their downwash);
 //! 2. from that corner four rays lead out: its three edges and its diagonal. The pursuers hold
 //!    gates on them, `ring_radius` farther from the corner than the evader, so that the evader is
-//!    always between the gates and the corner and the gates close as it is squeezed in; each
+//!    always between the gates and the corner and the gates close as it is squeezed in (to
+//!    `strike_ring_radius` while a pursuer strikes); each
 //!    pursuer takes the free gate nearest it (more pursuers take the rays between two edges);
 //! 3. [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
 //!    `escape_distance`, or by a pursuer whose Apollonius circle the evader would meet sooner.
@@ -25,10 +26,10 @@
 //!
 //! What this gives in the real physics (rapier, the DSLPID cascade, `scripts/controller-results.sh`
 //! → `docs/results/controller.md`): against a linear evader the striker shadows it and holds the
-//! paper's 5 s capture (85 of 100 episodes against 5 for pure pursuit); against the 1.3× faster
-//! potential-field evader it captures 3 of 100 (pure pursuit 0): the evader does get herded into
-//! corners and the striker within 0.2 m of it, but held there at full commanded speed it
-//! chatters at up to twice that speed and breaks away, or hits a face, before 0.5 s have passed.
+//! paper's 5 s capture (84 of 100 episodes against 5 for pure pursuit); against the 1.3× faster
+//! potential-field evader it captures 15 of 100 (pure pursuit 0): the evader does get herded into
+//! corners and the striker within 0.2 m of it, but an evader held there at full commanded speed
+//! chatters at up to twice that speed and mostly breaks away, or hits a face, before 0.5 s.
 //! Nothing here allocates after construction.
 
 use glam::DVec3;
@@ -49,8 +50,10 @@ const TARGET_INSET: f64 = 0.15;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EncircleParams {
-    /// m: each slot's distance from the evader.
+    /// m: how much farther from the herding corner than the evader the gates stand…
     pub ring_radius: f64,
+    /// m: …and while a pursuer strikes.
+    pub strike_ring_radius: f64,
     /// m: the herding corner's distance from each face.
     pub corner_inset: f64,
     /// m: a direction is open if the evader can run this far along it before a pursuer could
@@ -69,6 +72,7 @@ impl From<&Controller> for EncircleParams {
     fn from(c: &Controller) -> Self {
         Self {
             ring_radius: c.ring_radius,
+            strike_ring_radius: c.strike_ring_radius,
             corner_inset: c.corner_inset,
             escape_distance: c.escape_distance,
             approach_radius: c.approach_radius,
@@ -215,7 +219,14 @@ impl Encirclement {
         let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
         // The gates stand on rays from the corner, `ring_radius` farther out than the evader, so
         // that it is always between them and the corner; as it is squeezed in, they close.
-        let reach = corner.distance(e) + p.ring_radius;
+        let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
+        let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
+        let enclosed = coverage >= 1.0;
+        // A pursuer at least as fast as the evader needs no enclosure to catch it.
+        let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
+        let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
+
+        let reach = corner.distance(e) + if striker.is_some() { p.strike_ring_radius } else { p.ring_radius };
         let slot_target = |m: usize| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64);
 
         // Each pursuer takes the free slot nearest it, nearest pairs first.
@@ -236,13 +247,6 @@ impl Encirclement {
             self.slot_of[best.1] = best.2;
             self.taken[best.2] = true;
         }
-
-        let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
-        let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
-        let enclosed = coverage >= 1.0;
-        // A pursuer at least as fast as the evader needs no enclosure to catch it.
-        let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
-        let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
 
         for i in 0..n {
             let lead = if speeds[i] > 0.0 { evader.velocity / speeds[i] } else { DVec3::ZERO };
@@ -276,7 +280,7 @@ mod tests {
     use proptest::prelude::*;
 
     const PARAMS: EncircleParams =
-        EncircleParams { ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0, strike_distance: 0.15 };
+        EncircleParams { ring_radius: 0.5, strike_ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0, strike_distance: 0.15 };
 
     /// A box so large that its faces block nothing near the origin.
     fn open_space() -> Encirclement {
@@ -361,6 +365,15 @@ mod tests {
         }
         // The evader is between the gates and the corner: every gate is farther from the corner.
         assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
+        // While one strikes, the others close to the strike ring.
+        let mut tight = Encirclement::new(EncircleParams { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let plan = tight.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let striker = plan.striker.expect("strike_coverage 0 always strikes");
+        let reach = evader.position.distance(corner) + 0.2;
+        for (i, g) in [3, 1, 0, 2].into_iter().enumerate().filter(|(i, _)| *i != striker) {
+            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            assert!(target.distance(corner + ways[g] * reach) < 1e-9, "pursuer {i}: {target}");
+        }
     }
 
     #[test]

@@ -224,8 +224,10 @@ pub struct Controller {
     pub separation_radius: f64,
     /// m: pursuers within this count for cohesion and alignment.
     pub neighbour_radius: f64,
-    /// m: how much farther from the herding corner than the evader the gates stand.
+    /// m: how much farther from the herding corner than the evader the gates stand…
     pub ring_radius: f64,
+    /// m: …and while a pursuer strikes.
+    pub strike_ring_radius: f64,
     /// m: the herding corner's distance from each face (and the gates' least).
     pub corner_inset: f64,
     /// m: an escape direction is open if the evader can run this far along it unmet.
@@ -340,6 +342,7 @@ struct RawController {
     separation_radius: Option<S<f64>>,
     neighbour_radius: Option<S<f64>>,
     ring_radius: Option<S<f64>>,
+    strike_ring_radius: Option<S<f64>>,
     corner_inset: Option<S<f64>>,
     escape_distance: Option<S<f64>>,
     approach_radius: Option<S<f64>>,
@@ -735,6 +738,7 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -
         separation_radius: length(&raw.separation_radius, "separation_radius", 0.3)?,
         neighbour_radius: length(&raw.neighbour_radius, "neighbour_radius", 1.5)?,
         ring_radius: length(&raw.ring_radius, "ring_radius", 0.7)?,
+        strike_ring_radius: length(&raw.strike_ring_radius, "strike_ring_radius", 0.3)?,
         corner_inset: number(&raw.corner_inset, "corner_inset", 0.5, 0.0..=100.0)?,
         escape_distance: length(&raw.escape_distance, "escape_distance", 2.0)?,
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
