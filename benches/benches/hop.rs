@@ -59,13 +59,20 @@ fn iceoryx2_echo(run_id: &str, size: usize) {
 
 fn iceoryx2_ping(size: usize, rounds: usize) -> Vec<u64> {
     let run_id = format!("hop-{}-{size}", std::process::id());
-    let bus = Bus::<ipc::Service>::join(&run_id, "hop-ping", Topology { agents: 1 }, 0).expect("join");
+    let rtt = iceoryx2_rounds(&run_id, size, rounds);
+    // Both sides are gone: nothing of the domain may stay in /dev/shm.
+    boidspe_orchestrator::cleanup::clean_run(&run_id);
+    rtt
+}
+
+fn iceoryx2_rounds(run_id: &str, size: usize, rounds: usize) -> Vec<u64> {
+    let bus = Bus::<ipc::Service>::join(run_id, "hop-ping", Topology { agents: 1 }, 0).expect("join");
     let _ping_topic = bus.create_slice_topic::<u64, u8>(&BENCH_PING).expect("create ping");
     let _pong_topic = bus.create_slice_topic::<u64, u8>(&BENCH_PONG).expect("create pong");
     let ping = bus.slice_outlet::<u64, u8>(&BENCH_PING, size).expect("ping outlet");
     let pong = bus.slice_inlet::<u64, u8>(&BENCH_PONG).expect("pong inlet");
     let mut echo = Command::new(std::env::current_exe().expect("own path"))
-        .args(["--echo", "iceoryx2", &size.to_string(), &run_id])
+        .args(["--echo", "iceoryx2", &size.to_string(), run_id])
         .stdin(Stdio::null())
         .spawn()
         .expect("echo process");

@@ -1,24 +1,23 @@
-//! Removing what a run leaves in shared memory: the resources of its dead nodes (through
-//! iceoryx2), then any file of the run's domain that is still in `/dev/shm` or iceoryx2's folder.
+//! Removing what runs leave in shared memory: the resources of their dead nodes (through
+//! iceoryx2), then any file of their domain still in `/dev/shm` or iceoryx2's folder. After a run
+//! its own domain is cleaned; `orchestrator clean` (and the start of `up`) cleans the domains of
+//! runs whose processes are all gone, e.g. after an orchestrator was killed with SIGKILL.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime};
 
-use boidspe_shared::bus::{domain_config, domain_prefix};
+use boidspe_shared::bus::{domain_prefix, prefix_config, prefix_of};
 use iceoryx2::prelude::*;
 
 /// Where iceoryx2 keeps files besides `/dev/shm`.
 const ICEORYX2_ROOT: &str = "/tmp/iceoryx2";
 
-/// Files of run `run_id`'s domain still on disk.
-pub fn leftovers(run_id: &str) -> Vec<PathBuf> {
-    let prefix = domain_prefix(run_id);
-    let mut found = Vec::new();
-    for root in [Path::new("/dev/shm"), Path::new(ICEORYX2_ROOT)] {
-        collect(root, &prefix, &mut found);
-    }
-    found
+fn roots() -> [&'static Path; 2] {
+    [Path::new("/dev/shm"), Path::new(ICEORYX2_ROOT)]
 }
 
+/// Files whose name starts with `prefix`, under `dir`, recursively.
 fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for entry in entries.flatten() {
@@ -31,20 +30,92 @@ fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
     }
 }
 
-/// Cleans up after run `run_id` once none of its processes is alive: stale node resources first,
-/// then stray files. Returns the paths it had to remove by hand, except the domain's global
-/// management segment, which iceoryx2 0.10 creates once per domain and never removes itself.
-pub fn clean_run(run_id: &str) -> Vec<PathBuf> {
-    let config = domain_config(run_id);
-    let _ = Node::<ipc::Service>::list(&config, |state| {
+/// Files of run `run_id`'s domain still on disk.
+pub fn leftovers(run_id: &str) -> Vec<PathBuf> {
+    domain_files(&domain_prefix(run_id))
+}
+
+fn domain_files(prefix: &str) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for root in roots() {
+        collect(root, prefix, &mut found);
+    }
+    found
+}
+
+/// Removes the stale resources of the domain's dead nodes, then its remaining files; returns
+/// the files it had to remove by hand.
+fn clean_domain(prefix: &str) -> Vec<PathBuf> {
+    let _ = Node::<ipc::Service>::list(&prefix_config(prefix), |state| {
         if let NodeState::Dead(dead) = state {
             let _ = dead.try_remove_stale_resources();
         }
         CallbackProgression::Continue
     });
-    let stray = leftovers(run_id);
+    let stray = domain_files(prefix);
     for path in &stray {
         let _ = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
     }
-    stray.into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect()
+    stray
+}
+
+/// Cleans up after run `run_id` once none of its processes is alive: stale node resources first,
+/// then stray files. Returns the paths it had to remove by hand, except the domain's global
+/// management segment, which iceoryx2 0.10 creates once per domain and never removes itself.
+pub fn clean_run(run_id: &str) -> Vec<PathBuf> {
+    clean_domain(&domain_prefix(run_id)).into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect()
+}
+
+/// Whether some node of the domain may still be running (alive, or not ours to judge).
+fn domain_in_use(prefix: &str) -> bool {
+    let mut in_use = false;
+    let listed = Node::<ipc::Service>::list(&prefix_config(prefix), |state| {
+        in_use |= !matches!(state, NodeState::Dead(_));
+        CallbackProgression::Continue
+    });
+    in_use || listed.is_err()
+}
+
+/// What [`clean_stale`] removed: per domain prefix, the number of files.
+pub type Cleaned = BTreeMap<String, usize>;
+
+/// Cleans every run domain on this machine whose nodes are all dead and whose files are all older
+/// than `min_age` (so that a run that is just starting, its nodes not yet registered, is left
+/// alone).
+pub fn clean_stale(min_age: Duration) -> Cleaned {
+    let mut newest: BTreeMap<String, SystemTime> = BTreeMap::new();
+    let mut files = Vec::new();
+    for root in roots() {
+        collect(root, boidspe_shared::bus::DOMAIN_MARK, &mut files);
+    }
+    for path in &files {
+        let Some(prefix) = path.file_name().and_then(|n| n.to_str()).and_then(prefix_of) else { continue };
+        let modified = std::fs::symlink_metadata(path).and_then(|m| m.modified()).unwrap_or_else(|_| SystemTime::now());
+        let entry = newest.entry(prefix.to_string()).or_insert(modified);
+        *entry = (*entry).max(modified);
+    }
+    let now = SystemTime::now();
+    newest
+        .into_iter()
+        .filter(|(_, modified)| now.duration_since(*modified).is_ok_and(|age| age >= min_age))
+        .filter(|(prefix, _)| !domain_in_use(prefix))
+        .map(|(prefix, _)| {
+            let removed = clean_domain(&prefix).len();
+            (prefix, removed)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use boidspe_shared::bus::{domain_prefix, prefix_of};
+
+    #[test]
+    fn only_run_domain_files_have_a_prefix() {
+        let p = domain_prefix("some-run");
+        assert_eq!(prefix_of(&format!("{p}9204dd_node.global_mgmt")), Some(p.as_str()));
+        assert_eq!(prefix_of("bpe_not-hex-at-all_x"), None);
+        assert_eq!(prefix_of("iox2_0123456789abcdef_x"), None);
+        assert_eq!(prefix_of("bpe_0123"), None);
+    }
 }

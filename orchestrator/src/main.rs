@@ -1,8 +1,9 @@
-//! `orchestrator up | validate | eval | plot`: the command a user types.
+//! `orchestrator up | validate | eval | plot | clean`: the command a user types.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::RunFailure;
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
@@ -44,6 +45,13 @@ enum Command {
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
     },
+    /// Remove the shared memory of runs whose processes are all gone (an orchestrator killed with
+    /// SIGKILL leaves it); runs in progress are left alone. `up` does this at its start too.
+    Clean {
+        /// Leave domains with a file modified more recently than this many seconds.
+        #[arg(long, default_value_t = STALE_AFTER_S)]
+        min_age_s: u64,
+    },
     /// Trajectory plots of a run directory: x, y, z against time and a top view per episode,
     /// written to <RUN_DIR>/plots/ (`up` and `eval` do this at the end of every run).
     Plot {
@@ -52,6 +60,17 @@ enum Command {
         #[arg(long, default_value_t = PLOTTED_EPISODES)]
         max_episodes: usize,
     },
+}
+
+/// Seconds after which a run domain without live nodes counts as stale.
+const STALE_AFTER_S: u64 = 60;
+
+/// Cleans stale run domains, saying what it removed.
+fn clean_stale_runs(min_age_s: u64) {
+    let cleaned = clean_stale(std::time::Duration::from_secs(min_age_s));
+    for (prefix, files) in &cleaned {
+        eprintln!("cleaned a stale run: {files} files of domain {prefix}");
+    }
 }
 
 /// Episodes that `up` and `eval` plot at the end of a run.
@@ -96,11 +115,16 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Clean { min_age_s } => {
+            clean_stale_runs(min_age_s);
+            ExitCode::SUCCESS
+        }
         Command::Up { scenario, runs_dir, timing } => {
             let s = match load(&scenario) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
+            clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&s.name);
             let dir = runs_dir.join(&run_id);
             match run(&s, &dir, &run_id, false, timing) {

@@ -34,15 +34,29 @@ fn err(what: &'static str, channel: &Channel) -> impl FnOnce(&dyn Debug) -> BusE
 
 /// The iceoryx2 configuration of run `run_id`: its own file prefix, so that runs never meet.
 pub fn domain_config(run_id: &str) -> Config {
+    prefix_config(&domain_prefix(run_id))
+}
+
+/// The iceoryx2 configuration of the domain whose files start with `prefix` (a
+/// [`domain_prefix`]).
+pub fn prefix_config(prefix: &str) -> Config {
     let mut config = Config::default();
-    let prefix = format!("bpe_{:016x}_", fnv1a(run_id.as_bytes()));
     config.global.prefix = FileName::new(prefix.as_bytes()).expect("a short ASCII prefix is a valid file name");
     config
 }
 
 /// The prefix of every file a run leaves in `/dev/shm` and iceoryx2's folders.
 pub fn domain_prefix(run_id: &str) -> String {
-    format!("bpe_{:016x}_", fnv1a(run_id.as_bytes()))
+    format!("{DOMAIN_MARK}{:016x}_", fnv1a(run_id.as_bytes()))
+}
+
+/// How every run's domain prefix begins: `bpe_`, 16 hex digits, `_`.
+pub const DOMAIN_MARK: &str = "bpe_";
+
+/// The domain prefix a file name begins with, if it is one of a run's.
+pub fn prefix_of(file_name: &str) -> Option<&str> {
+    let hex = file_name.strip_prefix(DOMAIN_MARK)?.get(..17)?;
+    (hex.ends_with('_') && hex[..16].bytes().all(|b| b.is_ascii_hexdigit())).then(|| &file_name[..DOMAIN_MARK.len() + 17])
 }
 
 /// FNV-1a, 64 bits: a stable hash for run ids and scenario texts (not for security).

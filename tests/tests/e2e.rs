@@ -191,6 +191,46 @@ fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memor
     assert_clean(&dir);
 }
 
+/// The directory of the one run under `runs` (a run killed before it printed its `run:` line).
+fn only_run_dir(runs: &Path) -> std::path::PathBuf {
+    let dirs: Vec<_> = std::fs::read_dir(runs).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    assert_eq!(dirs.len(), 1, "{dirs:?}");
+    dirs[0].clone()
+}
+
+#[test]
+fn clean_removes_the_shared_memory_of_a_killed_orchestrator_and_leaves_a_live_run_alone() {
+    // A run whose orchestrator is killed outright: its stages exit (they have a parent-death
+    // signal), its shared memory stays.
+    let dead_runs = scratch("e2e-clean-dead");
+    let (dead, _) = start_long_run(&dead_runs);
+    signal(dead.id(), libc::SIGKILL);
+    let _ = dead.wait_with_output().unwrap();
+    let dead_dir = only_run_dir(&dead_runs);
+    let dead_id = dead_dir.file_name().unwrap().to_string_lossy().into_owned();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !processes_mentioning(&dead_dir.to_string_lossy()).is_empty() {
+        assert!(Instant::now() < deadline, "the stages of a killed orchestrator kept running");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!shm_leftovers(&dead_id).is_empty(), "a SIGKILLed run should leave shared memory for clean to find");
+    // Meanwhile another run is in progress.
+    let live_runs = scratch("e2e-clean-live");
+    let (live, _) = start_long_run(&live_runs);
+    let live_id = only_run_dir(&live_runs).file_name().unwrap().to_string_lossy().into_owned();
+    let out = orchestrator(&["clean", "--min-age-s", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(&domain_prefix(&dead_id)));
+    assert_clean_run(&dead_id, &dead_dir);
+    // The live run still has its shared memory, keeps going, and stops cleanly.
+    assert!(!shm_leftovers(&live_id).is_empty());
+    std::thread::sleep(Duration::from_millis(300));
+    signal(live.id(), libc::SIGINT);
+    let out = live.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_clean(&run_dir(&out));
+}
+
 #[test]
 fn every_broken_scenario_exits_2_naming_its_key_and_line() {
     let cases = [
