@@ -122,6 +122,29 @@ fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
     assert!(inproc_recording == std::fs::read(da.join("trajectory.csv")).unwrap(), "in-process recording differs");
 }
 
+#[test]
+fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
+    let runs = scratch("e2e-concurrent");
+    let start = || {
+        Command::new(binary("orchestrator"))
+            .args(["up", "scenarios/smoke.toml", "--runs-dir", runs.to_str().unwrap()])
+            .current_dir(repo())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (start(), start());
+    let golden = std::fs::read_to_string(repo().join("tests/golden/smoke-episodes.csv")).unwrap();
+    for child in [a, b] {
+        let out = child.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let dir = run_dir(&out);
+        assert_eq!(std::fs::read_to_string(dir.join("episodes.csv")).unwrap(), golden);
+        assert_clean(&dir);
+    }
+}
+
 /// Children of `parent` whose executable name is `comm`.
 fn child_named(parent: u32, comm: &str) -> Option<u32> {
     std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
