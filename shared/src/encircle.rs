@@ -89,8 +89,8 @@ pub struct Plan {
     pub coverage: f64,
     /// Every sampled escape direction is blocked.
     pub enclosed: bool,
-    /// The pursuer (index into the pursuers given) that strikes, once the coverage reaches
-    /// `strike_coverage`.
+    /// The pursuer (index into the pursuers given) that strikes: the nearest, once the coverage
+    /// reaches `strike_coverage` or whenever it is not slower than the evader.
     pub striker: Option<usize>,
 }
 
@@ -217,8 +217,6 @@ impl Encirclement {
         let corner = self.herding_corner(e);
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
         let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
-        // The gates stand on rays from the corner, `ring_radius` farther out than the evader, so
-        // that it is always between them and the corner; as it is squeezed in, they close.
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
@@ -226,6 +224,8 @@ impl Encirclement {
         let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
         let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
 
+        // The gates stand on rays from the corner, farther out than the evader, so that it is
+        // always between them and the corner; as it is squeezed in, they close.
         let reach = corner.distance(e) + if striker.is_some() { p.strike_ring_radius } else { p.ring_radius };
         let slot_target = |m: usize| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64);
 
@@ -254,12 +254,10 @@ impl Encirclement {
             let striking = Some(i) == striker;
             let target = if striking {
                 // Far off, head for where the evader's present course meets this pursuer's
-                // Apollonius circle, when it does; near, stay beside the evader on the striker's
-                // own side: close enough to count, not so close that it drives the evader into a
-                // face or the airframes touch.
+                // Apollonius circle, when it does; near, stay beside the evader at its height (out
+                // of each other's wake), on the striker's own side.
                 match interception(at, e, evader.velocity, ratio(i)) {
                     Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
-                    // Beside the evader at its height, on the striker's own side.
                     _ => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
                 }
             } else {
