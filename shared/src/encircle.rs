@@ -48,40 +48,6 @@ const CORNER_HYSTERESIS: f64 = 1.0;
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
 const TARGET_INSET: f64 = 0.15;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EncircleParams {
-    /// m: how much farther from the herding corner than the evader the gates stand…
-    pub ring_radius: f64,
-    /// m: …and while a pursuer strikes.
-    pub strike_ring_radius: f64,
-    /// m: the herding corner's distance from each face.
-    pub corner_inset: f64,
-    /// m: a direction is open if the evader can run this far along it before a pursuer could
-    /// meet it or it hits a face.
-    pub escape_distance: f64,
-    /// m: inside this distance of its target a pursuer slows in proportion.
-    pub approach_radius: f64,
-    /// Fraction of escape directions blocked at which the nearest pursuer strikes (1: all of
-    /// the sampled ones).
-    pub strike_coverage: f64,
-    /// m: the striker's distance from the evader (inside the capture radius).
-    pub strike_distance: f64,
-}
-
-impl From<&Controller> for EncircleParams {
-    fn from(c: &Controller) -> Self {
-        Self {
-            ring_radius: c.ring_radius,
-            strike_ring_radius: c.strike_ring_radius,
-            corner_inset: c.corner_inset,
-            escape_distance: c.escape_distance,
-            approach_radius: c.approach_radius,
-            strike_coverage: c.strike_coverage,
-            strike_distance: c.strike_distance,
-        }
-    }
-}
-
 /// What the plan of one tick found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plan {
@@ -97,11 +63,14 @@ pub struct Plan {
 /// The planner of one arena; holds the sampled directions and its scratch space.
 #[derive(Clone, Debug)]
 pub struct Encirclement {
-    params: EncircleParams,
+    /// The scenario's `[controller]` values (ring, corner, escape, strike, approach).
+    params: Controller,
     bounds_min: DVec3,
     bounds_max: DVec3,
     directions: Vec<DVec3>,
-    /// Scratch of the slot assignment: the slot of each pursuer, and which slots are taken.
+    /// Scratch of the slot assignment: the gates of this tick, the slot of each pursuer, and
+    /// which slots are taken.
+    gates: Vec<DVec3>,
     slot_of: Vec<usize>,
     taken: Vec<bool>,
     /// The herding corner of the episode so far.
@@ -144,12 +113,13 @@ fn distance_to_faces(at: DVec3, u: DVec3, min: DVec3, max: DVec3) -> f64 {
 
 impl Encirclement {
     /// A planner for an arena box, for up to `max_pursuers` pursuers.
-    pub fn new(params: EncircleParams, bounds_min: [f64; 3], bounds_max: [f64; 3], max_pursuers: usize) -> Self {
+    pub fn new(params: Controller, bounds_min: [f64; 3], bounds_max: [f64; 3], max_pursuers: usize) -> Self {
         Self {
             params,
             bounds_min: DVec3::from_array(bounds_min),
             bounds_max: DVec3::from_array(bounds_max),
             directions: fibonacci_sphere(ESCAPE_DIRECTIONS),
+            gates: Vec::with_capacity(max_pursuers),
             slot_of: Vec::with_capacity(max_pursuers),
             taken: Vec::with_capacity(max_pursuers),
             corner: None,
@@ -227,7 +197,8 @@ impl Encirclement {
         // The gates stand on rays from the corner, farther out than the evader, so that it is
         // always between them and the corner; as it is squeezed in, they close.
         let reach = corner.distance(e) + if striker.is_some() { p.strike_ring_radius } else { p.ring_radius };
-        let slot_target = |m: usize| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64);
+        self.gates.clear();
+        self.gates.extend((0..n).map(|m| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64)));
 
         // Each pursuer takes the free slot nearest it, nearest pairs first.
         self.slot_of.clear();
@@ -238,7 +209,7 @@ impl Encirclement {
             let mut best = (f64::INFINITY, 0, 0);
             for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX) {
                 for m in (0..n).filter(|&m| !self.taken[m]) {
-                    let d = pursuers[i].position.distance(slot_target(m));
+                    let d = pursuers[i].position.distance(self.gates[m]);
                     if d < best.0 || best.0.is_infinite() {
                         best = (d, i, m);
                     }
@@ -261,7 +232,7 @@ impl Encirclement {
                     _ => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
                 }
             } else {
-                slot_target(self.slot_of[i])
+                self.gates[self.slot_of[i]]
             };
             // No target inside a face; gates no nearer a face than the corner is.
             let inset = if striking { TARGET_INSET } else { p.corner_inset.max(TARGET_INSET) };
@@ -277,8 +248,23 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    const PARAMS: EncircleParams =
-        EncircleParams { ring_radius: 0.5, strike_ring_radius: 0.5, corner_inset: 0.4, escape_distance: 1.0, approach_radius: 0.3, strike_coverage: 1.0, strike_distance: 0.15 };
+    const PARAMS: Controller = Controller {
+        policy_weight: 0.0,
+        boids_weight: 0.0,
+        apollonius_weight: 1.0,
+        k1_separation: 0.0,
+        k2_cohesion: 0.0,
+        k3_alignment: 0.0,
+        separation_radius: 0.3,
+        neighbour_radius: 1.5,
+        ring_radius: 0.5,
+        strike_ring_radius: 0.5,
+        corner_inset: 0.4,
+        escape_distance: 1.0,
+        approach_radius: 0.3,
+        strike_coverage: 1.0,
+        strike_distance: 0.15,
+    };
 
     /// A box so large that its faces block nothing near the origin.
     fn open_space() -> Encirclement {
@@ -364,7 +350,7 @@ mod tests {
         // The evader is between the gates and the corner: every gate is farther from the corner.
         assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
         // While one strikes, the others close to the strike ring.
-        let mut tight = Encirclement::new(EncircleParams { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut tight = Encirclement::new(Controller { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let plan = tight.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
         let striker = plan.striker.expect("strike_coverage 0 always strikes");
         let reach = evader.position.distance(corner) + 0.2;

@@ -212,7 +212,7 @@ pub struct Run {
 /// a is the action as a velocity (fraction of full speed), F_boids = K1 f_sep + K2 f_coh + K3 f_align
 /// among the pursuers, and S the encirclement steering; then limited to full speed. The
 /// evader's command passes through.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Controller {
     pub policy_weight: f64,
     pub boids_weight: f64,

@@ -40,6 +40,17 @@ fn up(scenario: &str, runs: &Path) -> std::process::Output {
     orchestrator(&["up", scenario, "--runs-dir", runs.to_str().unwrap()])
 }
 
+/// `orchestrator up` started in the background, its output captured.
+fn spawn_up(scenario: &str, runs: &Path) -> std::process::Child {
+    Command::new(binary("orchestrator"))
+        .args(["up", scenario, "--runs-dir", runs.to_str().unwrap()])
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() {
     let runs = scratch("e2e-smoke");
@@ -125,16 +136,7 @@ fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
 #[test]
 fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
     let runs = scratch("e2e-concurrent");
-    let start = || {
-        Command::new(binary("orchestrator"))
-            .args(["up", "scenarios/smoke.toml", "--runs-dir", runs.to_str().unwrap()])
-            .current_dir(repo())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
-    let (a, b) = (start(), start());
+    let (a, b) = (spawn_up("scenarios/smoke.toml", &runs), spawn_up("scenarios/smoke.toml", &runs));
     let golden = std::fs::read_to_string(repo().join("tests/golden/smoke-episodes.csv")).unwrap();
     for child in [a, b] {
         let out = child.wait_with_output().unwrap();
@@ -163,12 +165,7 @@ fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
     let long = runs.join("long.toml");
     let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap().replace("episodes = 3", "episodes = 100000");
     std::fs::write(&long, text).unwrap();
-    let child = Command::new(binary("orchestrator"))
-        .args(["up", long.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_up(long.to_str().unwrap(), runs);
     let deadline = Instant::now() + Duration::from_secs(20);
     let physics = loop {
         if let Some(pid) = child_named(child.id(), "physics") {

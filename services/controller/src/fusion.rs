@@ -5,7 +5,7 @@
 
 use boidspe_shared::action::{action_velocity, velocity_action};
 use boidspe_shared::boids::{self, Boid, BoidsParams};
-use boidspe_shared::encircle::{EncircleParams, Encirclement};
+use boidspe_shared::encircle::Encirclement;
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Role, Scenario};
 use glam::DVec3;
@@ -63,7 +63,7 @@ impl Fusion {
             apollonius_weight: c.apollonius_weight,
             boids,
             encirclements: vec![
-                Encirclement::new(EncircleParams::from(c), s.arena.bounds_min, s.arena.bounds_max, pursuers.len());
+                Encirclement::new(*c, s.arena.bounds_min, s.arena.bounds_max, pursuers.len());
                 s.arena.count as usize
             ],
             episodes: vec![u32::MAX; s.arena.count as usize],
