@@ -40,10 +40,13 @@ impl Trial {
     }
 }
 
-/// The scenario of trial `trial`: its own seed, `episodes` episodes, recorded (for its plots)
-/// only as the first trial of a scenario that records.
+/// The scenario of trial `trial`: its own seed, `episodes` episodes, learning (and so
+/// exploration) off, recorded (for its plots) only as the first trial of a scenario that records.
 pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
     let mut s = base.clone();
+    for team in &mut s.teams {
+        team.learn = false;
+    }
     s.seed = derive_seed(base.seed, u64::from(trial));
     s.run.episodes = episodes;
     s.run.record = base.run.record && trial == 0;
@@ -57,6 +60,7 @@ fn brain_name(b: Brain) -> &'static str {
         Brain::Random => "random",
         Brain::PurePursuit => "pure pursuit",
         Brain::PotentialField => "potential field",
+        Brain::Actor => "actor",
     }
 }
 

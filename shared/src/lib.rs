@@ -1,14 +1,17 @@
 //! What every process of the pipeline shares: the message contract and topic table, the bus
-//! (typed iceoryx2 ports), the scenario file, seeded random streams, and the geometry of the
-//! controller (Apollonius circles, Boids rules, encirclement).
+//! (typed iceoryx2 ports), the scenario file, seeded random streams, the geometry of the
+//! controller (Apollonius circles, Boids rules, encirclement), and what learning shares across
+//! processes (observations, the actor's weights format and forward pass).
 
 pub mod action;
+pub mod actor;
 pub mod alloc_count;
 pub mod apollonius;
 pub mod boids;
 pub mod bus;
 pub mod encircle;
 pub mod messages;
+pub mod observation;
 pub mod rng;
 pub mod scenario;
 pub mod stage;

@@ -13,6 +13,22 @@ pub enum Stream {
     InitialStates = 1,
     /// A scripted brain's draws (index: agent and arena, see `brain_index`).
     Brain = 2,
+    /// The learner's draws (index: see `LearnerDraw`).
+    Learner = 3,
+    /// A learning actor's exploration noise (index: agent and arena, see `brain_index`).
+    Exploration = 4,
+}
+
+/// What a learner stream draws, as its index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u64)]
+pub enum LearnerDraw {
+    /// Initial network weights.
+    Init = 0,
+    /// Replay sampling.
+    Replay = 1,
+    /// TD3's target smoothing noise.
+    TargetNoise = 2,
 }
 
 /// The stream index of agent `agent`'s brain in arena `arena`.

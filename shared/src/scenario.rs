@@ -151,9 +151,14 @@ pub struct Team {
     pub brain: Brain,
     /// Seconds between the random brain's direction changes.
     pub random_change_s: f64,
+    /// An actor team that learns: it explores, and its transitions go to the learner.
+    pub learn: bool,
+    /// An actor's initial weights (a `.weights` file a learner wrote); zero weights without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weights: Option<PathBuf>,
 }
 
-/// A scripted brain (learned ones come with the learning issue).
+/// What drives an agent: a scripted brain or a learned actor.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Brain {
@@ -167,6 +172,8 @@ pub enum Brain {
     PurePursuit,
     /// Away from every pursuer (∝ 1/distance) and from the six faces (∝ 1/distance), at full speed.
     PotentialField,
+    /// A learned actor network (`[learner]`): trained while its team learns, else run as loaded.
+    Actor,
 }
 
 /// Kinds of collision, as counted per episode.
@@ -247,6 +254,102 @@ impl Controller {
     }
 }
 
+/// The learning algorithm behind the learner's `Algorithm` trait.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlgorithmKind {
+    Ddpg,
+    Td3,
+}
+
+/// How the learner meets the loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnMode {
+    /// Every `sync_ticks` ticks the policies wait for the weights made by `updates_per_sync`
+    /// updates on everything up to that tick: one seed, one result, bit for bit.
+    Deterministic,
+    /// The learner trains without pause; policies take new weights whenever they arrive.
+    Throughput,
+}
+
+/// Exploration noise added to a learning actor's action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Exploration {
+    /// Independent N(0, σ²) per component and tick.
+    Gaussian,
+    /// Ornstein–Uhlenbeck: dx = −θx + σ N(0, 1) per tick, reset each episode.
+    Ou,
+}
+
+/// `[learner]`: the algorithm and its hyper-parameters (defaults: the DDPG paper's, Lillicrap et
+/// al. 2016, where the Boids-PE paper names none; Adam's ε is PyTorch's 1e-8, not burn's 1e-5).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Learner {
+    pub algorithm: AlgorithmKind,
+    pub mode: LearnMode,
+    /// Widths of the actor's and the critic's two hidden layers.
+    pub hidden: [u32; 2],
+    pub replay_capacity: u32,
+    pub batch_size: u32,
+    /// Discount γ.
+    pub gamma: f64,
+    /// Soft target update rate τ.
+    pub tau: f64,
+    pub actor_lr: f64,
+    pub critic_lr: f64,
+    pub adam_epsilon: f64,
+    /// Transitions gathered (with uniformly random actions) before the first update.
+    pub warmup_steps: u32,
+    /// M: ticks between the meetings of the loop and the learner (deterministic mode), and
+    /// between weight publications (throughput mode counts updates instead: `updates_per_sync`).
+    pub sync_ticks: u32,
+    /// N: updates per meeting.
+    pub updates_per_sync: u32,
+    pub exploration: Exploration,
+    /// σ of the exploration noise, in action units.
+    pub exploration_sigma: f64,
+    /// θ of the Ornstein–Uhlenbeck noise.
+    pub ou_theta: f64,
+    /// TD3: actor and target updates once every this many critic updates.
+    pub policy_delay: u32,
+    /// TD3: σ of the target policy's smoothing noise, and its clip.
+    pub target_noise: f64,
+    pub target_noise_clip: f64,
+}
+
+/// `[reward]`: the paper's Eq. 3 (1v1) and Eqs. 4–7 (many-vs-one). The paper gives no values;
+/// these defaults are ours (scenarios/README.md says why).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Reward {
+    /// Eq. 3's k: reward per metre closed on the evader in a tick.
+    pub distance_gain: f64,
+    /// Eq. 3's D_f and R: farther than this, −R per tick.
+    pub far_distance: f64,
+    pub far_penalty: f64,
+    /// Eq. 3's D_n and R_f: nearer than this, +R_f per tick.
+    pub near_distance: f64,
+    pub near_reward: f64,
+    /// Added once on a capture (every pursuer), and −this for the evader.
+    pub capture_reward: f64,
+    /// Subtracted from a UAV whose collision ended the episode.
+    pub crash_penalty: f64,
+    /// Eq. 4: R_r inside x_1, −a·d_ij beyond.
+    pub repulsion_penalty: f64,
+    pub repulsion_distance: f64,
+    pub spread_gain: f64,
+    /// Eq. 5: β / (d_ie + α).
+    pub approach_beta: f64,
+    pub approach_alpha: f64,
+    /// Eq. 6: k_1, k_2.
+    pub local_k1: f64,
+    pub local_k2: f64,
+    /// Eq. 7: ρ / (d_ce + γ).
+    pub global_rho: f64,
+    pub global_gamma: f64,
+}
+
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
 /// default filled in, and it parses back to the same value.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -258,6 +361,8 @@ pub struct Scenario {
     pub episode: Episode,
     pub run: Run,
     pub controller: Controller,
+    pub learner: Learner,
+    pub reward: Reward,
     #[serde(rename = "team")]
     pub teams: Vec<Team>,
 }
@@ -294,6 +399,20 @@ impl Scenario {
         self.teams.iter().flat_map(|t| std::iter::repeat_n(t, t.count as usize))
     }
 
+    /// Whether any team learns (the run then has a learner process).
+    pub fn learns(&self) -> bool {
+        self.teams.iter().any(|t| t.learn)
+    }
+
+    /// The layout of the actor of a scenario's arena.
+    pub fn actor_layout(&self) -> crate::actor::ActorLayout {
+        crate::actor::ActorLayout {
+            obs_dim: crate::observation::obs_dim(self.uavs_per_arena()),
+            hidden: self.learner.hidden,
+            action_dim: 4,
+        }
+    }
+
     /// The resolved scenario as TOML.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a validated scenario serialises")
@@ -327,7 +446,54 @@ struct RawScenario {
     episode: Option<S<RawEpisode>>,
     run: Option<S<RawRun>>,
     controller: Option<S<RawController>>,
+    learner: Option<S<RawLearner>>,
+    reward: Option<S<RawReward>>,
     team: Option<Vec<S<RawTeam>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawLearner {
+    algorithm: Option<S<AlgorithmKind>>,
+    mode: Option<S<LearnMode>>,
+    hidden: Option<S<[u32; 2]>>,
+    replay_capacity: Option<S<u32>>,
+    batch_size: Option<S<u32>>,
+    gamma: Option<S<f64>>,
+    tau: Option<S<f64>>,
+    actor_lr: Option<S<f64>>,
+    critic_lr: Option<S<f64>>,
+    adam_epsilon: Option<S<f64>>,
+    warmup_steps: Option<S<u32>>,
+    sync_ticks: Option<S<u32>>,
+    updates_per_sync: Option<S<u32>>,
+    exploration: Option<S<Exploration>>,
+    exploration_sigma: Option<S<f64>>,
+    ou_theta: Option<S<f64>>,
+    policy_delay: Option<S<u32>>,
+    target_noise: Option<S<f64>>,
+    target_noise_clip: Option<S<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawReward {
+    distance_gain: Option<S<f64>>,
+    far_distance: Option<S<f64>>,
+    far_penalty: Option<S<f64>>,
+    near_distance: Option<S<f64>>,
+    near_reward: Option<S<f64>>,
+    capture_reward: Option<S<f64>>,
+    crash_penalty: Option<S<f64>>,
+    repulsion_penalty: Option<S<f64>>,
+    repulsion_distance: Option<S<f64>>,
+    spread_gain: Option<S<f64>>,
+    approach_beta: Option<S<f64>>,
+    approach_alpha: Option<S<f64>>,
+    local_k1: Option<S<f64>>,
+    local_k2: Option<S<f64>>,
+    global_rho: Option<S<f64>>,
+    global_gamma: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -423,6 +589,8 @@ struct RawTeam {
     initial_speed: Option<S<[f64; 2]>>,
     brain: Option<S<Brain>>,
     random_change_s: Option<S<f64>>,
+    learn: Option<S<bool>>,
+    weights: Option<S<PathBuf>>,
 }
 
 struct Source<'a> {
@@ -595,7 +763,9 @@ impl RawScenario {
                 "the Boids and Apollonius terms steer velocity commands; a pursuer team has control = \"rotor-speed\"".into(),
             ));
         }
-        Ok(Scenario { name, seed, physics, arena, episode, run, controller, teams })
+        let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
+        let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
+        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, teams })
     }
 }
 
@@ -752,6 +922,77 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -
     Ok(c)
 }
 
+fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, ScenarioError> {
+    let key = |k: &str| format!("learner.{k}");
+    let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
+        value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
+    };
+    let count = |value: &Option<S<u32>>, k: &str, default: u32, range: std::ops::RangeInclusive<u32>| {
+        value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
+    };
+    let hidden = opt(&raw.hidden, [256, 256]);
+    if let Some(h) = &raw.hidden
+        && !hidden.iter().all(|w| (1..=4096).contains(w))
+    {
+        return Err(source.error(Some(h.span()), &key("hidden"), ErrorKind::OutOfRange, format!("{hidden:?}: each width must be in [1, 4096]")));
+    }
+    let learner = Learner {
+        algorithm: opt(&raw.algorithm, AlgorithmKind::Ddpg),
+        mode: opt(&raw.mode, LearnMode::Deterministic),
+        hidden,
+        replay_capacity: count(&raw.replay_capacity, "replay_capacity", 200_000, 1..=50_000_000)?,
+        batch_size: count(&raw.batch_size, "batch_size", 256, 1..=65_536)?,
+        gamma: number(&raw.gamma, "gamma", 0.99, 0.0..=1.0)?,
+        tau: number(&raw.tau, "tau", 0.005, 0.0..=1.0)?,
+        actor_lr: number(&raw.actor_lr, "actor_lr", 1e-4, 0.0..=1.0)?,
+        critic_lr: number(&raw.critic_lr, "critic_lr", 1e-3, 0.0..=1.0)?,
+        adam_epsilon: number(&raw.adam_epsilon, "adam_epsilon", 1e-8, 0.0..=1.0)?,
+        warmup_steps: count(&raw.warmup_steps, "warmup_steps", 1_000, 0..=u32::MAX)?,
+        sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=1_000)?,
+        updates_per_sync: count(&raw.updates_per_sync, "updates_per_sync", 48, 0..=100_000)?,
+        exploration: opt(&raw.exploration, Exploration::Gaussian),
+        exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.1, 0.0..=10.0)?,
+        ou_theta: number(&raw.ou_theta, "ou_theta", 0.15, 0.0..=1.0)?,
+        policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
+        target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,
+        target_noise_clip: number(&raw.target_noise_clip, "target_noise_clip", 0.5, 0.0..=10.0)?,
+    };
+    if learner.batch_size > learner.replay_capacity {
+        let span = raw.batch_size.as_ref().or(raw.replay_capacity.as_ref()).map(|s| s.span());
+        return Err(source.error(
+            span,
+            "learner.batch_size",
+            ErrorKind::Inconsistent,
+            format!("a batch of {} cannot come from a buffer of {}", learner.batch_size, learner.replay_capacity),
+        ));
+    }
+    Ok(learner)
+}
+
+fn validate_reward(source: &Source, raw: RawReward, episode: &Episode) -> Result<Reward, ScenarioError> {
+    let key = |k: &str| format!("reward.{k}");
+    let number = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, 0.0..=1e6));
+    let length = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v));
+    Ok(Reward {
+        distance_gain: number(&raw.distance_gain, "distance_gain", 10.0)?,
+        far_distance: length(&raw.far_distance, "far_distance", 3.0)?,
+        far_penalty: number(&raw.far_penalty, "far_penalty", 0.01)?,
+        near_distance: length(&raw.near_distance, "near_distance", episode.capture_radius.max(1e-3))?,
+        near_reward: number(&raw.near_reward, "near_reward", 0.1)?,
+        capture_reward: number(&raw.capture_reward, "capture_reward", 10.0)?,
+        crash_penalty: number(&raw.crash_penalty, "crash_penalty", 10.0)?,
+        repulsion_penalty: number(&raw.repulsion_penalty, "repulsion_penalty", 1.0)?,
+        repulsion_distance: length(&raw.repulsion_distance, "repulsion_distance", 0.3)?,
+        spread_gain: number(&raw.spread_gain, "spread_gain", 0.01)?,
+        approach_beta: number(&raw.approach_beta, "approach_beta", 0.1)?,
+        approach_alpha: length(&raw.approach_alpha, "approach_alpha", 0.1)?,
+        local_k1: number(&raw.local_k1, "local_k1", 1.0)?,
+        local_k2: number(&raw.local_k2, "local_k2", 1.0)?,
+        global_rho: number(&raw.global_rho, "global_rho", 0.1)?,
+        global_gamma: length(&raw.global_gamma, "global_gamma", 0.1)?,
+    })
+}
+
 fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {
     let key = |k: &str| format!("team[{index}].{k}");
     let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, &key("count"), v, 1..=MAX_UAVS_PER_ARENA))?;
@@ -789,10 +1030,27 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
     }
     let role = *raw.role.get_ref();
     let default_brain = if role == Role::Pursuer { Brain::PurePursuit } else { Brain::Linear };
+    let brain = opt(&raw.brain, default_brain);
+    let learn = opt(&raw.learn, brain == Brain::Actor);
+    if learn && brain != Brain::Actor {
+        return Err(source.error(
+            raw.learn.as_ref().map(|l| l.span()),
+            &key("learn"),
+            ErrorKind::Inconsistent,
+            format!("only an actor learns; this team's brain is {brain:?}"),
+        ));
+    }
+    if let Some(w) = &raw.weights
+        && brain != Brain::Actor
+    {
+        return Err(source.error(Some(w.span()), &key("weights"), ErrorKind::Inconsistent, "weights load into an actor brain only".into()));
+    }
     Ok(Team {
         role,
         count,
-        brain: opt(&raw.brain, default_brain),
+        brain,
+        learn,
+        weights: raw.weights.map(|w| w.into_inner()),
         random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
         control: opt(&raw.control, Control::Velocity),
         max_speed,

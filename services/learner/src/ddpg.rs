@@ -1,0 +1,172 @@
+//! DDPG (Lillicrap et al. 2016), as the Boids-PE paper's Sec. 3.3 uses it: a deterministic actor
+//! and a Q critic, each with a target copy moved by θ' ← τθ + (1 − τ)θ', trained with Adam.
+//!
+//! critic: minimise (Q(o, a) − y)², y = r + γ (1 − done) Q'(o', μ'(o'));
+//! actor: maximise Q(o, μ(o)).
+
+use std::path::Path;
+
+use boidspe_shared::actor::ActorLayout;
+use boidspe_shared::rng::{self, LearnerDraw, Stream};
+use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor};
+
+use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
+use crate::checkpoint::{load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer};
+use crate::nets::{Actor, Critic, matrix, values};
+use crate::replay::Batch;
+
+/// The devices: training on autodiff over Flex, targets and exports on plain Flex.
+pub fn devices() -> (Device, Device) {
+    (Device::flex().autodiff(), Device::flex())
+}
+
+/// Adam with the scenario's ε (burn's default is 1e-5, PyTorch's 1e-8).
+pub fn adam(config: &Learner) -> ModuleOptimizer {
+    AdamConfig::new().with_epsilon(config.adam_epsilon as f32).init()
+}
+
+/// A batch's columns as tensors: (o, a) on the training device, (r, o', done) on the plain one.
+pub struct BatchTensors {
+    pub obs: Tensor<2>,
+    pub actions: Tensor<2>,
+    pub rewards: Tensor<2>,
+    pub next_obs: Tensor<2>,
+    pub dones: Tensor<2>,
+}
+
+impl BatchTensors {
+    pub fn new(batch: &Batch, layout: &ActorLayout, train: &Device, plain: &Device) -> Self {
+        let (n, od, ad) = (batch.size, layout.obs_dim as usize, layout.action_dim as usize);
+        Self {
+            obs: matrix(&batch.obs, n, od, train),
+            actions: matrix(&batch.actions, n, ad, train),
+            rewards: matrix(&batch.rewards, n, 1, plain),
+            next_obs: matrix(&batch.next_obs, n, od, plain),
+            dones: matrix(&batch.dones, n, 1, plain),
+        }
+    }
+
+    /// y = r + γ (1 − done) q', moved onto the training device as a constant.
+    pub fn target(&self, next_q: Tensor<2>, gamma: f32, train: &Device) -> Tensor<2> {
+        let n = next_q.dims()[0];
+        let not_done = self.dones.clone().neg().add_scalar(1.0);
+        let y = self.rewards.clone().add(not_done.mul(next_q).mul_scalar(gamma));
+        matrix(&values(y), n, 1, train)
+    }
+}
+
+/// Mean squared error of `q` against the constant `y`.
+pub fn mse(q: Tensor<2>, y: Tensor<2>) -> Tensor<1> {
+    q.sub(y).powi_scalar(2).mean()
+}
+
+pub struct Ddpg {
+    config: Learner,
+    layout: ActorLayout,
+    train_device: Device,
+    plain_device: Device,
+    actor: Actor,
+    critic: Critic,
+    actor_target: Actor,
+    critic_target: Critic,
+    actor_optimizer: ModuleOptimizer,
+    critic_optimizer: ModuleOptimizer,
+    updates: u64,
+}
+
+impl Ddpg {
+    pub fn new(config: &Learner, layout: ActorLayout, seed: u64) -> Self {
+        let (train_device, plain_device) = devices();
+        let mut init = rng::stream(seed, Stream::Learner, LearnerDraw::Init as u64, 0);
+        let actor = Actor::new(&layout, &mut init, &train_device);
+        let critic = Critic::new(&layout, &mut init, &train_device);
+        Self {
+            actor_target: actor.valid(),
+            critic_target: critic.valid(),
+            actor,
+            critic,
+            actor_optimizer: adam(config),
+            critic_optimizer: adam(config),
+            config: *config,
+            layout,
+            train_device,
+            plain_device,
+            updates: 0,
+        }
+    }
+
+    fn counters(&self) -> [(&'static str, u64); 2] {
+        [("algorithm_ddpg", 1), ("layout", self.layout.hash())]
+    }
+}
+
+impl Algorithm for Ddpg {
+    fn kind(&self) -> AlgorithmKind {
+        AlgorithmKind::Ddpg
+    }
+
+    fn layout(&self) -> ActorLayout {
+        self.layout
+    }
+
+    fn train(&mut self, batch: &Batch) -> TrainStats {
+        let t = BatchTensors::new(batch, &self.layout, &self.train_device, &self.plain_device);
+        let next_q = self.critic_target.forward(t.next_obs.clone(), self.actor_target.forward(t.next_obs.clone()));
+        let y = t.target(next_q, self.config.gamma as f32, &self.train_device);
+
+        let critic_loss = mse(self.critic.forward(t.obs.clone(), t.actions.clone()), y);
+        let critic_loss_value = values(critic_loss.clone().inner())[0];
+        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
+        self.critic = self.critic_optimizer.step(self.config.critic_lr, self.critic.clone(), grads);
+
+        let actor_loss = self.critic.forward(t.obs.clone(), self.actor.forward(t.obs)).mean().neg();
+        let actor_loss_value = values(actor_loss.clone().inner())[0];
+        let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
+        self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);
+
+        let tau = self.config.tau as f32;
+        self.actor_target = self.actor_target.soft_update(&self.actor, tau);
+        self.critic_target = self.critic_target.soft_update(&self.critic, tau);
+        self.updates += 1;
+        TrainStats { critic_loss: critic_loss_value, actor_loss: Some(actor_loss_value) }
+    }
+
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn act(&self, obs: &[f32], rows: usize) -> Vec<f32> {
+        values(self.actor.valid().forward(matrix(obs, rows, self.layout.obs_dim as usize, &self.plain_device)))
+    }
+
+    fn export_actor(&self, out: &mut Vec<f32>) {
+        self.actor.valid().export(out);
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        save_module(&self.actor, &dir.join("actor.bpk"))?;
+        save_module(&self.critic, &dir.join("critic.bpk"))?;
+        save_module(&self.actor_target, &dir.join("actor_target.bpk"))?;
+        save_module(&self.critic_target, &dir.join("critic_target.bpk"))?;
+        save_optimizer(&self.actor_optimizer, &dir.join("actor_adam.bpk"))?;
+        save_optimizer(&self.critic_optimizer, &dir.join("critic_adam.bpk"))?;
+        let mut pairs = self.counters().to_vec();
+        pairs.push(("updates", self.updates));
+        save_counters(&dir.join("algorithm.txt"), &pairs)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        let updates = load_counters(&dir.join("algorithm.txt"), &self.counters(), &["updates"])?[0];
+        self.actor = load_module(&self.actor, &dir.join("actor.bpk"))?;
+        self.critic = load_module(&self.critic, &dir.join("critic.bpk"))?;
+        self.actor_target = load_module(&self.actor_target, &dir.join("actor_target.bpk"))?;
+        self.critic_target = load_module(&self.critic_target, &dir.join("critic_target.bpk"))?;
+        self.actor_optimizer = load_optimizer(&self.actor_optimizer, &dir.join("actor_adam.bpk"))?;
+        self.critic_optimizer = load_optimizer(&self.critic_optimizer, &dir.join("critic_adam.bpk"))?;
+        self.updates = updates;
+        Ok(())
+    }
+}

@@ -1,0 +1,83 @@
+//! What a learned policy sees: the paper's state of every UAV of its arena (position, orientation
+//! quaternion, angular velocity, linear velocity; Sec. 3.5), from the agent's own point of view.
+//!
+//! Per UAV, 13 numbers; the agent's own UAV first, then the others in UAV order:
+//! - position: its own relative to the arena's centre, the others' relative to its own, both
+//!   divided by the arena's half extents (so its own lies in [−1, 1], the others' in [−2, 2]) —
+//!   relative positions because what pursuit needs is where the others are from here;
+//! - quaternion (x, y, z, w), sign chosen so that w ≥ 0 (q and −q are the same attitude);
+//! - angular velocity (world frame) / [`ANGVEL_SCALE`];
+//! - linear velocity (world frame) / [`VELOCITY_SCALE`].
+
+use crate::messages::UavState;
+
+/// Numbers per UAV.
+pub const UAV_FEATURES: usize = 13;
+/// rad/s that read as 1.
+pub const ANGVEL_SCALE: f32 = 10.0;
+/// m/s that read as 1.
+pub const VELOCITY_SCALE: f32 = 1.0;
+
+/// Observation length for an arena of `uavs` UAVs.
+pub fn obs_dim(uavs: u32) -> u32 {
+    UAV_FEATURES as u32 * uavs
+}
+
+/// Builds one agent's observations.
+#[derive(Clone, Debug)]
+pub struct Observer {
+    me: usize,
+    centre: [f32; 3],
+    half: [f32; 3],
+}
+
+impl Observer {
+    /// Agent `me` of an arena with bounds `min`..`max`.
+    pub fn new(me: usize, min: [f64; 3], max: [f64; 3]) -> Self {
+        Self {
+            me,
+            centre: std::array::from_fn(|a| ((min[a] + max[a]) / 2.0) as f32),
+            half: std::array::from_fn(|a| ((max[a] - min[a]) / 2.0) as f32),
+        }
+    }
+
+    /// Writes the observation of `states` (one arena's UAVs) into `out` (length
+    /// `UAV_FEATURES · states.len()`).
+    pub fn observe(&self, states: &[UavState], out: &mut [f32]) {
+        let own = states[self.me].position;
+        let order = std::iter::once(self.me).chain((0..states.len()).filter(|&i| i != self.me));
+        for (slot, i) in out.chunks_exact_mut(UAV_FEATURES).zip(order) {
+            let s = &states[i];
+            let origin = if i == self.me { self.centre } else { own };
+            for a in 0..3 {
+                slot[a] = (s.position[a] - origin[a]) / self.half[a];
+            }
+            let sign = if s.orientation[3] < 0.0 { -1.0 } else { 1.0 };
+            for k in 0..4 {
+                slot[3 + k] = sign * s.orientation[k];
+            }
+            for a in 0..3 {
+                slot[7 + a] = s.angvel[a] / ANGVEL_SCALE;
+                slot[10 + a] = s.linvel[a] / VELOCITY_SCALE;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_agent_comes_first_and_sees_the_others_relative_to_itself() {
+        let uav = |x: f32, w: f32| UavState { position: [x, 0.0, 1.5], orientation: [0.0, 0.0, 0.0, w], linvel: [0.5, 0.0, 0.0], ..UavState::default() };
+        let states = [uav(1.5, 1.0), uav(-1.5, -1.0)];
+        let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0]);
+        let mut out = [0.0; 26];
+        observer.observe(&states, &mut out);
+        assert_eq!(out[0..3], [-0.5, 0.0, 0.0], "own position from the centre");
+        assert_eq!(out[6], 1.0, "w made non-negative");
+        assert_eq!(out[10], 0.5);
+        assert_eq!(out[13..16], [1.0, 0.0, 0.0], "the other is 3 m away along +x: 3 / 3");
+    }
+}
