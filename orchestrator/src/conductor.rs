@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
 use boidspe_shared::messages::{
     ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME, FrameHeader,
-    HEALTH, Health, HealthKind, ProcessSlot, UavState,
+    HEALTH, Health, HealthKind, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
 };
 use boidspe_shared::stage::StageContext;
 use iceoryx2::port::listener::Listener;
@@ -60,6 +60,8 @@ struct Topics<S: Service> {
     _episode: TopicOwner<S, EpisodeEnd, ()>,
     _health: Vec<TopicOwner<S, Health, ()>>,
     _control: TopicOwner<S, Control, ()>,
+    _transitions: Vec<TopicOwner<S, [f32], TransitionHeader>>,
+    _weights: Vec<TopicOwner<S, [f32], WeightsHeader>>,
 }
 
 pub struct Conductor<S: Service> {
@@ -89,9 +91,15 @@ where
     /// Creates every topic of the run (before any stage starts).
     pub fn new(ctx: &StageContext) -> Result<Self, BusError> {
         let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
-        let agents = ctx.scenario.uavs_per_arena();
+        let s = &ctx.scenario;
+        let agents = s.uavs_per_arena();
+        let learner = s.learns().then_some(ProcessSlot::Learner);
         let slots: Vec<ProcessSlot> =
-            [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).collect();
+            [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).chain(learner).collect();
+        let learning: Vec<(u32, u32)> =
+            s.uav_teams().enumerate().filter(|(_, t)| t.learn).map(|(agent, t)| (agent as u32, t.role.index())).collect();
+        let mut roles: Vec<u32> = learning.iter().map(|(_, role)| *role).collect();
+        roles.dedup();
         let topics = Topics {
             _frame: bus.create_slice_topic(&FRAME)?,
             _actions: (0..agents).map(|a| bus.create_slice_topic(ACTION.of(a))).collect::<Result<_, _>>()?,
@@ -99,6 +107,8 @@ where
             _episode: bus.create_topic(&EPISODE)?,
             _health: slots.iter().map(|s| bus.create_topic(HEALTH.of(s.index()))).collect::<Result<_, _>>()?,
             _control: bus.create_topic(&CONTROL)?,
+            _transitions: learning.iter().map(|(agent, _)| bus.create_slice_topic(TRANSITION.of(*agent))).collect::<Result<_, _>>()?,
+            _weights: roles.iter().map(|role| bus.create_slice_topic(WEIGHTS.of(*role))).collect::<Result<_, _>>()?,
         };
         Ok(Self {
             control: bus.outlet(&CONTROL)?,

@@ -19,7 +19,7 @@ pub const LADDER_STEP: Duration = Duration::from_secs(2);
 pub fn stage_binaries() -> Result<PathBuf, RunFailure> {
     let exe = std::env::current_exe().map_err(|e| RunFailure::Io(format!("cannot locate the orchestrator binary: {e}")))?;
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
-    for name in ["physics", "policy", "controller"] {
+    for name in ["physics", "policy", "controller", "learner"] {
         if !dir.join(name).is_file() {
             return Err(RunFailure::Io(format!(
                 "the `{name}` binary is not beside the orchestrator in {}; build the workspace (cargo build --release --workspace)",
@@ -53,7 +53,7 @@ pub struct Stages {
 }
 
 impl Stages {
-    /// Starts physics, the controller and one policy per agent, in that order, in one new process
+    /// Starts physics, the controller, one policy per agent and the learner if the run learns, in that order, in one new process
     /// group. Their stderr goes to `log` in the run directory.
     pub fn spawn(launch: &Launch, slots: &[ProcessSlot], log: &Path) -> Result<Self, RunFailure> {
         let mut stages = Self { stages: Vec::new(), group: 0 };
@@ -63,6 +63,7 @@ impl Stages {
                 ProcessSlot::Physics => ("physics", vec!["run".into()]),
                 ProcessSlot::Controller => ("controller", vec![]),
                 ProcessSlot::Policy(agent) => ("policy", vec!["--agent".into(), agent.to_string()]),
+                ProcessSlot::Learner => ("learner", vec![]),
             };
             let stderr = std::fs::OpenOptions::new()
                 .create(true)

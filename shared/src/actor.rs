@@ -61,6 +61,39 @@ pub fn check_weights(layout: &ActorLayout, hash: u64, weights: &[f32]) -> Result
     }
 }
 
+/// First bytes of a weights file.
+pub const WEIGHTS_MAGIC: &[u8; 8] = b"BPEACTR1";
+
+/// Writes a weights file: [`WEIGHTS_MAGIC`], the layout hash (u64), obs_dim, hidden[0],
+/// hidden[1], action_dim (u32 each), the weight count (u64), then the weights (f32); all
+/// little-endian.
+pub fn write_weights_file(path: &std::path::Path, layout: &ActorLayout, weights: &[f32]) -> std::io::Result<()> {
+    let mut bytes = Vec::with_capacity(40 + 4 * weights.len());
+    bytes.extend_from_slice(WEIGHTS_MAGIC);
+    bytes.extend_from_slice(&layout.hash().to_le_bytes());
+    for d in [layout.obs_dim, layout.hidden[0], layout.hidden[1], layout.action_dim] {
+        bytes.extend_from_slice(&d.to_le_bytes());
+    }
+    bytes.extend_from_slice(&(weights.len() as u64).to_le_bytes());
+    bytes.extend(weights.iter().flat_map(|w| w.to_le_bytes()));
+    std::fs::write(path, bytes)
+}
+
+/// Reads a file [`write_weights_file`] wrote: (layout hash, weights).
+pub fn read_weights_file(path: &std::path::Path) -> Result<(u64, Vec<f32>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bad = |what: &str| format!("{} is not a weights file: {what}", path.display());
+    if bytes.len() < 40 || &bytes[..8] != WEIGHTS_MAGIC {
+        return Err(bad("no BPEACTR1 header"));
+    }
+    let hash = u64::from_le_bytes(bytes[8..16].try_into().expect("8 bytes"));
+    let count = u64::from_le_bytes(bytes[32..40].try_into().expect("8 bytes")) as usize;
+    if bytes.len() != 40 + 4 * count {
+        return Err(bad(&format!("{} bytes of weights for a count of {count}", bytes.len() - 40)));
+    }
+    Ok((hash, bytes[40..].chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect()))
+}
+
 /// The actor with its weights and scratch space: a forward pass allocates nothing.
 #[derive(Clone, Debug)]
 pub struct FlatActor {
@@ -115,6 +148,17 @@ fn dense(block: &[f32], x: &[f32], out: &mut [f32], f: impl Fn(f32) -> f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_weights_file_reads_back_what_was_written() {
+        let path = std::env::temp_dir().join(format!("boidspe-weights-{}.weights", std::process::id()));
+        let weights: Vec<f32> = (0..TINY.param_count()).map(|i| i as f32 * 0.25).collect();
+        write_weights_file(&path, &TINY, &weights).unwrap();
+        assert_eq!(read_weights_file(&path).unwrap(), (TINY.hash(), weights));
+        std::fs::write(&path, b"not weights").unwrap();
+        assert!(read_weights_file(&path).unwrap_err().contains("not a weights file"));
+        std::fs::remove_file(&path).unwrap();
+    }
 
     const TINY: ActorLayout = ActorLayout { obs_dim: 2, hidden: [2, 2], action_dim: 1 };
 

@@ -73,18 +73,21 @@ pub struct Topology {
 
 impl Topology {
     /// (publishers, subscribers) of a topic: one publisher each; the frame reaches every policy
-    /// and the controller, control every stage.
+    /// and the controller, control every stage (the learner included), a role's weights each of
+    /// its policies.
     fn ports(&self, channel: &Channel) -> (usize, usize) {
         let n = self.agents;
         match channel.topic.name {
             t if t == crate::messages::FRAME.name => (1, n + 1),
-            t if t == crate::messages::CONTROL.name => (1, n + 2),
+            t if t == crate::messages::CONTROL.name => (1, n + 3),
+            t if t == crate::messages::WEIGHTS.name => (1, n),
             _ => (1, 1),
         }
     }
 
+    /// The orchestrator, physics, the controller, the policies and the learner.
     fn nodes(&self) -> usize {
-        self.agents + 3
+        self.agents + 4
     }
 }
 

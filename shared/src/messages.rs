@@ -6,13 +6,14 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a payload layout or a topic's meaning changes; carried as a service attribute,
 /// so that a process of another version cannot attach.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// One UAV in a frame: the paper's state (position, orientation, angular and linear velocity),
-/// the RPMs last applied, and where its arena's episode stands.
+/// the RPMs last applied, where its arena's episode stands, and the reward of the tick that led
+/// here.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.UavState.v1")]
+#[type_name("boidspe.UavState.v2")]
 pub struct UavState {
     pub position: [f32; 3],
     /// Body → world, (x, y, z, w).
@@ -26,6 +27,11 @@ pub struct UavState {
     pub episode: u32,
     /// Control ticks since the episode began (0 on its first frame).
     pub episode_tick: u32,
+    /// This UAV's reward for the tick that led to this frame (`[reward]`; 0 on the run's first).
+    pub reward: f32,
+    /// Non-zero when that tick ended the previous episode: its [`Outcome`] as a `u32`. The state
+    /// is then already the next episode's first, so a learner must not bootstrap from it.
+    pub ended: u32,
 }
 
 /// Header of a frame: the slice holds `arenas × uavs_per_arena` [`UavState`]s, arena by arena.
@@ -86,7 +92,7 @@ impl Outcome {
 /// One finished episode, published by physics.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.EpisodeEnd.v1")]
+#[type_name("boidspe.EpisodeEnd.v2")]
 pub struct EpisodeEnd {
     pub arena: u32,
     pub episode: u32,
@@ -105,6 +111,9 @@ pub struct EpisodeEnd {
     pub collisions: [u32; 4],
     /// Non-zero on the last episode of the run's budget: physics stops after it.
     pub last: u32,
+    /// Sum of the rewards over the episode: the pursuers' mean, and the evader's.
+    pub pursuer_return: f32,
+    pub evader_return: f32,
 }
 
 /// What a process tells the orchestrator about itself.
@@ -131,12 +140,14 @@ pub enum HealthKind {
     Progress = 3,
 }
 
-/// Which process a [`Health`] report comes from: physics 0, controller 1, policy of agent i at 2 + i.
+/// Which process a [`Health`] report comes from: physics 0, controller 1, policy of agent i at
+/// 2 + i, the learner after every possible policy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ProcessSlot {
     Physics,
     Controller,
     Policy(u32),
+    Learner,
 }
 
 impl ProcessSlot {
@@ -145,9 +156,9 @@ impl ProcessSlot {
             Self::Physics => 0,
             Self::Controller => 1,
             Self::Policy(agent) => 2 + agent,
+            Self::Learner => 2 + crate::scenario::MAX_UAVS_PER_ARENA,
         }
     }
-
 }
 
 impl std::fmt::Display for ProcessSlot {
@@ -156,6 +167,7 @@ impl std::fmt::Display for ProcessSlot {
             Self::Physics => write!(f, "physics"),
             Self::Controller => write!(f, "controller"),
             Self::Policy(agent) => write!(f, "policy-{agent}"),
+            Self::Learner => write!(f, "learner"),
         }
     }
 }
@@ -176,6 +188,42 @@ pub enum ControlCommand {
     Stop = 1,
     /// Every stage is ready: physics publishes the first frame.
     Start = 2,
+}
+
+/// Header of one agent's transitions for a tick: the slice holds `count` rows of
+/// `2·obs_dim + action_dim + 2` floats each, one per arena that had a previous step:
+/// o (obs_dim), a (action_dim), r, o' (obs_dim), done (1.0 or 0.0). Published every tick, with
+/// `count = 0` when no arena has one, so that the learner sees each tick of each agent.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.TransitionHeader.v1")]
+pub struct TransitionHeader {
+    /// The tick of o'.
+    pub tick: u64,
+    pub agent: u32,
+    pub count: u32,
+    pub obs_dim: u32,
+    pub action_dim: u32,
+}
+
+/// Header of an actor's weights: the slice holds them in the flat format of
+/// [`crate::actor`] (per layer `[out][in]` row-major, then the biases).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.WeightsHeader.v1")]
+pub struct WeightsHeader {
+    /// 0 for the initial weights, then one more per publication.
+    pub version: u64,
+    /// [`crate::actor::ActorLayout::hash`] of the layout they fit.
+    pub layout_hash: u64,
+    /// Updates the learner had done when it exported them.
+    pub updates: u64,
+    pub obs_dim: u32,
+    pub hidden: [u32; 2],
+    pub action_dim: u32,
+    /// The role whose actor this is ([`crate::scenario::Role::index`]).
+    pub role: u32,
+    pub reserved: u32,
 }
 
 /// A topic: a publish-subscribe service and an event service of the same name.
@@ -233,6 +281,14 @@ pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, histor
 pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0 };
 /// Orchestrator → every process.
 pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
+/// Learning policy → learner: one agent's transitions per tick (`TRANSITION.of(agent)`). Deep:
+/// in deterministic mode a policy runs at most `learner.sync_ticks` ticks ahead of the learner
+/// (validated ≤ this depth); in throughput mode the oldest are overwritten when the learner lags,
+/// and the learner counts the ticks it missed.
+pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0 };
+/// Learner → the policies of a role: its actor's weights (`WEIGHTS.of(role.index())`). A
+/// policy that connects late still gets the latest.
+pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1 };
 
 
 /// Benchmarks only: the two directions of the hop benchmark (`benches/benches/hop.rs`).

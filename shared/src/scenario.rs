@@ -65,6 +65,23 @@ pub enum Role {
     Evader,
 }
 
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Pursuer => "pursuer",
+            Role::Evader => "evader",
+        }
+    }
+
+    /// 0 for pursuers, 1 for the evader (a per-role topic's instance).
+    pub fn index(self) -> u32 {
+        match self {
+            Role::Pursuer => 0,
+            Role::Evader => 1,
+        }
+    }
+}
+
 /// How a team's commands drive the rotors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -948,7 +965,7 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         critic_lr: number(&raw.critic_lr, "critic_lr", 1e-3, 0.0..=1.0)?,
         adam_epsilon: number(&raw.adam_epsilon, "adam_epsilon", 1e-8, 0.0..=1.0)?,
         warmup_steps: count(&raw.warmup_steps, "warmup_steps", 1_000, 0..=u32::MAX)?,
-        sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=1_000)?,
+        sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=(crate::messages::TRANSITION.buffer as u32 - 2))?,
         updates_per_sync: count(&raw.updates_per_sync, "updates_per_sync", 48, 0..=100_000)?,
         exploration: opt(&raw.exploration, Exploration::Gaussian),
         exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.1, 0.0..=10.0)?,

@@ -46,7 +46,7 @@ pub fn run_dir(output: &Output) -> PathBuf {
     repo().join(dir)
 }
 
-/// Runs the whole pipeline (physics, controller, one policy per agent) as threads of this process
+/// Runs the whole pipeline (physics, controller, one policy per agent, the learner) as threads of this process
 /// over iceoryx2 `local` services, and returns its episodes.
 pub fn run_in_process(scenario: &Scenario, run_dir: &Path) -> Result<Vec<EpisodeEnd>, RunFailure> {
     run_in_process_with(scenario, run_dir, None)
@@ -92,6 +92,7 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
                     ProcessSlot::Physics => boidspe_physics::stage::run(&ctx, &bus, None),
                     ProcessSlot::Controller => boidspe_controller::stage::run(&ctx, &bus),
                     ProcessSlot::Policy(agent) => boidspe_policy::stage::run(&ctx, &bus, agent),
+                    ProcessSlot::Learner => boidspe_learner::stage::run(&ctx, &bus),
                 }
             })
         })

@@ -12,4 +12,5 @@ pub mod checkpoint;
 pub mod ddpg;
 pub mod nets;
 pub mod replay;
+pub mod stage;
 pub mod td3;

@@ -91,8 +91,15 @@ impl Replay {
 
     /// Stores one row (length [`row_len`]), overwriting the oldest once full.
     pub fn push(&mut self, row: &[f32]) {
+        self.push_from(row.iter().copied());
+    }
+
+    /// Stores the row `values` yields (its first [`row_len`] values).
+    pub fn push_from(&mut self, values: impl Iterator<Item = f32>) {
         let at = self.next * self.row;
-        self.data[at..at + self.row].copy_from_slice(row);
+        for (slot, v) in self.data[at..at + self.row].iter_mut().zip(values) {
+            *slot = v;
+        }
         self.next = (self.next + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
         self.pushed += 1;

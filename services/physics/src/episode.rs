@@ -95,6 +95,8 @@ impl Judge {
             min_distance: self.min_distance as f32,
             collisions: [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle],
             last: 0,
+            pursuer_return: 0.0,
+            evader_return: 0.0,
         }
     }
 }

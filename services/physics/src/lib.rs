@@ -2,7 +2,8 @@
 //!
 //! - [`vehicle`]: the cf2x constants; [`forces`]: rotor, aero and damping forces as one wrench;
 //! - [`control`]: the DSLPID velocity cascade; [`arena`]: one rapier world stepped per control tick;
-//! - [`mod@env`]: many arenas of a scenario with seeded resets; [`fidelity`]: replaying
+//! - [`mod@env`]: many arenas of a scenario with seeded resets; [`reward`]: the paper's rewards
+//!   (Eqs. 3–7); [`fidelity`]: replaying
 //!   gym-pybullet-drones reference trajectories (`physics fly`).
 //!
 //! Deliberate differences from the reference platform (gym-pybullet-drones on PyBullet):
@@ -28,5 +29,6 @@ pub mod episode;
 pub mod fidelity;
 pub mod forces;
 pub mod math;
+pub mod reward;
 pub mod stage;
 pub mod vehicle;

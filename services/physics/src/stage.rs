@@ -13,6 +13,7 @@ use iceoryx2::prelude::*;
 use crate::arena::Arena;
 use crate::env::Arenas;
 use crate::episode::{Judge, Rules};
+use crate::reward::Rewards;
 
 /// The trajectory recording's file name in the run directory.
 pub const RECORDING: &str = "trajectory.csv";
@@ -69,7 +70,8 @@ fn write_error(e: std::io::Error) -> StageError {
     StageError::Failure(format!("cannot write the recording: {e}"))
 }
 
-/// Entry `index` of the frame: UAV `index % n` of arena `index / n`, in its message form.
+/// Entry `index` of the frame: UAV `index % n` of arena `index / n`, in its message form,
+/// without the reward fields (see [`Physics::publish_frame`]).
 pub fn frame_entry(arenas: &Arenas, index: usize) -> UavState {
     let n = arenas.uavs_per_arena();
     let arena = arenas.arena(index / n);
@@ -83,6 +85,8 @@ pub fn frame_entry(arenas: &Arenas, index: usize) -> UavState {
         rpm: s.rpm.map(|r| r as f32),
         episode: (arenas.episode(index / n) - 1) as u32,
         episode_tick: arena.tick() as u32,
+        reward: 0.0,
+        ended: 0,
     }
 }
 
@@ -90,6 +94,10 @@ struct Physics<S: Service> {
     arenas: Arenas,
     rules: Rules,
     judges: Vec<Judge>,
+    rewards: Rewards,
+    /// Each UAV's reward for the last tick, and how each arena's episode ended with it (0: not).
+    uav_rewards: Vec<f32>,
+    ended: Vec<u32>,
     commands: Vec<[f32; 4]>,
     frames: SliceOutlet<S, FrameHeader, UavState>,
     episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
@@ -102,7 +110,12 @@ struct Physics<S: Service> {
 impl<S: Service> Physics<S> {
     fn publish_frame(&self) -> Result<(), StageError> {
         let header = FrameHeader { tick: self.tick, arenas: self.arenas.len() as u32, uavs_per_arena: self.arenas.uavs_per_arena() as u32 };
-        self.frames.publish(header, self.commands.len(), |i| frame_entry(&self.arenas, i))?;
+        let n = self.arenas.uavs_per_arena();
+        self.frames.publish(header, self.commands.len(), |i| UavState {
+            reward: self.uav_rewards[i],
+            ended: self.ended[i / n],
+            ..frame_entry(&self.arenas, i)
+        })?;
         Ok(())
     }
 
@@ -114,16 +127,21 @@ impl<S: Service> Physics<S> {
     fn advance(&mut self) -> Result<(), StageError> {
         self.arenas.step(&self.commands);
         self.tick += 1;
+        let n = self.arenas.uavs_per_arena();
         for a in 0..self.arenas.len() {
             let episode = self.arenas.episode(a) - 1;
             if let Some(r) = &mut self.recorder {
                 r.record(self.tick, a, episode, self.arenas.arena(a))?;
             }
-            let Some(outcome) = self.judges[a].observe(&self.rules, self.arenas.arena(a)) else { continue };
+            let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
+            self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
+            self.ended[a] = outcome.map_or(0, |o| o as u32);
+            let Some(outcome) = outcome else { continue };
             if self.done() {
                 continue;
             }
             let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), a as u32, episode as u32, outcome, self.tick);
+            [end.pursuer_return, end.evader_return] = self.rewards.returns(a);
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
             self.episodes.send(end)?;
@@ -132,6 +150,7 @@ impl<S: Service> Physics<S> {
             }
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {a}: {e}")))?;
             self.judges[a] = Judge::default();
+            self.rewards.start(a, self.arenas.arena(a));
             if let Some(r) = &mut self.recorder {
                 r.record(self.tick, a, episode + 1, self.arenas.arena(a))?;
             }
@@ -208,9 +227,16 @@ where
     let arenas = Arenas::new(scenario).map_err(|e| StageError::Failure(format!("cannot build the arenas: {e}")))?;
     let total = arenas.len() * arenas.uavs_per_arena();
     let command_in = bus.slice_inlet::<CommandHeader, [f32; 4]>(&COMMAND)?;
+    let mut rewards = Rewards::new(scenario);
+    for a in 0..arenas.len() {
+        rewards.start(a, arenas.arena(a));
+    }
     let mut physics = Physics {
         rules: Rules::new(scenario),
         judges: vec![Judge::default(); arenas.len()],
+        rewards,
+        uav_rewards: vec![0.0; total],
+        ended: vec![0; arenas.len()],
         commands: vec![[0.0; 4]; total],
         frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
         episodes: bus.outlet(&EPISODE)?,

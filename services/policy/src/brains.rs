@@ -79,10 +79,33 @@ impl ArenaView {
     }
 }
 
-/// One agent's brain in one arena, with its per-episode state.
+/// The scripted brains: every [`Brain`] but the learned actor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Script {
+    Hover,
+    Linear,
+    Random,
+    PurePursuit,
+    PotentialField,
+}
+
+impl Script {
+    fn of(brain: Brain) -> Option<Self> {
+        match brain {
+            Brain::Hover => Some(Self::Hover),
+            Brain::Linear => Some(Self::Linear),
+            Brain::Random => Some(Self::Random),
+            Brain::PurePursuit => Some(Self::PurePursuit),
+            Brain::PotentialField => Some(Self::PotentialField),
+            Brain::Actor => None,
+        }
+    }
+}
+
+/// One agent's scripted brain in one arena, with its per-episode state.
 #[derive(Clone, Debug)]
 pub struct AgentBrain {
-    kind: Brain,
+    kind: Script,
     seed: u64,
     agent: u32,
     arena: u32,
@@ -97,10 +120,11 @@ pub struct AgentBrain {
 }
 
 impl AgentBrain {
-    pub fn new(s: &Scenario, agent: u32, arena: u32) -> Self {
+    /// Agent `agent`'s brain in arena `arena`; `None` when the agent's brain is an actor.
+    pub fn new(s: &Scenario, agent: u32, arena: u32) -> Option<Self> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
-        Self {
-            kind: team.brain,
+        Some(Self {
+            kind: Script::of(team.brain)?,
             seed: s.seed,
             agent,
             arena,
@@ -110,7 +134,7 @@ impl AgentBrain {
             speed: 1.0,
             max_speed: team.max_speed,
             rng: rng::stream(s.seed, Stream::Brain, rng::brain_index(agent, arena), 0),
-        }
+        })
     }
 
     fn random_direction(&mut self) -> V3 {
@@ -123,13 +147,13 @@ impl AgentBrain {
         self.episode = episode;
         self.rng = rng::stream(self.seed, Stream::Brain, rng::brain_index(self.agent, self.arena), u64::from(episode));
         self.dir = match self.kind {
-            Brain::Linear => {
+            Script::Linear => {
                 // The initial velocity: its heading, and its speed as a fraction of the maximum.
                 let v = me.linvel.map(f64::from);
                 self.speed = if self.max_speed > 0.0 { (norm(v) / self.max_speed).min(1.0) as f32 } else { 0.0 };
                 v
             }
-            Brain::Random => self.random_direction(),
+            Script::Random => self.random_direction(),
             _ => [0.0; 3],
         };
     }
@@ -142,27 +166,27 @@ impl AgentBrain {
         }
         let at = pos(own);
         match self.kind {
-            Brain::Hover => [0.0; 4],
-            Brain::Linear => {
+            Script::Hover => [0.0; 4],
+            Script::Linear => {
                 self.dir = view.reflect(at, self.dir);
                 let [x, y, z, _] = full_speed(self.dir);
                 [x, y, z, self.speed]
             }
-            Brain::Random => {
+            Script::Random => {
                 if own.episode_tick > 0 && own.episode_tick.is_multiple_of(self.change_ticks) {
                     self.dir = self.random_direction();
                 }
                 self.dir = view.reflect(at, self.dir);
                 full_speed(self.dir)
             }
-            Brain::PurePursuit => {
+            Script::PurePursuit => {
                 let target = view
                     .opponents(me)
                     .map(|o| pos(&states[o]))
                     .min_by(|a, b| norm(sub(*a, at)).total_cmp(&norm(sub(*b, at))));
                 target.map_or([0.0; 4], |t| full_speed(sub(t, at)))
             }
-            Brain::PotentialField => {
+            Script::PotentialField => {
                 let mut force = [0.0; 3];
                 for o in view.opponents(me) {
                     let away = sub(at, pos(&states[o]));
@@ -201,9 +225,9 @@ mod tests {
         let s = scenario("pure-pursuit", "potential-field");
         let view = ArenaView::new(&s);
         let states = [at(0.0, 0.0, 1.5), at(1.0, 0.0, 1.5)];
-        let chase = AgentBrain::new(&s, 0, 0).act(&view, 0, &states);
+        let chase = AgentBrain::new(&s, 0, 0).unwrap().act(&view, 0, &states);
         assert_eq!(chase, [1.0, 0.0, 0.0, 1.0]);
-        let flee = AgentBrain::new(&s, 1, 0).act(&view, 1, &states);
+        let flee = AgentBrain::new(&s, 1, 0).unwrap().act(&view, 1, &states);
         assert!(flee[0] > 0.9 && flee[3] == 1.0, "{flee:?}");
     }
 
@@ -212,7 +236,7 @@ mod tests {
         let s = scenario("pure-pursuit", "potential-field");
         let view = ArenaView::new(&s);
         // Evader 5 cm from the +x wall, pursuer 2 m away on the −x side.
-        let flee = AgentBrain::new(&s, 1, 0).act(&view, 1, &[at(0.95, 0.0, 1.5), at(2.95, 0.0, 1.5)]);
+        let flee = AgentBrain::new(&s, 1, 0).unwrap().act(&view, 1, &[at(0.95, 0.0, 1.5), at(2.95, 0.0, 1.5)]);
         assert!(flee[0] < -0.9, "{flee:?}");
     }
 
@@ -220,7 +244,7 @@ mod tests {
     fn linear_motion_keeps_its_heading_and_turns_back_at_a_face() {
         let s = scenario("hover", "linear");
         let view = ArenaView::new(&s);
-        let mut brain = AgentBrain::new(&s, 1, 0);
+        let mut brain = AgentBrain::new(&s, 1, 0).unwrap();
         let mut me = at(0.0, 0.0, 1.5);
         me.linvel = [0.25, 0.0, 0.0];
         // The initial speed, 0.25 m/s of the team's 0.5 m/s.
@@ -236,7 +260,7 @@ mod tests {
         let view = ArenaView::new(&s);
         let mut me = at(0.0, 0.0, 1.5);
         let act = |brain: &mut AgentBrain, me: &UavState| brain.act(&view, 1, &[at(-2.0, 0.0, 1.0), *me]);
-        let (mut a, mut b) = (AgentBrain::new(&s, 1, 0), AgentBrain::new(&s, 1, 0));
+        let (mut a, mut b) = (AgentBrain::new(&s, 1, 0).unwrap(), AgentBrain::new(&s, 1, 0).unwrap());
         let first = act(&mut a, &me);
         assert_eq!(first, act(&mut b, &me));
         me.episode_tick = 47;

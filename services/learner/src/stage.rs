@@ -1,0 +1,250 @@
+//! The learner process: one algorithm and replay buffer per learning role, fed by the
+//! transitions of that role's agents, publishing the role's actor weights.
+//!
+//! Deterministic mode: transitions are taken tick by tick, agent by agent, only once every
+//! learning agent has delivered the tick; after tick k·M (M = `sync_ticks`) the learner runs
+//! N = `updates_per_sync` updates and publishes version k, which the policies wait for before
+//! acting on that tick. Arrival order never matters, so a seed gives one result.
+//! Throughput mode: transitions go in as they come, and the learner publishes a new version after
+//! every N updates, as fast as it can.
+//!
+//! On stop it writes each role's final actor (`<role>.weights`) and a checkpoint of the
+//! algorithm (`checkpoint/<role>/`) into the run directory, and `learning.csv` holds a line per
+//! publication.
+
+use std::collections::VecDeque;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+
+use boidspe_shared::actor::write_weights_file;
+use boidspe_shared::bus::{Bus, SliceInlet, SliceOutlet};
+use boidspe_shared::messages::{ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
+use boidspe_shared::rng::{self, LearnerDraw, Stream};
+use boidspe_shared::scenario::{LearnMode, Role};
+use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use rand_chacha::ChaCha8Rng;
+
+use crate::algorithm::{Algorithm, TrainStats, build};
+use crate::replay::{Batch, Replay, row_len};
+
+/// `learning.csv`'s header.
+pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss";
+
+/// One learning role.
+struct RoleLearner<S: Service> {
+    role: Role,
+    algorithm: Box<dyn Algorithm>,
+    replay: Replay,
+    batch: Batch,
+    sampling: ChaCha8Rng,
+    weights: SliceOutlet<S, WeightsHeader, f32>,
+    export: Vec<f32>,
+    version: u64,
+    last: TrainStats,
+}
+
+impl<S: Service> RoleLearner<S> {
+    fn ready(&self, batch_size: usize, warmup: usize) -> bool {
+        self.replay.len() >= batch_size.max(warmup)
+    }
+
+    fn train(&mut self, updates: u32, batch_size: usize) {
+        for _ in 0..updates {
+            self.replay.sample(&mut self.sampling, batch_size, &mut self.batch);
+            self.last = self.algorithm.train(&self.batch);
+        }
+    }
+
+    fn publish(&mut self, version: u64) -> Result<(), StageError> {
+        self.algorithm.export_actor(&mut self.export);
+        let layout = self.algorithm.layout();
+        let header = WeightsHeader {
+            version,
+            layout_hash: layout.hash(),
+            updates: self.algorithm.updates(),
+            obs_dim: layout.obs_dim,
+            hidden: layout.hidden,
+            action_dim: layout.action_dim,
+            role: self.role.index(),
+            reserved: 0,
+        };
+        self.weights.publish(header, self.export.len(), |i| self.export[i])?;
+        self.version = version;
+        Ok(())
+    }
+}
+
+/// One learning agent's transitions, staged until the learner takes them.
+struct AgentInput {
+    agent: u32,
+    /// Index into the role learners.
+    role: usize,
+    /// (tick, rows) of what arrived and is not taken yet, and their floats.
+    ticks: VecDeque<(u64, usize)>,
+    rows: VecDeque<f32>,
+    /// The tick expected next, and the ticks that never came (overwritten while the learner lagged).
+    next_tick: u64,
+    missed: u64,
+}
+
+pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>) -> Result<Ended, StageError>
+where
+    Listener<S>: SynchronousMultiplexing,
+{
+    let s = &ctx.scenario;
+    let l = s.learner;
+    let layout = s.actor_layout();
+    let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
+    let row = row_len(obs_dim, action_dim);
+    let teams: Vec<_> = s.uav_teams().collect();
+    let mut roles: Vec<RoleLearner<S>> = Vec::new();
+    let mut inputs: Vec<AgentInput> = Vec::new();
+    let mut inlets: Vec<SliceInlet<S, TransitionHeader, f32>> = Vec::new();
+    for (agent, team) in teams.iter().enumerate().filter(|(_, t)| t.learn) {
+        let role = match roles.iter().position(|r| r.role == team.role) {
+            Some(i) => i,
+            None => {
+                let index = team.role.index();
+                let seed = rng::derive_seed(s.seed, u64::from(index));
+                roles.push(RoleLearner {
+                    role: team.role,
+                    algorithm: build(&l, layout, seed),
+                    replay: Replay::new(l.replay_capacity as usize, obs_dim, action_dim),
+                    batch: Batch::with_capacity(l.batch_size as usize, obs_dim, action_dim),
+                    sampling: rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0),
+                    weights: bus.slice_outlet(WEIGHTS.of(index), layout.param_count())?,
+                    export: Vec::with_capacity(layout.param_count()),
+                    version: 0,
+                    last: TrainStats::default(),
+                });
+                roles.len() - 1
+            }
+        };
+        let rows_per_tick = s.arena.count as usize * row;
+        inlets.push(bus.slice_inlet(TRANSITION.of(agent as u32))?);
+        inputs.push(AgentInput {
+            agent: agent as u32,
+            role,
+            ticks: VecDeque::with_capacity(l.sync_ticks as usize + 2),
+            rows: VecDeque::with_capacity((l.sync_ticks as usize + 2) * rows_per_tick),
+            next_tick: 0,
+            missed: 0,
+        });
+    }
+    if roles.is_empty() {
+        return Err(StageError::Failure("no team learns: a learner has nothing to do".into()));
+    }
+    let log_path = ctx.run_dir.join("learning.csv");
+    let file = File::create(&log_path).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", log_path.display())))?;
+    let mut log = BufWriter::new(file);
+    let write_error = |e: std::io::Error| StageError::Failure(format!("cannot write learning.csv: {e}"));
+    writeln!(log, "{LEARNING_HEADER}").map_err(write_error)?;
+    let (batch_size, warmup) = (l.batch_size as usize, l.warmup_steps as usize);
+    let sync_ticks = u64::from(l.sync_ticks);
+    let deterministic = l.mode == LearnMode::Deterministic;
+    let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
+    let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).collect();
+    let mut progress = 0u64;
+
+    let cell = std::cell::RefCell::new((roles, &mut log));
+    let publish = |roles: &mut Vec<RoleLearner<S>>, log: &mut BufWriter<File>, role: usize, version: u64| -> Result<(), StageError> {
+        let r = &mut roles[role];
+        r.publish(version)?;
+        let actor = r.last.actor_loss.map_or(String::new(), |a| a.to_string());
+        let name = r.role.name();
+        writeln!(log, "{name},{version},{},{},{},{actor}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss).map_err(write_error)
+    };
+    let ended = links.serve(
+        bus,
+        &listeners,
+        || {
+            let (roles, log) = &mut *cell.borrow_mut();
+            for (input, inlet) in inputs.iter_mut().zip(&inlets) {
+                while let Some(sample) = inlet.receive()? {
+                    let h = *sample.user_header();
+                    if h.obs_dim as usize != obs_dim || h.action_dim as usize != action_dim || sample.payload().len() != h.count as usize * row {
+                        return Err(StageError::Failure(format!(
+                            "agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
+                            input.agent,
+                            h.count,
+                            h.obs_dim,
+                            h.action_dim,
+                            sample.payload().len()
+                        )));
+                    }
+                    input.missed += h.tick.saturating_sub(input.next_tick);
+                    input.next_tick = h.tick + 1;
+                    input.ticks.push_back((h.tick, h.count as usize));
+                    input.rows.extend(sample.payload().iter().copied());
+                }
+            }
+            let take = |input: &mut AgentInput, roles: &mut Vec<RoleLearner<S>>| -> Option<u64> {
+                let (tick, count) = input.ticks.pop_front()?;
+                let replay = &mut roles[input.role].replay;
+                for _ in 0..count {
+                    replay.push_from(input.rows.drain(..row));
+                }
+                Some(tick)
+            };
+            if deterministic {
+                // Tick by tick, once every agent has delivered it.
+                while inputs.iter().all(|i| !i.ticks.is_empty()) {
+                    let mut tick = 0;
+                    for input in inputs.iter_mut() {
+                        tick = take(input, roles).expect("checked non-empty");
+                    }
+                    if tick > 0 && tick.is_multiple_of(sync_ticks) {
+                        for role in 0..roles.len() {
+                            if roles[role].ready(batch_size, warmup) {
+                                roles[role].train(l.updates_per_sync, batch_size);
+                            }
+                            publish(roles, log, role, tick / sync_ticks)?;
+                        }
+                    }
+                    progress = tick;
+                }
+            } else {
+                for input in inputs.iter_mut() {
+                    while take(input, roles).is_some() {}
+                }
+                for role in 0..roles.len() {
+                    if roles[role].ready(batch_size, warmup) {
+                        roles[role].train(l.updates_per_sync, batch_size);
+                        let next = roles[role].version + 1;
+                        publish(roles, log, role, next)?;
+                        progress += 1;
+                    }
+                }
+            }
+            Ok(progress)
+        },
+        || {
+            let (roles, log) = &mut *cell.borrow_mut();
+            for role in 0..roles.len() {
+                publish(roles, log, role, 0)?;
+            }
+            Ok(())
+        },
+    )?;
+    let (roles, log) = cell.into_inner();
+    log.flush().map_err(write_error)?;
+    for input in &inputs {
+        if input.missed > 0 {
+            tracing::warn!(agent = input.agent, missed = input.missed, "ticks of transitions were overwritten before the learner took them");
+        }
+    }
+    for r in &roles {
+        let name = r.role.name();
+        let mut weights = Vec::new();
+        r.algorithm.export_actor(&mut weights);
+        let path = ctx.run_dir.join(format!("{name}.weights"));
+        write_weights_file(&path, &layout, &weights).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
+        let dir = ctx.run_dir.join("checkpoint").join(name);
+        std::fs::create_dir_all(&dir).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
+        r.algorithm.save(&dir).map_err(|e| StageError::Failure(e.to_string()))?;
+        tracing::info!(role = name, updates = r.algorithm.updates(), transitions = r.replay.pushed(), "final weights written");
+    }
+    Ok(ended)
+}

@@ -1,0 +1,164 @@
+//! Rewards, computed where the ground truth is (`[reward]` in the scenario; the paper's Sec. 3.6).
+//!
+//! One pursuer (Eq. 3): r = k (d_{t−1} − d_t) − R·[d_t > D_f] + R_f·[d_t < D_n], the evader −r.
+//! Several (Eqs. 4–7): pursuer i gets r_i + r_g with
+//! r_i = Σ_{j≠i} k_1 r_1(d_ij) + k_2 r_2(d_ie), r_1(d) = −R_r if d ≤ x_1 else −a·d,
+//! r_2(d) = β / (d + α), r_g = ρ / (d_ce + γ) (d_ce: the pursuers' centroid to the evader); the
+//! evader gets minus the pursuers' mean (the paper names no evader reward for this case).
+//! On top, for both cases: +capture_reward to every pursuer on a capture (−it to the evader), and
+//! −crash_penalty to every UAV of the arena when a collision ends the episode (an arena counts
+//! collisions by class, not by UAV).
+
+use boidspe_shared::messages::Outcome;
+use boidspe_shared::scenario::{Reward, Role, Scenario};
+
+use crate::arena::Arena;
+use crate::math::DVec3;
+
+#[derive(Clone, Debug)]
+pub struct Rewards {
+    params: Reward,
+    pursuers: Vec<usize>,
+    evader: usize,
+    /// d_{t−1} of each arena's single pursuer (Eq. 3).
+    last_distance: Vec<f64>,
+    /// Per arena: the episode's return so far, pursuers' mean and evader's.
+    returns: Vec<[f64; 2]>,
+    positions: Vec<DVec3>,
+}
+
+impl Rewards {
+    pub fn new(s: &Scenario) -> Self {
+        let roles: Vec<Role> = s.uav_teams().map(|t| t.role).collect();
+        let arenas = s.arena.count as usize;
+        Self {
+            params: s.reward,
+            pursuers: (0..roles.len()).filter(|&i| roles[i] == Role::Pursuer).collect(),
+            evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
+            last_distance: vec![0.0; arenas],
+            returns: vec![[0.0; 2]; arenas],
+            positions: vec![DVec3::ZERO; roles.len()],
+        }
+    }
+
+    fn load(&mut self, arena: &Arena) {
+        for (i, p) in self.positions.iter_mut().enumerate() {
+            *p = arena.uav_state(i).body.position;
+        }
+    }
+
+    /// At an episode's first state.
+    pub fn start(&mut self, index: usize, arena: &Arena) {
+        self.load(arena);
+        self.start_at(index);
+    }
+
+    fn start_at(&mut self, index: usize) {
+        self.last_distance[index] = self.positions[self.pursuers[0]].distance(self.positions[self.evader]);
+        self.returns[index] = [0.0; 2];
+    }
+
+    /// The episode's return so far: (pursuers' mean, evader).
+    pub fn returns(&self, index: usize) -> [f32; 2] {
+        self.returns[index].map(|r| r as f32)
+    }
+
+    /// Each UAV's reward for the tick just stepped into `out` (one per UAV of the arena), given
+    /// how the episode ended with it, if it did.
+    pub fn step(&mut self, index: usize, arena: &Arena, outcome: Option<Outcome>, out: &mut [f32]) {
+        self.load(arena);
+        self.step_at(index, outcome, out);
+    }
+
+    fn step_at(&mut self, index: usize, outcome: Option<Outcome>, out: &mut [f32]) {
+        let p = &self.params;
+        let evader = self.positions[self.evader];
+        let mut pursuer_sum = 0.0;
+        if let [only] = self.pursuers[..] {
+            let d = self.positions[only].distance(evader);
+            let r = p.distance_gain * (self.last_distance[index] - d) - if d > p.far_distance { p.far_penalty } else { 0.0 }
+                + if d < p.near_distance { p.near_reward } else { 0.0 };
+            self.last_distance[index] = d;
+            out[only] = r as f32;
+            pursuer_sum = r;
+        } else {
+            let centroid = self.pursuers.iter().map(|&i| self.positions[i]).sum::<DVec3>() / self.pursuers.len() as f64;
+            let global = p.global_rho / (centroid.distance(evader) + p.global_gamma);
+            for &i in &self.pursuers {
+                let me = self.positions[i];
+                let spacing: f64 = self
+                    .pursuers
+                    .iter()
+                    .filter(|&&j| j != i)
+                    .map(|&j| {
+                        let d = me.distance(self.positions[j]);
+                        if d <= p.repulsion_distance { -p.repulsion_penalty } else { -p.spread_gain * d }
+                    })
+                    .sum();
+                let approach = p.approach_beta / (me.distance(evader) + p.approach_alpha);
+                let r = p.local_k1 * spacing + p.local_k2 * approach + global;
+                out[i] = r as f32;
+                pursuer_sum += r;
+            }
+        }
+        let pursuer_mean = pursuer_sum / self.pursuers.len() as f64;
+        out[self.evader] = -pursuer_mean as f32;
+        let (pursuer_bonus, all_bonus) = match outcome {
+            Some(Outcome::Capture) => (p.capture_reward, 0.0),
+            Some(Outcome::Crash) => (0.0, -p.crash_penalty),
+            _ => (0.0, 0.0),
+        };
+        for &i in &self.pursuers {
+            out[i] += (pursuer_bonus + all_bonus) as f32;
+        }
+        out[self.evader] += (all_bonus - pursuer_bonus) as f32;
+        let returns = &mut self.returns[index];
+        returns[0] += pursuer_mean + pursuer_bonus + all_bonus;
+        returns[1] += f64::from(out[self.evader]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn rewards(pursuers: u32) -> Rewards {
+        let text = format!("[reward]\ndistance_gain = 10.0\n[[team]]\nrole = \"pursuer\"\ncount = {pursuers}\n[[team]]\nrole = \"evader\"\n");
+        Rewards::new(&Scenario::parse(&text, Path::new("r.toml")).unwrap())
+    }
+
+    #[test]
+    fn closing_in_pays_the_pursuer_and_costs_the_evader_as_eq_3_says() {
+        let mut r = rewards(1);
+        r.positions = vec![DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0)];
+        r.start_at(0);
+        r.positions[0] = DVec3::new(0.1, 0.0, 0.0);
+        let mut out = [0.0; 2];
+        r.step_at(0, None, &mut out);
+        // k·(2.0 − 1.9) = 1.0; 1.9 m is neither beyond D_f (3 m) nor within D_n (0.2 m).
+        assert!((out[0] - 1.0).abs() < 1e-5 && out[1] == -out[0], "{out:?}");
+        r.positions[0] = DVec3::new(1.85, 0.0, 0.0);
+        r.step_at(0, Some(Outcome::Capture), &mut out);
+        // 10·(1.9 − 0.15) + R_f 0.1 + capture 10.
+        assert!((out[0] - (17.5 + 0.1 + 10.0)).abs() < 1e-4, "{out:?}");
+        assert!((r.returns(0)[0] - (1.0 + 27.6)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn many_pursuers_are_paid_for_spacing_approach_and_the_centroid() {
+        let mut r = rewards(2);
+        // Pursuers 1 m apart, each 1 m from the evader; centroid 0.866 m from it.
+        r.positions = vec![DVec3::new(-0.5, 0.0, 0.0), DVec3::new(0.5, 0.0, 0.0), DVec3::new(0.0, 0.75f64.sqrt(), 0.0)];
+        r.start_at(0);
+        let mut out = [0.0; 3];
+        r.step_at(0, None, &mut out);
+        let expected = -0.01 * 1.0 + 0.1 / (1.0 + 0.1) + 0.1 / (0.75f64.sqrt() + 0.1);
+        assert!((f64::from(out[0]) - expected).abs() < 1e-5 && out[0] == out[1], "{out:?} vs {expected}");
+        assert_eq!(out[2], -out[0]);
+        // Closer than x_1: the repulsion penalty instead.
+        r.positions[1] = DVec3::new(-0.4, 0.0, 0.0);
+        r.step_at(0, Some(Outcome::Crash), &mut out);
+        assert!(out[0] < -10.5 && out[2] < -9.0, "the crash costs everyone: {out:?}");
+    }
+}

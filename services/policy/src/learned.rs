@@ -1,0 +1,150 @@
+//! The learned brain of one agent across every arena: its observation (`boidspe_shared::
+//! observation`), the actor's flat f32 forward pass, exploration while its team learns, and the
+//! transitions (o, a, r, o', done) it hands the learner.
+//!
+//! Inference is the plain forward pass of `boidspe_shared::actor`, not burn: a prototype measured
+//! one observation through this actor at p50 3.4 µs that way against 7.1 µs with burn's Flex
+//! backend (87 µs vs 24–33 µs at a real 48 Hz pace with cold caches), and it keeps burn out of
+//! this process; `benches/run.sh` measures both in this repository.
+
+use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
+use boidspe_shared::messages::UavState;
+use boidspe_shared::observation::Observer;
+use boidspe_shared::rng::{self, Stream};
+use boidspe_shared::scenario::{Exploration, Scenario};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// Floats in one transition row of this layout.
+pub fn row_len(layout: &ActorLayout) -> usize {
+    2 * layout.obs_dim as usize + layout.action_dim as usize + 2
+}
+
+#[derive(Clone, Debug)]
+pub struct LearnedBrain {
+    actor: FlatActor,
+    observer: Observer,
+    obs_dim: usize,
+    learn: bool,
+    exploration: Exploration,
+    sigma: f32,
+    theta: f32,
+    /// Ticks of uniformly random actions before the actor takes over (learning only).
+    warmup_ticks: u64,
+    noise: Vec<ChaCha8Rng>,
+    ou: Vec<[f32; 4]>,
+    /// Per arena: this tick's observation, the previous one, and the action taken from it.
+    current: Vec<f32>,
+    previous: Vec<f32>,
+    previous_action: Vec<[f32; 4]>,
+    has_previous: Vec<bool>,
+    /// Version of the weights in use; `None` before the first arrive (or a file loads).
+    pub version: Option<u64>,
+}
+
+impl LearnedBrain {
+    /// Agent `agent`'s actor; loads the team's weights file when it names one.
+    pub fn new(s: &Scenario, agent: u32) -> Result<Self, String> {
+        let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
+        let layout = s.actor_layout();
+        let arenas = s.arena.count as usize;
+        let obs_dim = layout.obs_dim as usize;
+        let mut actor = FlatActor::zeros(layout);
+        let mut version = None;
+        if let Some(path) = &team.weights {
+            let (hash, weights) = read_weights_file(path)?;
+            actor.load(hash, &weights).map_err(|e| format!("{}: {e}", path.display()))?;
+            version = Some(0);
+        }
+        let l = &s.learner;
+        Ok(Self {
+            actor,
+            observer: Observer::new(agent as usize, s.arena.bounds_min, s.arena.bounds_max),
+            obs_dim,
+            learn: team.learn,
+            exploration: l.exploration,
+            sigma: l.exploration_sigma as f32,
+            theta: l.ou_theta as f32,
+            warmup_ticks: u64::from(l.warmup_steps).div_ceil(arenas as u64),
+            noise: (0..arenas).map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), 0)).collect(),
+            ou: vec![[0.0; 4]; arenas],
+            current: vec![0.0; arenas * obs_dim],
+            previous: vec![0.0; arenas * obs_dim],
+            previous_action: vec![[0.0; 4]; arenas],
+            has_previous: vec![false; arenas],
+            version,
+        })
+    }
+
+    pub fn layout(&self) -> &ActorLayout {
+        self.actor.layout()
+    }
+
+    pub fn learns(&self) -> bool {
+        self.learn
+    }
+
+    /// Takes weights `version`; a blob of another layout or with a non-finite weight is refused
+    /// and the old weights stay.
+    pub fn load_weights(&mut self, version: u64, hash: u64, weights: &[f32]) -> Result<(), WeightsError> {
+        self.actor.load(hash, weights)?;
+        self.version = Some(version);
+        Ok(())
+    }
+
+    /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the arena had a
+    /// previous step, writes its transition into `row` and returns true.
+    pub fn observe(&mut self, arena: usize, states: &[UavState], me: usize, row: &mut [f32]) -> bool {
+        let d = self.obs_dim;
+        let obs = &mut self.current[arena * d..(arena + 1) * d];
+        self.observer.observe(states, obs);
+        if states[me].episode_tick == 0 {
+            self.ou[arena] = [0.0; 4];
+        }
+        if !self.has_previous[arena] {
+            return false;
+        }
+        let (o, rest) = row.split_at_mut(d);
+        let (a, rest) = rest.split_at_mut(4);
+        let (r, rest) = rest.split_at_mut(1);
+        let (o2, done) = rest.split_at_mut(d);
+        o.copy_from_slice(&self.previous[arena * d..(arena + 1) * d]);
+        a.copy_from_slice(&self.previous_action[arena]);
+        r[0] = states[me].reward;
+        o2.copy_from_slice(obs);
+        done[0] = if states[me].ended != 0 { 1.0 } else { 0.0 };
+        true
+    }
+
+    /// The action for arena `arena` at run tick `tick`, from its last observation.
+    pub fn act(&mut self, arena: usize, tick: u64) -> [f32; 4] {
+        let d = self.obs_dim;
+        let obs = &self.current[arena * d..(arena + 1) * d];
+        let mut action = [0.0; 4];
+        let rng = &mut self.noise[arena];
+        if self.learn && tick < self.warmup_ticks {
+            action = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
+        } else {
+            self.actor.act(obs, &mut action);
+            if self.learn {
+                let ou = &mut self.ou[arena];
+                for (k, a) in action.iter_mut().enumerate() {
+                    let n: f32 = StandardNormal.sample(rng);
+                    let noise = match self.exploration {
+                        Exploration::Gaussian => self.sigma * n,
+                        Exploration::Ou => {
+                            ou[k] += -self.theta * ou[k] + self.sigma * n;
+                            ou[k]
+                        }
+                    };
+                    *a = (*a + noise).clamp(-1.0, 1.0);
+                }
+            }
+        }
+        self.previous[arena * d..(arena + 1) * d].copy_from_slice(obs);
+        self.previous_action[arena] = action;
+        self.has_previous[arena] = true;
+        action
+    }
+}
