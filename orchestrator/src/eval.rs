@@ -146,7 +146,11 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
         s.physics.ground_effect,
         s.physics.downwash
     );
-    let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off (scripted brains).", s.seed);
+    let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off.", s.seed);
+    for t in s.teams.iter().filter(|t| t.brain == Brain::Actor) {
+        let weights = t.weights.as_ref().map_or("zero weights (none loaded)".to_string(), |w| format!("weights `{}`", w.display()));
+        let _ = writeln!(out, "- The {} actor runs frozen with {weights}.", t.role.name());
+    }
     let _ = writeln!(out, "\nRegenerate: `{command}`");
     out
 }

@@ -1,9 +1,11 @@
 //! The orchestrator: validates a scenario, creates the run's services, spawns and supervises the
-//! stage processes, collects episodes, evaluates, and writes the run directory.
+//! stage processes, collects episodes, evaluates, reports what a learning run learned, and writes
+//! the run directory.
 
 pub mod cleanup;
 pub mod conductor;
 pub mod eval;
+pub mod learning;
 pub mod plot;
 pub mod run;
 pub mod supervisor;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::RunFailure;
 use boidspe_orchestrator::eval::evaluate;
+use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{new_run_id, run};
 use boidspe_shared::messages::Outcome;
@@ -104,6 +105,37 @@ fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
     ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
 }
 
+/// After a learning run: the learning curve, the wall time to a 95% capture rate, and the
+/// evaluation of the learned actors (`<run>/eval/`).
+fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orchestrator::run::RunReport, run_id: &str) -> Result<(), ExitCode> {
+    let points = curve(&report.episodes, &report.wall_s);
+    match write_curve(&report.dir, &s.name, &points) {
+        Ok(png) => println!("learning curve: {}", png.display()),
+        Err(e) => eprintln!("warning: no learning curve: {e}"),
+    }
+    match first_reaching(&points, 0.95) {
+        Some(p) => println!("95% capture rate over the last {} training episodes: at {:.1} s, {} steps", boidspe_orchestrator::learning::WINDOW, p.wall_s, p.steps),
+        None => println!("95% capture rate over {} training episodes: not reached", boidspe_orchestrator::learning::WINDOW),
+    }
+    let trained = trained_scenario(s, &report.dir);
+    let dir = report.dir.join("eval");
+    let (trials, episodes) = (s.run.eval_trials, s.run.eval_episodes);
+    let command = format!("orchestrator up {} (evaluation of the learned actors, {trials} × {episodes})", file.display());
+    match evaluate(&trained, &dir, &format!("{run_id}-eval"), trials, episodes, &command) {
+        Ok((dir, _)) => {
+            match std::fs::read_to_string(dir.join("eval.md")) {
+                Ok(table) => print!("{table}"),
+                Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
+            }
+            if s.run.record {
+                plot_after_run(&dir.join("trial-1"));
+            }
+            Ok(())
+        }
+        Err(e) => Err(failed(&e, &dir)),
+    }
+}
+
 fn main() -> ExitCode {
     init_tracing();
     let cli = Cli::parse();
@@ -141,6 +173,11 @@ fn main() -> ExitCode {
                     }
                     if s.run.record {
                         plot_after_run(&report.dir);
+                    }
+                    if s.learns()
+                        && let Err(code) = report_learning(&s, &scenario, &report, &run_id)
+                    {
+                        return code;
                     }
                     println!("run: {}", report.dir.display());
                     ExitCode::SUCCESS

@@ -78,7 +78,7 @@ fn read_outcomes(path: &Path) -> BTreeMap<(u32, u32), String> {
         .collect()
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The embedded font is valid TrueType; a failure here would show as text-less plots.

@@ -17,7 +17,8 @@ use crate::conductor::{Conductor, RunFailure};
 use crate::supervisor::{Launch, Stages, stage_binaries};
 
 /// The episode table's header.
-pub const EPISODES_HEADER: &str = "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle";
+pub const EPISODES_HEADER: &str =
+    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return";
 
 /// A fresh run id: the scenario name, the wall-clock second and the process id.
 pub fn new_run_id(name: &str) -> String {
@@ -32,7 +33,10 @@ pub fn episode_row(e: &EpisodeEnd, control_hz: u32) -> String {
     let duration = f64::from(e.ticks) / f64::from(control_hz);
     let capture = if e.capture_s.is_nan() { String::new() } else { format!("{:.4}", e.capture_s) };
     let [uu, uf, uw, uo] = e.collisions;
-    format!("{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo}", e.arena, e.episode, e.min_distance)
+    format!(
+        "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4}",
+        e.arena, e.episode, e.min_distance, e.pursuer_return, e.evader_return
+    )
 }
 
 /// The line printed for a finished episode.
@@ -51,6 +55,8 @@ pub fn episode_line(number: usize, total: u32, e: &EpisodeEnd) -> String {
 pub struct RunReport {
     pub dir: PathBuf,
     pub episodes: Vec<EpisodeEnd>,
+    /// Wall-clock seconds from the start of the tick to each episode's arrival.
+    pub wall_s: Vec<f64>,
 }
 
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
@@ -79,8 +85,11 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             .expect("a valid progress template"),
     );
     let mut episodes = Vec::new();
+    let mut wall_s = Vec::new();
+    let began = std::time::Instant::now();
     let result = conductor.run(&mut stages, &mut |e| {
         episodes.push(*e);
+        wall_s.push(began.elapsed().as_secs_f64());
         writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
         if !quiet {
             bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
@@ -118,5 +127,5 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     if !stage_failures.is_empty() {
         return Err(RunFailure::Io(format!("stages failed while stopping: {}", stage_failures.join(", "))));
     }
-    Ok(RunReport { dir: dir.to_path_buf(), episodes })
+    Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s })
 }

@@ -229,6 +229,10 @@ pub struct Run {
     pub stall_timeout_s: f64,
     /// Input polls (each followed by a yield) before a stage blocks; 0 always blocks.
     pub poll_spins: u32,
+    /// After a learning run, `up` evaluates what was learned: this many trials of this many
+    /// episodes (the paper's protocol is 5 × 20).
+    pub eval_trials: u32,
+    pub eval_episodes: u32,
 }
 
 /// How the controller fuses each pursuer's high-level action with the bio-inspired module into
@@ -550,6 +554,8 @@ struct RawRun {
     record: Option<S<bool>>,
     stall_timeout_s: Option<S<f64>>,
     poll_spins: Option<S<u32>>,
+    eval_trials: Option<S<u32>>,
+    eval_episodes: Option<S<u32>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -905,6 +911,8 @@ fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
         record: opt(&raw.record, true),
         stall_timeout_s: raw.stall_timeout_s.as_ref().map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
         poll_spins: raw.poll_spins.as_ref().map_or(Ok(DEFAULT_POLL_SPINS), |v| in_range(source, "run.poll_spins", v, 0..=1_000_000))?,
+        eval_trials: raw.eval_trials.as_ref().map_or(Ok(5), |v| in_range(source, "run.eval_trials", v, 1..=1_000))?,
+        eval_episodes: raw.eval_episodes.as_ref().map_or(Ok(20), |v| in_range(source, "run.eval_episodes", v, 1..=100_000))?,
     })
 }
 

@@ -148,3 +148,49 @@ impl LearnedBrain {
         action
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn brain() -> LearnedBrain {
+        let text = "[learner]\nhidden = [8, 8]\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
+        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0).unwrap()
+    }
+
+    #[test]
+    fn weights_of_another_layout_or_with_a_nan_are_refused_and_the_old_ones_stay() {
+        let mut b = brain();
+        let layout = *b.layout();
+        let good = vec![0.01; layout.param_count()];
+        b.load_weights(1, layout.hash(), &good).unwrap();
+        let other = ActorLayout { hidden: [8, 9], ..layout };
+        assert!(matches!(b.load_weights(2, other.hash(), &good), Err(WeightsError::Layout { .. })));
+        let mut bad = good.clone();
+        bad[3] = f32::NAN;
+        assert!(matches!(b.load_weights(3, layout.hash(), &bad), Err(WeightsError::NonFinite { index: 3, .. })));
+        assert_eq!(b.version, Some(1), "the refused versions were not taken");
+    }
+
+    #[test]
+    fn a_transition_carries_the_previous_observation_and_action_and_the_frame_s_reward() {
+        let mut b = brain();
+        let layout = *b.layout();
+        b.load_weights(0, layout.hash(), &vec![0.0; layout.param_count()]).unwrap();
+        let uav = |x: f32| UavState { position: [x, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0], ..UavState::default() };
+        let mut row = vec![0.0; row_len(&layout)];
+        assert!(!b.observe(0, &[uav(0.0), uav(1.0)], 0, &mut row), "no previous step at the start");
+        let action = b.act(0, u64::MAX);
+        let mut next = [uav(0.3), uav(1.0)];
+        next[0].reward = 2.5;
+        next[0].episode_tick = 1;
+        assert!(b.observe(0, &next, 0, &mut row));
+        let d = layout.obs_dim as usize;
+        assert_eq!(row[0], 0.0, "o: own x from the centre");
+        assert_eq!(row[d..d + 4], action);
+        assert_eq!(row[d + 4], 2.5);
+        assert!((row[d + 5] - 0.1).abs() < 1e-6, "o': 0.3 m / 3 m");
+        assert_eq!(row[2 * d + 5], 0.0, "not done");
+    }
+}

@@ -1,0 +1,61 @@
+//! Learning through the real processes: a short deterministic training run gives the same
+//! weights every time, is evaluated with what it learned, and leaves nothing behind; the second
+//! algorithm runs through the same seam.
+
+use std::path::Path;
+
+use boidspe_shared::actor::read_weights_file;
+use boidspe_shared::scenario::Scenario;
+use boidspe_tests::{orchestrator, repo, run_dir, scratch};
+
+const TINY: &str = "tests/fixtures/learn-tiny.toml";
+
+fn train(scenario: &str, runs: &Path) -> std::path::PathBuf {
+    let out = orchestrator(&["up", scenario, "--runs-dir", runs.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "exit {:?}\n{stdout}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("# Evaluation: learn-tiny"), "{stdout}");
+    run_dir(&out)
+}
+
+/// The last line of `learning.csv` as (version, updates).
+fn last_publication(dir: &Path) -> (u64, u64) {
+    let text = std::fs::read_to_string(dir.join("learning.csv")).unwrap();
+    let fields: Vec<u64> = text.lines().last().unwrap().split(',').skip(1).take(2).map(|f| f.parse().unwrap()).collect();
+    (fields[0], fields[1])
+}
+
+#[test]
+fn a_deterministic_training_run_gives_the_same_weights_twice_and_evaluates_them() {
+    let runs = scratch("learning-determinism");
+    let (a, b) = (train(TINY, &runs), train(TINY, &runs));
+    let (version, updates) = last_publication(&a);
+    assert!(version > 0 && updates > 0, "the learner trained: version {version}, {updates} updates");
+    let (hash, weights) = read_weights_file(&a.join("pursuer.weights")).unwrap();
+    let s = Scenario::load(&repo().join(TINY)).unwrap();
+    assert_eq!(hash, s.actor_layout().hash());
+    assert_eq!(weights.len(), s.actor_layout().param_count());
+    assert_eq!(std::fs::read(a.join("pursuer.weights")).unwrap(), std::fs::read(b.join("pursuer.weights")).unwrap(), "same seed, same weights");
+    assert_eq!(std::fs::read_to_string(a.join("learning.csv")).unwrap(), std::fs::read_to_string(b.join("learning.csv")).unwrap());
+    for file in ["curve.csv", "learning-curve.png", "eval/eval.md", "checkpoint/pursuer/actor.bpk"] {
+        assert!(a.join(file).is_file(), "{file} is missing");
+    }
+    let png = std::fs::read(a.join("learning-curve.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let eval = std::fs::read_to_string(a.join("eval/eval.md")).unwrap();
+    assert!(eval.contains("pursuer actor runs frozen with weights"), "{eval}");
+    let _ = std::fs::remove_dir_all(&runs);
+}
+
+#[test]
+fn td3_trains_through_the_same_process_boundary() {
+    let runs = scratch("learning-td3");
+    let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("[learner]\n", "[learner]\nalgorithm = \"td3\"\n");
+    let scenario = runs.join("learn-tiny-td3.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let dir = train(scenario.to_str().unwrap(), &runs);
+    let (_, updates) = last_publication(&dir);
+    assert!(updates > 0);
+    assert!(std::fs::read_to_string(dir.join("checkpoint/pursuer/algorithm.txt")).unwrap().contains("algorithm_td3 = 1"));
+    let _ = std::fs::remove_dir_all(&runs);
+}
