@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The benchmark suite: physics throughput, the lockstep tick through real processes against the
 # same stages in one process, pipeline throughput at 1, 16 and 64 arenas, allocations per tick,
-# peak memory per process, and hop latency per payload size against two other transports.
+# peak memory per process, hop latency per payload size against two other transports, learner
+# updates/s and actor inference latency.
 # Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly (CI uses it
 # so that the suite cannot rot; its figures are not for quoting).
 #
@@ -70,6 +71,14 @@ read -r i16_50 i16_99 i16_rate _ <<<"$(inprocess_tick 4v1x16 $((ticks / 10)))"
 read -r _ _ t16_rate <<<"$(process_tick 1v1x16)"
 read -r _ _ t64_rate <<<"$(process_tick 1v1x64)"
 physics_table=$(cargo bench -q -p boidspe-benches --bench physics -- $bench_flag 2>/dev/null | grep '^|')
+learner_line=$(cargo bench -q -p boidspe-benches --bench learner -- $bench_flag 2>/dev/null | tail -n 1)
+learner_field() { printf '%s\n' "$learner_line" | sed -n "s/.*$1=\([0-9.]*\).*/\1/p"; }
+ddpg_rate=$(learner_field ddpg_updates_per_s)
+td3_rate=$(learner_field td3_updates_per_s)
+flat_50=$(learner_field inference_flat_p50_us)
+flat_99=$(learner_field inference_flat_p99_us)
+burn_50=$(learner_field inference_burn_p50_us)
+burn_99=$(learner_field inference_burn_p99_us)
 hop_csv=$(cargo bench -q -p boidspe-benches --bench hop -- $bench_flag 2>/dev/null | grep -E '^[a-z0-9+-]+,[0-9]')
 hop_table=$(printf '%s\n' "$hop_csv" | awk -F, '{ printf "| %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6 }')
 hop_json=$(printf '%s\n' "$hop_csv" | awk -F, 'BEGIN { sep = "" } { printf "%s\n    {\"transport\": \"%s\", \"payload_bytes\": %s, \"p50_us\": %s, \"p99_us\": %s, \"p999_us\": %s, \"max_us\": %s}", sep, $1, $2, $3, $4, $5, $6; sep = "," }')
@@ -106,6 +115,12 @@ cat > benches/results/latest.json <<EOF
   "ticks_per_s_16arenas": $t16_rate,
   "ticks_per_s_64arenas": $t64_rate,
   "allocs_per_tick": $i1_allocs,
+  "learner_updates_per_s_ddpg": $ddpg_rate,
+  "learner_updates_per_s_td3": $td3_rate,
+  "inference_flat_p50_us": $flat_50,
+  "inference_flat_p99_us": $flat_99,
+  "inference_burn_p50_us": $burn_50,
+  "inference_burn_p99_us": $burn_99,
   "peak_rss_kib_4v1": $(cat "$work/4v1.memory.json"),
   "hop_oneway": [$hop_json
   ]
@@ -165,6 +180,21 @@ Peak resident memory (VmHWM) of every process of the 4v1 run, KiB, read just bef
 
 $physics_table
 
-Not measured yet: learner updates/s (there is no learner yet).
+## Learner and actor
+
+The paper's networks for a 1v1 observation (actor 26 → 256 → 256 → 4, critic 30 → 256 → 256 → 1),
+burn 0.22.1 on Flex, batch 256, one update = critic and actor step and both target updates
+(TD3: two critics, the actor every second update). Method in \`benches/benches/learner.rs\`.
+
+| | DDPG | TD3 |
+|---|---:|---:|
+| updates/s | $ddpg_rate | $td3_rate |
+
+One observation through the actor (warm caches), µs:
+
+| forward pass | p50 | p99 |
+|---|---:|---:|
+| flat f32 (the policy process's) | $flat_50 | $flat_99 |
+| burn Flex | $burn_50 | $burn_99 |
 EOF
 cat benches/results/latest.md

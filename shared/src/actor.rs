@@ -2,7 +2,9 @@
 //! format the learner exports and the policy runs, and a plain f32 forward pass.
 //!
 //! The format (also `docs/learner-protocol.md`): layer after layer, the weight matrix row-major
-//! as `[out][in]` (one row per output neuron), then the `out` biases. Hidden layers use ReLU, the
+//! as `[in][out]` (one row per input, burn's own layout), then the `out` biases. Row per input
+//! lets the forward pass add `x_i · row_i` into all outputs at once, which the compiler
+//! vectorises; a dot product per output would need reassociated float sums to do so. Hidden layers use ReLU, the
 //! output layer tanh, so every action component lies in [−1, 1]. The layout hash covers the dims,
 //! the activations and this ordering, so a blob of another layout is refused, never misread.
 
@@ -31,7 +33,7 @@ impl ActorLayout {
     /// Identifies the layout: dims, activations and the blob's ordering.
     pub fn hash(&self) -> u64 {
         let [h1, h2] = self.hidden;
-        let text = format!("boidspe.actor.v1 mlp obs={} relu{h1} relu{h2} tanh{} W[out][in]+b f32", self.obs_dim, self.action_dim);
+        let text = format!("boidspe.actor.v1 mlp obs={} relu{h1} relu{h2} tanh{} W[in][out]+b f32", self.obs_dim, self.action_dim);
         fnv1a(text.as_bytes())
     }
 }
@@ -136,12 +138,17 @@ impl FlatActor {
     }
 }
 
-/// `out = f(W·x + b)` for a block holding W as `[out][in]` then b.
+/// `out = f(xᵀW + b)` for a block holding W as `[in][out]` then b.
 fn dense(block: &[f32], x: &[f32], out: &mut [f32], f: impl Fn(f32) -> f32) {
     let (w, b) = block.split_at(out.len() * x.len());
-    for ((o, row), bias) in out.iter_mut().zip(w.chunks_exact(x.len())).zip(b) {
-        let dot: f32 = row.iter().zip(x).map(|(a, b)| a * b).sum();
-        *o = f(dot + bias);
+    out.copy_from_slice(b);
+    for (xi, row) in x.iter().zip(w.chunks_exact(out.len())) {
+        for (o, wi) in out.iter_mut().zip(row) {
+            *o += xi * wi;
+        }
+    }
+    for o in out.iter_mut() {
+        *o = f(*o);
     }
 }
 
@@ -165,7 +172,7 @@ mod tests {
     #[test]
     fn the_forward_pass_follows_the_documented_order() {
         let mut actor = FlatActor::zeros(TINY);
-        // Layer 1: W = [[1, 0], [0, -1]], b = [0, 0]; layer 2: identity, b = [0, 1]; layer 3: [1, 1], b = 0.
+        // Layer 1: W = [[1, 0], [0, -1]], b = [0, 0]; layer 2: identity, b = [0, 1]; layer 3: W = [[1], [1]], b = 0.
         let w = [1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0];
         actor.load(TINY.hash(), &w).unwrap();
         let mut out = [0.0];

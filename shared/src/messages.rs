@@ -207,7 +207,7 @@ pub struct TransitionHeader {
 }
 
 /// Header of an actor's weights: the slice holds them in the flat format of
-/// [`crate::actor`] (per layer `[out][in]` row-major, then the biases).
+/// [`crate::actor`] (per layer `[in][out]` row-major, then the biases).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("boidspe.WeightsHeader.v1")]

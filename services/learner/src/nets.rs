@@ -39,14 +39,9 @@ fn polyak(target: &Linear, online: &Linear, tau: f32) -> Linear {
     Linear { weight: Param::from_tensor(mix(target.weight.val(), online.weight.val())), bias }
 }
 
-/// A layer's weights in the flat format: `[out][in]` row-major, then the biases.
+/// A layer's weights in the flat format: `[in][out]` row-major (burn's own), then the biases.
 fn export(layer: &Linear, out: &mut Vec<f32>) {
-    let w = layer.weight.val();
-    let [fan_in, fan_out] = w.dims();
-    let w = values(w);
-    for o in 0..fan_out {
-        out.extend((0..fan_in).map(|i| w[i * fan_out + o]));
-    }
+    out.extend(values(layer.weight.val()));
     out.extend(values(layer.bias.as_ref().expect("layers have biases").val()));
 }
 
