@@ -1065,6 +1065,15 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
             format!("only an actor learns; this team's brain is {brain:?}"),
         ));
     }
+    let control = opt(&raw.control, Control::Velocity);
+    if brain == Brain::Actor && control == Control::RotorSpeed {
+        return Err(source.error(
+            raw.control.as_ref().map(|c| c.span()),
+            &key("control"),
+            ErrorKind::Inconsistent,
+            "an actor's action is the velocity action; rotor-speed teams are scripted".into(),
+        ));
+    }
     if let Some(w) = &raw.weights
         && brain != Brain::Actor
     {
@@ -1077,7 +1086,7 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
         learn,
         weights: raw.weights.map(|w| w.into_inner()),
         random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
-        control: opt(&raw.control, Control::Velocity),
+        control,
         max_speed,
         spawn_min,
         spawn_max,
