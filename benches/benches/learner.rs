@@ -64,7 +64,7 @@ fn inference(calls: usize) -> [(f64, f64); 2] {
     flat.load(layout.hash(), &weights).expect("exported weights fit");
     let obs: Vec<f32> = (0..layout.obs_dim).map(|i| (i as f32 * 0.37).sin()).collect();
     let mut out = [0.0; 4];
-    let mut time = |f: &mut dyn FnMut()| {
+    let time = |f: &mut dyn FnMut()| {
         for _ in 0..200 {
             f();
         }

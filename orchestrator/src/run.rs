@@ -73,7 +73,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     let bin_dir = stage_binaries()?;
 
     let conductor = Conductor::<ipc::Service>::new(&ctx)?;
-    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing };
+    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, learner_command: &scenario.learner.command };
     let mut stages = Stages::spawn(&launch, conductor.slots(), &dir.join("stages.log"))?;
 
     let mut table = BufWriter::new(File::create(dir.join("episodes.csv")).map_err(|e| io("cannot create episodes.csv", e))?);

@@ -38,6 +38,8 @@ pub struct Launch<'a> {
     pub run_dir: &'a Path,
     /// Ask physics to time every tick (`timing.json`).
     pub timing: bool,
+    /// `[learner] command`: empty for the workspace's `learner`.
+    pub learner_command: &'a [String],
 }
 
 struct Stage {
@@ -58,19 +60,24 @@ impl Stages {
     pub fn spawn(launch: &Launch, slots: &[ProcessSlot], log: &Path) -> Result<Self, RunFailure> {
         let mut stages = Self { stages: Vec::new(), group: 0 };
         for &slot in slots {
-            let (binary, extra): (&str, Vec<String>) = match slot {
-                ProcessSlot::Physics if launch.timing => ("physics", vec!["run".into(), "--timing".into()]),
-                ProcessSlot::Physics => ("physics", vec!["run".into()]),
-                ProcessSlot::Controller => ("controller", vec![]),
-                ProcessSlot::Policy(agent) => ("policy", vec!["--agent".into(), agent.to_string()]),
-                ProcessSlot::Learner => ("learner", vec![]),
+            let bin = |name: &str| launch.bin_dir.join(name);
+            let (program, extra): (PathBuf, Vec<String>) = match slot {
+                ProcessSlot::Physics if launch.timing => (bin("physics"), vec!["run".into(), "--timing".into()]),
+                ProcessSlot::Physics => (bin("physics"), vec!["run".into()]),
+                ProcessSlot::Controller => (bin("controller"), vec![]),
+                ProcessSlot::Policy(agent) => (bin("policy"), vec!["--agent".into(), agent.to_string()]),
+                // Another program in the learner's place (`[learner] command`).
+                ProcessSlot::Learner => match launch.learner_command.split_first() {
+                    Some((program, args)) => (PathBuf::from(program), args.to_vec()),
+                    None => (bin("learner"), vec![]),
+                },
             };
             let stderr = std::fs::OpenOptions::new()
                 .create(true)
                 .append(true)
                 .open(log)
                 .map_err(|e| RunFailure::Io(format!("cannot open {}: {e}", log.display())))?;
-            let mut command = Command::new(launch.bin_dir.join(binary));
+            let mut command = Command::new(&program);
             command
                 .args(&extra)
                 .arg("--run-id")

@@ -306,8 +306,12 @@ pub enum Exploration {
 
 /// `[learner]`: the algorithm and its hyper-parameters (defaults: the DDPG paper's, Lillicrap et
 /// al. 2016, where the Boids-PE paper names none; Adam's ε is PyTorch's 1e-8, not burn's 1e-5).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Learner {
+    /// The program that runs as the learner, with its arguments (the stage arguments follow);
+    /// empty: the workspace's `learner` binary.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub command: Vec<String>,
     pub algorithm: AlgorithmKind,
     pub mode: LearnMode,
     /// Widths of the actor's and the critic's two hidden layers.
@@ -475,6 +479,7 @@ struct RawScenario {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawLearner {
+    command: Option<S<Vec<String>>>,
     algorithm: Option<S<AlgorithmKind>>,
     mode: Option<S<LearnMode>>,
     hidden: Option<S<[u32; 2]>>,
@@ -961,7 +966,14 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
     {
         return Err(source.error(Some(h.span()), &key("hidden"), ErrorKind::OutOfRange, format!("{hidden:?}: each width must be in [1, 4096]")));
     }
+    let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
+    if let Some(c) = &raw.command
+        && c.get_ref().first().is_none_or(|program| program.is_empty())
+    {
+        return Err(source.error(Some(c.span()), &key("command"), ErrorKind::OutOfRange, "the command needs a program".into()));
+    }
     let learner = Learner {
+        command,
         algorithm: opt(&raw.algorithm, AlgorithmKind::Ddpg),
         mode: opt(&raw.mode, LearnMode::Deterministic),
         hidden,

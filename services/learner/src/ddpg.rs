@@ -90,7 +90,7 @@ impl Ddpg {
             critic,
             actor_optimizer: adam(config),
             critic_optimizer: adam(config),
-            config: *config,
+            config: config.clone(),
             layout,
             train_device,
             plain_device,

@@ -94,7 +94,7 @@ where
     Listener<S>: SynchronousMultiplexing,
 {
     let s = &ctx.scenario;
-    let l = s.learner;
+    let l = &s.learner;
     let layout = s.actor_layout();
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);

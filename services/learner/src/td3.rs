@@ -65,7 +65,7 @@ impl Td3 {
             critic_optimizer: adam(config),
             noise: rng::stream(seed, Stream::Learner, LearnerDraw::TargetNoise as u64, 0),
             noise_values: Vec::new(),
-            config: *config,
+            config: config.clone(),
             layout,
             seed,
             train_device,
