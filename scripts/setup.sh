@@ -1,8 +1,18 @@
 #!/usr/bin/env bash
-# Installs what the build needs on a fresh machine: a Rust toolchain (cargo) is assumed; nothing
-# else is required today. Safe to run again.
+# Installs what the build and the tests need on a fresh machine: a Rust toolchain (cargo) is
+# assumed; the Python learner's environment (.venv: iceoryx2's Python bindings, pinned to the
+# crate's version, and numpy) is made here. Safe to run again.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 if ! command -v cargo >/dev/null 2>&1; then
   echo "setup: cargo not found; install Rust (https://rustup.rs) and run this again" >&2
   exit 1
+fi
+if ! .venv/bin/python -c "import iceoryx2, numpy" >/dev/null 2>&1; then
+  if ! command -v python3 >/dev/null 2>&1; then
+    echo "setup: python3 not found; the Python learner (examples/python-learner) needs Python ≥ 3.11" >&2
+    exit 1
+  fi
+  python3 -m venv .venv
+  .venv/bin/pip install --quiet -r examples/python-learner/requirements.txt
 fi

@@ -59,3 +59,30 @@ fn td3_trains_through_the_same_process_boundary() {
     assert!(std::fs::read_to_string(dir.join("checkpoint/pursuer/algorithm.txt")).unwrap().contains("algorithm_td3 = 1"));
     let _ = std::fs::remove_dir_all(&runs);
 }
+
+#[test]
+fn the_python_learner_takes_the_learner_s_place_and_trains() {
+    let runs = scratch("learning-python");
+    let text = std::fs::read_to_string(repo().join("examples/python-learner/train-1v1.toml"))
+        .unwrap()
+        .replace("episodes = 160", "episodes = 8")
+        .replace("max_s = 10.0", "max_s = 2.0")
+        .replace("count = 8", "count = 2")
+        .replace("eval_trials = 2", "eval_trials = 1")
+        .replace("eval_episodes = 20", "eval_episodes = 2")
+        .replace("[learner]\n", "[learner]\nsync_ticks = 16\n");
+    let scenario = runs.join("python-tiny.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "exit {:?}\n{stdout}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    let dir = run_dir(&out);
+    let (version, updates) = last_publication(&dir);
+    assert!(version >= 5 && updates >= 5, "the Python learner met the loop and trained: version {version}, {updates} updates");
+    let s = Scenario::load(&dir.join("scenario.toml")).unwrap();
+    let (hash, weights) = read_weights_file(&dir.join("pursuer.weights")).unwrap();
+    assert_eq!((hash, weights.len()), (s.actor_layout().hash(), s.actor_layout().param_count()), "its weights fit the policy");
+    assert!(weights.iter().all(|w| w.is_finite()));
+    assert!(stdout.contains("# Evaluation: python-learner-1v1"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&runs);
+}
