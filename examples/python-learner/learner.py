@@ -3,8 +3,9 @@
 (`[learner] command = [...]` in a scenario) and speaks the contract of docs/learner-protocol.md.
 
 Algorithm: REINFORCE with a truncated, discounted reward-to-go. The policies explore with
-Gaussian noise of σ = `learner.exploration_sigma` around the actor's output μ(o), so the noise
-ε = a − μ(o) of every transition is known here; at every meeting the actor moves along
+noise around the actor's output μ(o) (Gaussian, or Ornstein–Uhlenbeck, whose direction persists
+over ticks so that its effect on the flight shows), so the noise ε = a − μ(o) of every transition
+is known here; at every meeting the actor moves along
 Σ A·ε/σ² · ∂μ/∂θ, A the reward-to-go over the window (γ = `learner.gamma`, cut at episode ends
 and at the window's end) minus its mean, over its standard deviation. Plain numpy, no autodiff.
 
@@ -30,7 +31,7 @@ CONTROL_STOP, CONTROL_START = 1, 2
 UAV_FEATURES = 13
 ACTION_DIM = 4
 IDLE_REPORT_S = 0.25
-LEARNING_RATE = 0.02
+LEARNING_RATE = 0.3
 MAX_STEP_NORM = 1.0
 
 
@@ -91,6 +92,9 @@ class Actor:
             bound = 3e-3 if i == 2 else 1.0 / np.sqrt(fan_in)
             self.params.append(rng.uniform(-bound, bound, (fan_in, fan_out)).astype(np.float32))
             self.params.append(rng.uniform(-bound, bound, fan_out).astype(np.float32))
+        # The speed is |v_m|: around v_m = 0 a Gaussian policy's gradient for it cancels out, so
+        # the speed output starts at tanh(0.42) ≈ 0.4 (the direction outputs start near 0).
+        self.params[-1][3] = 0.42
 
     def flat(self):
         return np.concatenate([p.ravel() for p in self.params]).astype(np.float32)
@@ -143,8 +147,12 @@ def main():
     sync_ticks = learner["sync_ticks"]
     sigma = learner["exploration_sigma"]
     gamma = learner["gamma"]
-    if learner["mode"] != "deterministic" or learner["exploration"] != "gaussian":
-        sys.exit("learner.py speaks the deterministic mode with Gaussian exploration only")
+    if learner["mode"] != "deterministic":
+        sys.exit("learner.py speaks the deterministic mode only")
+    if learner["exploration"] == "ou":
+        # The Ornstein–Uhlenbeck noise's stationary σ: what the ε of a transition is spread by.
+        theta = learner["ou_theta"]
+        sigma = sigma / np.sqrt(theta * (2.0 - theta))
     agents = [i for i, t in enumerate(teams) if t.get("learn", False)]
     roles = sorted({0 if teams[i]["role"] == "pursuer" else 1 for i in agents})
     if roles != [0]:
