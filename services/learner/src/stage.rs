@@ -110,7 +110,7 @@ where
                 let seed = rng::derive_seed(s.seed, u64::from(index));
                 roles.push(RoleLearner {
                     role: team.role,
-                    algorithm: build(&l, layout, seed),
+                    algorithm: build(l, layout, seed),
                     replay: Replay::new(l.replay_capacity as usize, obs_dim, action_dim),
                     batch: Batch::with_capacity(l.batch_size as usize, obs_dim, action_dim),
                     sampling: rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0),
