@@ -337,6 +337,8 @@ pub struct Learner {
     pub exploration_sigma: f64,
     /// θ of the Ornstein–Uhlenbeck noise.
     pub ou_theta: f64,
+    /// λ of the actor's loss term λ·mean ‖a‖² (0: plain DDPG/TD3).
+    pub action_penalty: f64,
     /// TD3: actor and target updates once every this many critic updates.
     pub policy_delay: u32,
     /// TD3: σ of the target policy's smoothing noise, and its clip.
@@ -496,6 +498,7 @@ struct RawLearner {
     exploration: Option<S<Exploration>>,
     exploration_sigma: Option<S<f64>>,
     ou_theta: Option<S<f64>>,
+    action_penalty: Option<S<f64>>,
     policy_delay: Option<S<u32>>,
     target_noise: Option<S<f64>>,
     target_noise_clip: Option<S<f64>>,
@@ -990,6 +993,7 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         exploration: opt(&raw.exploration, Exploration::Gaussian),
         exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.1, 0.0..=10.0)?,
         ou_theta: number(&raw.ou_theta, "ou_theta", 0.15, 0.0..=1.0)?,
+        action_penalty: number(&raw.action_penalty, "action_penalty", 0.0, 0.0..=1e6)?,
         policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
         target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,
         target_noise_clip: number(&raw.target_noise_clip, "target_noise_clip", 0.5, 0.0..=10.0)?,

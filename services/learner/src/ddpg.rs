@@ -58,6 +58,12 @@ impl BatchTensors {
     }
 }
 
+/// λ · mean ‖a‖²: keeps the actor's action small unless the critic says it pays, as residual
+/// policy learning does when the action adds to another controller's command.
+pub fn action_penalty(action: Tensor<2>, lambda: f64) -> Tensor<1> {
+    action.powi_scalar(2).sum_dim(1).mean().mul_scalar(lambda as f32)
+}
+
 /// Mean squared error of `q` against the constant `y`.
 pub fn mse(q: Tensor<2>, y: Tensor<2>) -> Tensor<1> {
     q.sub(y).powi_scalar(2).mean()
@@ -122,7 +128,8 @@ impl Algorithm for Ddpg {
         let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
         self.critic = self.critic_optimizer.step(self.config.critic_lr, self.critic.clone(), grads);
 
-        let actor_loss = self.critic.forward(t.obs.clone(), self.actor.forward(t.obs)).mean().neg();
+        let action = self.actor.forward(t.obs.clone());
+        let actor_loss = self.critic.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

@@ -15,7 +15,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer};
-use crate::ddpg::{BatchTensors, adam, devices, mse};
+use crate::ddpg::{BatchTensors, action_penalty, adam, devices, mse};
 use crate::nets::{Actor, Critic, matrix, values};
 use crate::replay::Batch;
 
@@ -116,7 +116,8 @@ impl Algorithm for Td3 {
         if !self.updates.is_multiple_of(u64::from(self.config.policy_delay)) {
             return TrainStats { critic_loss: critic_loss_value, actor_loss: None };
         }
-        let actor_loss = self.critics.q1.forward(t.obs.clone(), self.actor.forward(t.obs)).mean().neg();
+        let action = self.actor.forward(t.obs.clone());
+        let actor_loss = self.critics.q1.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

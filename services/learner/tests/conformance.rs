@@ -139,3 +139,16 @@ fn exported_weights_drive_the_flat_forward_pass_alike() {
         }
     });
 }
+
+#[test]
+fn an_action_penalty_keeps_the_actions_small() {
+    each_kind(|kind| {
+        let mut config = config(kind);
+        config.action_penalty = 100.0;
+        let mut algo = build(&config, LAYOUT, 1);
+        train(algo.as_mut(), &toy_replay(2, 512), &mut ChaCha8Rng::seed_from_u64(3), 300);
+        let probes: Vec<f32> = (0..30).flat_map(|i| [i as f32 / 15.0 - 1.0, 0.5, -0.5]).collect();
+        let largest = algo.act(&probes, 30).iter().fold(0.0f32, |m, a| m.max(a.abs()));
+        assert!(largest < 0.05, "{kind:?}: |a| up to {largest}");
+    });
+}
