@@ -82,15 +82,31 @@ where
     Ok(ended)
 }
 
+/// Yields before giving up on a frame that the policies have already acted on.
+const FRAME_WAIT_YIELDS: u32 = 1_000_000;
+
 /// Copies frame `tick` into `states`, skipping none: it must be the next frame waiting.
+///
+/// Physics has published it (the policies acted on it), but one publish delivers to the
+/// subscribers one after another: when physics is preempted between a policy's queue and this
+/// one, the actions can come first (seen once on a loaded 2-core CI machine). So it waits,
+/// yielding the core to physics, instead of failing at once.
 fn read_frame<S: Service>(
     frames: &boidspe_shared::bus::SliceInlet<S, FrameHeader, UavState>,
     tick: u64,
     states: &mut [UavState],
 ) -> Result<(), StageError> {
     frames.drain_notifications()?;
-    let Some(frame) = frames.receive()? else {
-        return Err(StageError::Failure(format!("the actions of tick {tick} arrived before its frame")));
+    let mut frame = frames.receive()?;
+    for _ in 0..FRAME_WAIT_YIELDS {
+        if frame.is_some() {
+            break;
+        }
+        std::thread::yield_now();
+        frame = frames.receive()?;
+    }
+    let Some(frame) = frame else {
+        return Err(StageError::Failure(format!("the actions of tick {tick} arrived and its frame did not")));
     };
     let header = *frame.user_header();
     if header.tick != tick || frame.payload().len() != states.len() {
