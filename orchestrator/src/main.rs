@@ -85,6 +85,17 @@ fn plot_after_run(dir: &std::path::Path) {
     }
 }
 
+/// Prints an evaluation's table and plots its first trial when the scenario records.
+fn show_evaluation(dir: &std::path::Path, record: bool) {
+    match std::fs::read_to_string(dir.join("eval.md")) {
+        Ok(table) => print!("{table}"),
+        Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
+    }
+    if record {
+        plot_after_run(&dir.join("trial-1"));
+    }
+}
+
 /// Exit status for Ctrl-C, as shells report SIGINT.
 const EXIT_INTERRUPTED: u8 = 130;
 
@@ -123,13 +134,7 @@ fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orches
     let command = format!("orchestrator up {} (evaluation of the learned actors, {trials} × {episodes})", file.display());
     match evaluate(&trained, &dir, &format!("{run_id}-eval"), trials, episodes, &command) {
         Ok((dir, _)) => {
-            match std::fs::read_to_string(dir.join("eval.md")) {
-                Ok(table) => print!("{table}"),
-                Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
-            }
-            if s.run.record {
-                plot_after_run(&dir.join("trial-1"));
-            }
+            show_evaluation(&dir, s.run.record);
             Ok(())
         }
         Err(e) => Err(failed(&e, &dir)),
@@ -207,13 +212,7 @@ fn main() -> ExitCode {
             let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}", scenario.display());
             match evaluate(&s, &dir, &run_id, trials, episodes, &command) {
                 Ok((dir, _)) => {
-                    match std::fs::read_to_string(dir.join("eval.md")) {
-                        Ok(table) => print!("{table}"),
-                        Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
-                    }
-                    if s.run.record {
-                        plot_after_run(&dir.join("trial-1"));
-                    }
+                    show_evaluation(&dir, s.run.record);
                     println!("run: {}", dir.display());
                     ExitCode::SUCCESS
                 }

@@ -71,12 +71,18 @@ impl Actor {
         Self { l1: polyak(&self.l1, &online.l1, tau), l2: polyak(&self.l2, &online.l2, tau), l3: polyak(&self.l3, &online.l3, tau) }
     }
 
-    /// The weights in the flat format of `boidspe_shared::actor`.
+    /// The weights in the flat format of `boidspe_shared::actor` (read off the autodiff device).
     pub fn export(&self, out: &mut Vec<f32>) {
+        let plain = self.valid();
         out.clear();
-        for layer in [&self.l1, &self.l2, &self.l3] {
+        for layer in [&plain.l1, &plain.l2, &plain.l3] {
             export(layer, out);
         }
+    }
+
+    /// Actions for `rows` observations of `obs_dim`, computed on `device` without autodiff.
+    pub fn act(&self, obs: &[f32], rows: usize, obs_dim: usize, device: &Device) -> Vec<f32> {
+        values(self.valid().forward(matrix(obs, rows, obs_dim, device)))
     }
 }
 

@@ -132,11 +132,11 @@ impl Algorithm for Td3 {
     }
 
     fn act(&self, obs: &[f32], rows: usize) -> Vec<f32> {
-        values(self.actor.valid().forward(matrix(obs, rows, self.layout.obs_dim as usize, &self.plain_device)))
+        self.actor.act(obs, rows, self.layout.obs_dim as usize, &self.plain_device)
     }
 
     fn export_actor(&self, out: &mut Vec<f32>) {
-        self.actor.valid().export(out);
+        self.actor.export(out);
     }
 
     fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
