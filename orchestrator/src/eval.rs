@@ -160,7 +160,7 @@ pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes
     let mut results = Vec::new();
     for trial in 0..trials {
         let scenario = trial_scenario(base, trial, episodes);
-        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false)?;
+        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None)?;
         let t = Trial::from_episodes(&report.episodes);
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);

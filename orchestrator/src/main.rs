@@ -8,7 +8,7 @@ use boidspe_orchestrator::conductor::RunFailure;
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
-use boidspe_orchestrator::run::{new_run_id, run};
+use boidspe_orchestrator::run::{new_run_id, read_earlier, run};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
@@ -25,10 +25,16 @@ struct Cli {
 enum Command {
     /// Run a scenario: every stage as its own process, episodes until the scenario's budget.
     Up {
-        scenario: PathBuf,
+        /// The scenario file (left out with --resume).
+        #[arg(required_unless_present = "resume")]
+        scenario: Option<PathBuf>,
         /// Where run directories go.
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
+        /// Go on with the run in RUN_DIR where it stopped (Ctrl-C): its scenario, the learner's
+        /// checkpoint and replay buffer, each arena's next episode, the rest of the budget.
+        #[arg(long, value_name = "RUN_DIR", conflicts_with = "scenario")]
+        resume: Option<PathBuf>,
         /// Time every tick in physics (wall clock) and report the distribution (timing.json), and
         /// every process's peak resident memory (memory.json).
         #[arg(long)]
@@ -112,6 +118,9 @@ fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
     if log.is_file() && matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. }) {
         eprintln!("the stages' log: {}", log.display());
     }
+    if dir.join("checkpoint").is_dir() {
+        println!("to go on with it: orchestrator up --resume {}", dir.display());
+    }
     println!("run: {}", dir.display());
     ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
 }
@@ -156,15 +165,33 @@ fn main() -> ExitCode {
             clean_stale_runs(min_age_s);
             ExitCode::SUCCESS
         }
-        Command::Up { scenario, runs_dir, timing } => {
+        Command::Up { scenario, runs_dir, resume, timing } => {
+            let (scenario, resume) = match (scenario, resume) {
+                (_, Some(dir)) => (dir.join("scenario.toml"), Some(dir)),
+                (Some(file), None) => (file, None),
+                (None, None) => unreachable!("clap asks for a scenario unless --resume is given"),
+            };
             let s = match load(&scenario) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
+            let earlier = match &resume {
+                Some(dir) => match read_earlier(dir, &s) {
+                    Ok(e) => {
+                        println!("resuming {}: segment {}, {} of {} episodes done", dir.display(), e.point.segment, e.episodes.len(), s.run.episodes);
+                        Some(e)
+                    }
+                    Err(e) => {
+                        eprintln!("error: cannot resume: {e}");
+                        return ExitCode::from(EXIT_BAD_INPUT);
+                    }
+                },
+                None => None,
+            };
             clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&s.name);
-            let dir = runs_dir.join(&run_id);
-            match run(&s, &dir, &run_id, false, timing) {
+            let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
+            match run(&s, &dir, &run_id, false, timing, earlier) {
                 Ok(report) => {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());

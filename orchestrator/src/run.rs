@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
+use boidspe_shared::resume::{REPLAY_FILE, ResumePoint, checkpoint_dir};
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::StageContext;
 use iceoryx2::prelude::ipc;
@@ -39,6 +40,99 @@ pub fn episode_row(e: &EpisodeEnd, control_hz: u32) -> String {
     )
 }
 
+/// The episode a row of `episodes.csv` ([`episode_row`]) describes; `None` for a malformed row.
+/// Its `end_tick` is not in the table (0), its `ticks` come back from the duration.
+pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != EPISODES_HEADER.split(',').count() {
+        return None;
+    }
+    let real = |i: usize| f[i].parse::<f32>().ok();
+    let count = |i: usize| f[i].parse::<u32>().ok();
+    let outcome = [Outcome::Capture, Outcome::Timeout, Outcome::Crash, Outcome::OutOfBounds].into_iter().find(|o| o.as_str() == f[2])?;
+    let duration: f64 = f[3].parse().ok()?;
+    Some(EpisodeEnd {
+        arena: count(0)?,
+        episode: count(1)?,
+        outcome: outcome as u32,
+        end_tick: 0,
+        ticks: (duration * f64::from(control_hz)).round() as u32,
+        capture_s: if f[4].is_empty() { f32::NAN } else { real(4)? },
+        min_distance: real(5)?,
+        collisions: [count(6)?, count(7)?, count(8)?, count(9)?],
+        last: 0,
+        pursuer_return: real(10)?,
+        evader_return: real(11)?,
+    })
+}
+
+/// When each episode finished: `wall.csv`, one row per episode of `episodes.csv`, in seconds of
+/// running since the run first started (the segments of a resumed run add up).
+pub const WALL_FILE: &str = "wall.csv";
+const WALL_HEADER: &str = "episode,wall_s";
+
+/// What the earlier segments of a run left, for `up --resume`.
+#[derive(Debug)]
+pub struct Earlier {
+    pub point: ResumePoint,
+    pub episodes: Vec<EpisodeEnd>,
+    pub wall_s: Vec<f64>,
+}
+
+/// Reads the state of run directory `dir` (whose resolved scenario is `scenario`) into the
+/// resume point of its next segment. Refuses a run with nothing to resume or that cannot be
+/// resumed, saying why.
+pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> {
+    let arenas = scenario.arena.count as usize;
+    let last = ResumePoint::read(dir, arenas)?;
+    let table = dir.join("episodes.csv");
+    let text = std::fs::read_to_string(&table).map_err(|e| format!("cannot read {}: {e}", table.display()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(EPISODES_HEADER) {
+        return Err(format!("{}: not an episode table of this version (its first line differs)", table.display()));
+    }
+    let mut episodes = Vec::new();
+    let mut arena_episodes = vec![0u64; arenas];
+    for (i, line) in lines.enumerate() {
+        let at = format!("{}:{}", table.display(), i + 2);
+        let e = parse_episode_row(line, scenario.physics.control_hz).ok_or_else(|| format!("{at}: a malformed row"))?;
+        let next = arena_episodes.get_mut(e.arena as usize).ok_or_else(|| format!("{at}: arena {} of {arenas}", e.arena))?;
+        if u64::from(e.episode) != *next {
+            return Err(format!("{at}: arena {} episode {}, expected episode {next}", e.arena, e.episode));
+        }
+        *next += 1;
+        episodes.push(e);
+    }
+    let budget = scenario.run.episodes as usize;
+    if episodes.len() >= budget {
+        return Err(format!("{} is complete: {} of {budget} episodes; nothing to resume", dir.display(), episodes.len()));
+    }
+    let wall = dir.join(WALL_FILE);
+    let wall_text = std::fs::read_to_string(&wall).map_err(|e| format!("cannot read {}: {e}", wall.display()))?;
+    let wall_s: Vec<f64> = wall_text.lines().skip(1).filter_map(|l| l.split_once(',')?.1.parse().ok()).collect();
+    if wall_s.len() != episodes.len() {
+        return Err(format!("{} holds {} episodes, {} {}", table.display(), episodes.len(), wall.display(), wall_s.len()));
+    }
+    if scenario.learns() {
+        if !scenario.learner.command.is_empty() {
+            return Err(format!(
+                "{}: its learner is `[learner] command` ({}); only the built-in learner resumes from its checkpoint",
+                dir.display(),
+                scenario.learner.command.join(" ")
+            ));
+        }
+        let mut roles: Vec<_> = scenario.uav_teams().filter(|t| t.learn).map(|t| t.role).collect();
+        roles.dedup();
+        for role in roles {
+            let replay = checkpoint_dir(dir, role).join(REPLAY_FILE);
+            if !replay.is_file() {
+                return Err(format!("{}: no checkpoint of the {} learner ({} is missing)", dir.display(), role.name(), replay.display()));
+            }
+        }
+    }
+    Ok(Earlier { point: ResumePoint { segment: last.segment + 1, arena_episodes }, episodes, wall_s })
+}
+
 /// The line printed for a finished episode.
 pub fn episode_line(number: usize, total: u32, e: &EpisodeEnd) -> String {
     let outcome = Outcome::from_u32(e.outcome).map_or("unknown", Outcome::as_str);
@@ -62,13 +156,25 @@ pub struct RunReport {
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
 /// stages, prints and tabulates the episodes, stops and reaps the stages, and removes the run's
 /// shared memory. `quiet` hides the per-episode lines (evaluation prints its own); `timing` has
-/// physics time every tick into `timing.json`.
-pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: bool) -> Result<RunReport, RunFailure> {
+/// physics time every tick into `timing.json`. With `earlier` ([`read_earlier`]) it is the next
+/// segment of the run in `dir`: the scenario there stays, the tables grow, and the report holds
+/// every segment's episodes.
+pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: bool, earlier: Option<Earlier>) -> Result<RunReport, RunFailure> {
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
-    let text = scenario.to_toml();
     let scenario_path = dir.join("scenario.toml");
-    std::fs::write(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
+    let text = match &earlier {
+        // The stages check the text's hash: the first segment's resolved scenario, as it is.
+        Some(_) => std::fs::read_to_string(&scenario_path).map_err(|e| io("cannot read the run's scenario", e))?,
+        None => {
+            let text = scenario.to_toml();
+            std::fs::write(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
+            text
+        }
+    };
+    if let Some(e) = &earlier {
+        e.point.write(dir).map_err(RunFailure::Io)?;
+    }
     let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let bin_dir = stage_binaries()?;
 
@@ -76,21 +182,33 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, learner_command: &scenario.learner.command };
     let mut stages = Stages::spawn(&launch, conductor.slots(), &dir.join("stages.log"))?;
 
-    let mut table = BufWriter::new(File::create(dir.join("episodes.csv")).map_err(|e| io("cannot create episodes.csv", e))?);
-    writeln!(table, "{EPISODES_HEADER}").map_err(|e| io("cannot write episodes.csv", e))?;
+    let point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(scenario.arena.count as usize), |e| e.point.clone());
+    let table_file = |name: &str, header: &str| -> Result<BufWriter<File>, RunFailure> {
+        let (file, new) = point.open_table(&dir.join(name)).map_err(|e| io(&format!("cannot open {name}"), e))?;
+        let mut out = BufWriter::new(file);
+        if new {
+            writeln!(out, "{header}").map_err(|e| io(&format!("cannot write {name}"), e))?;
+        }
+        Ok(out)
+    };
+    let mut table = table_file("episodes.csv", EPISODES_HEADER)?;
+    let mut wall = table_file(WALL_FILE, WALL_HEADER)?;
     let total = scenario.run.episodes;
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(u64::from(total)) };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} episodes {msg}")
             .expect("a valid progress template"),
     );
-    let mut episodes = Vec::new();
-    let mut wall_s = Vec::new();
+    let (mut episodes, mut wall_s) = earlier.map_or_else(Default::default, |e| (e.episodes, e.wall_s));
+    bar.set_position(episodes.len() as u64);
+    let offset_s = wall_s.last().copied().unwrap_or(0.0);
     let began = std::time::Instant::now();
     let result = conductor.run(&mut stages, &mut |e| {
         episodes.push(*e);
-        wall_s.push(began.elapsed().as_secs_f64());
+        let t = offset_s + began.elapsed().as_secs_f64();
+        wall_s.push(t);
         writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
+        writeln!(wall, "{},{t:.3}", episodes.len()).map_err(|err| io("cannot write wall.csv", err))?;
         if !quiet {
             bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
         }
@@ -123,9 +241,28 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
         tracing::warn!("removed files the run left behind: {}", paths.join(", "));
     }
     table.flush().map_err(|e| io("cannot write episodes.csv", e))?;
+    wall.flush().map_err(|e| io("cannot write wall.csv", e))?;
     result?;
     if !stage_failures.is_empty() {
         return Err(RunFailure::Io(format!("stages failed while stopping: {}", stage_failures.join(", "))));
     }
     Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_episode_row_reads_back_to_the_same_row() {
+        let golden = include_str!("../../tests/golden/smoke-episodes.csv");
+        let mut lines = golden.lines();
+        assert_eq!(lines.next(), Some(EPISODES_HEADER));
+        for line in lines {
+            let e = parse_episode_row(line, 48).unwrap_or_else(|| panic!("{line}"));
+            assert_eq!(episode_row(&e, 48), line);
+        }
+        assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0", 48), None, "an unknown outcome");
+        assert_eq!(parse_episode_row("0,1,timeout,1.0", 48), None, "a short row");
+    }
 }

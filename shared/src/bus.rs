@@ -293,17 +293,25 @@ pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopyS
 }
 
 impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static> SliceOutlet<S, H, T> {
-    /// Publishes `len` elements made by `fill` after `header`, zero-copy, and notifies.
+    /// Publishes `len` elements made by `fill` after `header`, zero-copy, and notifies; a sample
+    /// that no subscriber received is an error (the next stage of the tick is gone).
     pub fn publish(&self, header: H, len: usize, fill: impl FnMut(usize) -> T) -> Result<(), BusError> {
+        if self.offer(header, len, fill)? == 0 {
+            return Err(BusError::Service { what: "send", topic: self.channel.to_string(), detail: "no subscriber received the sample".into() });
+        }
+        Ok(())
+    }
+
+    /// [`SliceOutlet::publish`] for a topic whose readers may be gone without harm (weights
+    /// while the run stops; the topic's history keeps the last sample): returns how many
+    /// subscribers received it.
+    pub fn offer(&self, header: H, len: usize, fill: impl FnMut(usize) -> T) -> Result<usize, BusError> {
         let mut sample = self.publisher.loan_slice_uninit(len).map_err(|e| err("loan", &self.channel)(&e))?;
         *sample.user_header_mut() = header;
         let sample = sample.write_from_fn(fill);
         let delivered = sample.send().map_err(|e| err("send", &self.channel)(&e))?;
-        if delivered == 0 {
-            return Err(BusError::Service { what: "send", topic: self.channel.to_string(), detail: "no subscriber received the sample".into() });
-        }
         self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
-        Ok(())
+        Ok(delivered)
     }
 
 }

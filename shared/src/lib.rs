@@ -1,7 +1,8 @@
 //! What every process of the pipeline shares: the message contract and topic table, the bus
 //! (typed iceoryx2 ports), the scenario file, seeded random streams, the geometry of the
 //! controller (Apollonius circles, Boids rules, encirclement), and what learning shares across
-//! processes (observations, the actor's weights format and forward pass).
+//! processes (observations, the actor's weights format and forward pass), and where a resumed run
+//! picks up.
 
 pub mod action;
 pub mod actor;
@@ -12,6 +13,7 @@ pub mod bus;
 pub mod encircle;
 pub mod messages;
 pub mod observation;
+pub mod resume;
 pub mod rng;
 pub mod scenario;
 pub mod stage;

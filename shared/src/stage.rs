@@ -266,7 +266,9 @@ pub fn orphan_guard() {
 /// Logs to stderr, `RUST_LOG` or `info`; iceoryx2's own log to warnings only.
 pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+    // Colours only on a terminal: the stages' stderr goes to `stages.log`.
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).with_ansi(ansi).try_init();
     set_log_level(LogLevel::Warn);
 }
 

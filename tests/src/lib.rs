@@ -2,7 +2,7 @@
 //! whole pipeline run as threads of this process.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
 use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
@@ -38,9 +38,34 @@ pub fn orchestrator(args: &[&str]) -> Output {
     Command::new(binary("orchestrator")).args(args).current_dir(repo()).output().expect("orchestrator runs")
 }
 
+/// `orchestrator up` started in the background, its output captured; `extra` goes on its
+/// command line.
+pub fn spawn_up(scenario: &str, runs: &Path, extra: &[&str]) -> Child {
+    Command::new(binary("orchestrator"))
+        .args(["up", scenario, "--runs-dir", runs.to_str().unwrap()])
+        .args(extra)
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("orchestrator starts")
+}
+
+/// Sends `signal` to process `pid`.
+pub fn signal(pid: u32, signal: i32) {
+    // SAFETY: kill takes plain integers; the pid is a process the test started or found.
+    #[allow(unsafe_code)]
+    let rc = unsafe { libc::kill(pid as i32, signal) };
+    assert_eq!(rc, 0, "kill({pid}, {signal})");
+}
+
 /// The run directory named on the orchestrator's last line of output (`run: <dir>`).
 pub fn run_dir(output: &Output) -> PathBuf {
-    let stdout = String::from_utf8_lossy(&output.stdout);
+    run_dir_of(&String::from_utf8_lossy(&output.stdout))
+}
+
+/// The run directory named on the last line of the orchestrator's `stdout`.
+pub fn run_dir_of(stdout: &str) -> PathBuf {
     let last = stdout.lines().last().unwrap_or_default();
     let dir = last.strip_prefix("run: ").unwrap_or_else(|| panic!("last line is not `run: <dir>`: {last:?}\n{stdout}"));
     repo().join(dir)

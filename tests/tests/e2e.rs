@@ -2,12 +2,11 @@
 //! a killed stage, broken scenario files, and nothing left behind.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{binary, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch};
+use boidspe_tests::{orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, signal, spawn_up};
 
 fn shm_leftovers(run_id: &str) -> Vec<String> {
     let prefix = domain_prefix(run_id);
@@ -38,17 +37,6 @@ fn assert_clean(run_dir: &Path) {
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
     orchestrator(&["up", scenario, "--runs-dir", runs.to_str().unwrap()])
-}
-
-/// `orchestrator up` started in the background, its output captured.
-fn spawn_up(scenario: &str, runs: &Path) -> std::process::Child {
-    Command::new(binary("orchestrator"))
-        .args(["up", scenario, "--runs-dir", runs.to_str().unwrap()])
-        .current_dir(repo())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
 }
 
 #[test]
@@ -136,7 +124,7 @@ fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
 #[test]
 fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
     let runs = scratch("e2e-concurrent");
-    let (a, b) = (spawn_up("scenarios/smoke.toml", &runs), spawn_up("scenarios/smoke.toml", &runs));
+    let (a, b) = (spawn_up("scenarios/smoke.toml", &runs, &[]), spawn_up("scenarios/smoke.toml", &runs, &[]));
     let golden = std::fs::read_to_string(repo().join("tests/golden/smoke-episodes.csv")).unwrap();
     for child in [a, b] {
         let out = child.wait_with_output().unwrap();
@@ -165,7 +153,7 @@ fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
     let long = runs.join("long.toml");
     let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap().replace("episodes = 3", "episodes = 100000");
     std::fs::write(&long, text).unwrap();
-    let child = spawn_up(long.to_str().unwrap(), runs);
+    let child = spawn_up(long.to_str().unwrap(), runs, &[]);
     let deadline = Instant::now() + Duration::from_secs(20);
     let physics = loop {
         if let Some(pid) = child_named(child.id(), "physics") {
@@ -177,13 +165,6 @@ fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
     // Let it run a little.
     std::thread::sleep(Duration::from_millis(500));
     (child, physics)
-}
-
-fn signal(pid: u32, signal: i32) {
-    // SAFETY: kill takes plain integers; the pid is a process this test started or found.
-    #[allow(unsafe_code)]
-    let rc = unsafe { libc::kill(pid as i32, signal) };
-    assert_eq!(rc, 0);
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use boidspe_shared::actor::read_weights_file;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{orchestrator, repo, run_dir, scratch};
+use boidspe_tests::{orchestrator, repo, run_dir, run_dir_of, scratch, signal, spawn_up};
 
 const TINY: &str = "tests/fixtures/learn-tiny.toml";
 
@@ -84,5 +84,71 @@ fn the_python_learner_takes_the_learner_s_place_and_trains() {
     assert_eq!((hash, weights.len()), (s.actor_layout().hash(), s.actor_layout().param_count()), "its weights fit the policy");
     assert!(weights.iter().all(|w| w.is_finite()));
     assert!(stdout.contains("# Evaluation: python-learner-1v1"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&runs);
+}
+
+/// `key=value` of the first line of `log` that contains `message`.
+fn logged(log: &str, message: &str, key: &str) -> u64 {
+    let line = log.lines().find(|l| l.contains(message)).unwrap_or_else(|| panic!("no `{message}` in\n{log}"));
+    let at = line.find(&format!(" {key}=")).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len() + 2;
+    line[at..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buffer() {
+    use std::io::BufRead;
+    let runs = scratch("learning-resume");
+    let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("episodes = 6", "episodes = 24");
+    let scenario = runs.join("resume-tiny.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let mut child = spawn_up(scenario.to_str().unwrap(), &runs, &[]);
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut seen = String::new();
+    // Stopped once the learner has trained for a while: after episode 8 of 24.
+    while !seen.contains("episode 8/24") {
+        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended early:\n{seen}");
+    }
+    signal(child.id(), libc::SIGINT);
+    std::io::Read::read_to_string(&mut stdout, &mut seen).unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(130), "{seen}");
+    let dir = run_dir_of(&seen);
+    assert!(seen.contains(&format!("to go on with it: orchestrator up --resume {}", dir.display())), "{seen}");
+    let done = std::fs::read_to_string(dir.join("episodes.csv")).unwrap().lines().count() - 1;
+    assert!((8..24).contains(&done), "{done} episodes before the stop");
+    let (_, updates_before) = last_publication(&dir);
+    assert!(updates_before > 0, "the learner trained before the stop");
+
+    let out = orchestrator(&["up", "--resume", dir.to_str().unwrap()]);
+    let resumed = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "exit {:?}\n{resumed}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(resumed.contains(&format!("segment 1, {done} of 24 episodes done")), "{resumed}");
+    assert!(resumed.contains("# Evaluation: learn-tiny"), "{resumed}");
+    assert_eq!(run_dir(&out), dir);
+
+    // The replay buffer came back as it was written: count and checksum.
+    let log = std::fs::read_to_string(dir.join("stages.log")).unwrap();
+    for key in ["transitions", "replay_checksum", "updates"] {
+        assert_eq!(logged(&log, "final weights and checkpoint written", key), logged(&log, "resumed from the checkpoint", key), "{key}");
+    }
+    // Every episode once, each arena's numbered on from where it stopped; the learner's counts go on.
+    let table = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 24, "{table}");
+    let mut next = [0u32; 2];
+    for row in table.lines().skip(1) {
+        let f: Vec<u32> = row.split(',').take(2).map(|v| v.parse().unwrap()).collect();
+        assert_eq!(f[1], next[f[0] as usize], "{row}");
+        next[f[0] as usize] += 1;
+    }
+    let learning = std::fs::read_to_string(dir.join("learning.csv")).unwrap();
+    assert_eq!(learning.lines().filter(|l| l.starts_with("role,")).count(), 1);
+    let updates: Vec<u64> = learning.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().parse().unwrap()).collect();
+    assert!(updates.windows(2).all(|w| w[0] <= w[1]), "updates go on, never from 0 again: {updates:?}");
+    assert!(*updates.last().unwrap() > updates_before);
+    assert_eq!(std::fs::read_to_string(dir.join("wall.csv")).unwrap().lines().count(), 1 + 24);
+
+    // A finished run has nothing left to resume.
+    let again = orchestrator(&["up", "--resume", dir.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("is complete: 24 of 24 episodes"));
     let _ = std::fs::remove_dir_all(&runs);
 }

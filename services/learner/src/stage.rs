@@ -9,8 +9,10 @@
 //! every N updates, as fast as it can.
 //!
 //! On stop it writes each role's final actor (`<role>.weights`) and a checkpoint of the
-//! algorithm (`checkpoint/<role>/`) into the run directory, and `learning.csv` holds a line per
-//! publication.
+//! algorithm and its replay buffer (`checkpoint/<role>/`) into the run directory, and
+//! `learning.csv` holds a line per publication. A resumed run (`boidspe_shared::resume`) starts
+//! from that checkpoint and appends to `learning.csv`; its weights versions count from 0 again
+//! with the segment's ticks, its update and transition counts go on.
 
 use std::collections::VecDeque;
 use std::fs::File;
@@ -19,6 +21,7 @@ use std::io::{BufWriter, Write};
 use boidspe_shared::actor::write_weights_file;
 use boidspe_shared::bus::{Bus, SliceInlet, SliceOutlet};
 use boidspe_shared::messages::{ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
+use boidspe_shared::resume::{REPLAY_FILE, ResumePoint, checkpoint_dir};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
@@ -70,7 +73,8 @@ impl<S: Service> RoleLearner<S> {
             role: self.role.index(),
             reserved: 0,
         };
-        self.weights.publish(header, self.export.len(), |i| self.export[i])?;
+        // The policies stop when the run does, maybe while this still trains: no reader is fine.
+        self.weights.offer(header, self.export.len(), |i| self.export[i])?;
         self.version = version;
         Ok(())
     }
@@ -136,11 +140,24 @@ where
     if roles.is_empty() {
         return Err(StageError::Failure("no team learns: a learner has nothing to do".into()));
     }
+    let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
+    if !resume.is_fresh() {
+        for r in &mut roles {
+            let dir = checkpoint_dir(&ctx.run_dir, r.role);
+            let fail = |e: String| StageError::Failure(format!("cannot resume: {e}"));
+            r.algorithm.load(&dir).map_err(|e| fail(e.to_string()))?;
+            r.replay.load(&mut r.sampling, &dir.join(REPLAY_FILE)).map_err(fail)?;
+            let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());
+            tracing::info!(role = r.role.name(), updates, transitions, replay_checksum = r.replay.checksum(), "resumed from the checkpoint");
+        }
+    }
     let log_path = ctx.run_dir.join("learning.csv");
-    let file = File::create(&log_path).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", log_path.display())))?;
+    let (file, new) = resume.open_table(&log_path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", log_path.display())))?;
     let mut log = BufWriter::new(file);
     let write_error = |e: std::io::Error| StageError::Failure(format!("cannot write learning.csv: {e}"));
-    writeln!(log, "{LEARNING_HEADER}").map_err(write_error)?;
+    if new {
+        writeln!(log, "{LEARNING_HEADER}").map_err(write_error)?;
+    }
     let (batch_size, warmup) = (l.batch_size as usize, l.warmup_steps as usize);
     let sync_ticks = u64::from(l.sync_ticks);
     let deterministic = l.mode == LearnMode::Deterministic;
@@ -241,10 +258,12 @@ where
         r.algorithm.export_actor(&mut weights);
         let path = ctx.run_dir.join(format!("{name}.weights"));
         write_weights_file(&path, &layout, &weights).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
-        let dir = ctx.run_dir.join("checkpoint").join(name);
+        let dir = checkpoint_dir(&ctx.run_dir, r.role);
         std::fs::create_dir_all(&dir).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
         r.algorithm.save(&dir).map_err(|e| StageError::Failure(e.to_string()))?;
-        tracing::info!(role = name, updates = r.algorithm.updates(), transitions = r.replay.pushed(), "final weights written");
+        r.replay.save(&r.sampling, &dir.join(REPLAY_FILE)).map_err(StageError::Failure)?;
+        let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());
+        tracing::info!(role = name, updates, transitions, replay_checksum = r.replay.checksum(), "final weights and checkpoint written");
     }
     Ok(ended)
 }

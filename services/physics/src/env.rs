@@ -135,10 +135,16 @@ pub struct Arenas {
 impl Arenas {
     /// `arena.count` arenas of the scenario, each at the initial state of its episode 0.
     pub fn new(s: &Scenario) -> Result<Self, ArenaError> {
+        Self::starting_at(s, &vec![0; s.arena.count as usize])
+    }
+
+    /// The arenas with arena i at the initial state of its episode `first[i]` (a resumed run).
+    pub fn starting_at(s: &Scenario, first: &[u64]) -> Result<Self, ArenaError> {
         let spec = Arc::new(arena_spec(s));
         let spawner = Spawner::new(s, &spec.vehicle);
         let arenas = (0..s.arena.count).map(|_| Arena::new(spec.clone())).collect::<Result<Vec<_>, _>>()?;
-        let mut env = Self { episodes: vec![0; arenas.len()], arenas, spawner, scratch: Vec::new() };
+        debug_assert_eq!(first.len(), arenas.len());
+        let mut env = Self { episodes: first.to_vec(), arenas, spawner, scratch: Vec::new() };
         for i in 0..env.arenas.len() {
             env.reset(i)?;
         }

@@ -1,11 +1,13 @@
 //! The physics process: waits for the controller's commands of tick t, steps every arena, judges
-//! and resets finished episodes, and publishes frame t+1, until the run's episode budget is spent.
+//! and resets finished episodes, and publishes frame t+1, until the run's episode budget is spent
+//! (a resumed run: from each arena's next episode, the budget counting the earlier segments).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use boidspe_shared::bus::{Bus, SliceOutlet};
 use boidspe_shared::messages::{COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
+use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -27,11 +29,14 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn create(ctx: &StageContext) -> Result<Self, StageError> {
+    /// A new recording, or for a resumed run more rows for the one its first segment began.
+    fn create(ctx: &StageContext, resume: &ResumePoint) -> Result<Self, StageError> {
         let path = ctx.run_dir.join(RECORDING);
-        let file = File::create(&path).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", path.display())))?;
+        let (file, new) = resume.open_table(&path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", path.display())))?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
-        writeln!(out, "{RECORDING_HEADER}").map_err(write_error)?;
+        if new {
+            writeln!(out, "{RECORDING_HEADER}").map_err(write_error)?;
+        }
         Ok(Self { out })
     }
 
@@ -224,7 +229,9 @@ where
     Listener<S>: SynchronousMultiplexing,
 {
     let scenario = &ctx.scenario;
-    let arenas = Arenas::new(scenario).map_err(|e| StageError::Failure(format!("cannot build the arenas: {e}")))?;
+    let resume = ResumePoint::read(&ctx.run_dir, scenario.arena.count as usize).map_err(StageError::Failure)?;
+    let arenas = Arenas::starting_at(scenario, &resume.arena_episodes)
+        .map_err(|e| StageError::Failure(format!("cannot build the arenas: {e}")))?;
     let total = arenas.len() * arenas.uavs_per_arena();
     let command_in = bus.slice_inlet::<CommandHeader, [f32; 4]>(&COMMAND)?;
     let mut rewards = Rewards::new(scenario);
@@ -240,15 +247,15 @@ where
         commands: vec![[0.0; 4]; total],
         frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
         episodes: bus.outlet(&EPISODE)?,
-        recorder: if scenario.run.record { Some(Recorder::create(ctx)?) } else { None },
+        recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
         tick: 0,
-        finished_episodes: 0,
+        finished_episodes: resume.finished_episodes(),
         budget: u64::from(scenario.run.episodes),
         arenas,
     };
     if let Some(r) = &mut physics.recorder {
         for a in 0..physics.arenas.len() {
-            r.record(0, a, 0, physics.arenas.arena(a))?;
+            r.record(0, a, physics.arenas.episode(a) - 1, physics.arenas.arena(a))?;
         }
     }
     let links = StageLinks::new(bus, ProcessSlot::Physics, ctx.scenario.run.poll_spins)?;

@@ -44,8 +44,9 @@ pub struct LearnedBrain {
 }
 
 impl LearnedBrain {
-    /// Agent `agent`'s actor; loads the team's weights file when it names one.
-    pub fn new(s: &Scenario, agent: u32) -> Result<Self, String> {
+    /// Agent `agent`'s actor in run segment `segment` (0 unless resumed, see
+    /// `boidspe_shared::resume`); loads the team's weights file when it names one.
+    pub fn new(s: &Scenario, agent: u32, segment: u32) -> Result<Self, String> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
         let layout = s.actor_layout();
         let arenas = s.arena.count as usize;
@@ -66,8 +67,12 @@ impl LearnedBrain {
             exploration: l.exploration,
             sigma: l.exploration_sigma as f32,
             theta: l.ou_theta as f32,
-            warmup_ticks: u64::from(l.warmup_steps).div_ceil(arenas as u64),
-            noise: (0..arenas).map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), 0)).collect(),
+            // A resumed run's replay buffer is past its warm-up already.
+            warmup_ticks: if segment == 0 { u64::from(l.warmup_steps).div_ceil(arenas as u64) } else { 0 },
+            // Each segment draws its own noise, not the first segment's again.
+            noise: (0..arenas)
+                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), u64::from(segment)))
+                .collect(),
             ou: vec![[0.0; 4]; arenas],
             current: vec![0.0; arenas * obs_dim],
             previous: vec![0.0; arenas * obs_dim],
@@ -156,7 +161,7 @@ mod tests {
 
     fn brain() -> LearnedBrain {
         let text = "[learner]\nhidden = [8, 8]\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
-        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0).unwrap()
+        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, 0).unwrap()
     }
 
     #[test]

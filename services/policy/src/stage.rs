@@ -7,6 +7,7 @@ use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{
     ACTION, ActionHeader, FRAME, FrameHeader, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
 };
+use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::scenario::LearnMode;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
@@ -38,7 +39,10 @@ where
     let scripted: Option<Vec<AgentBrain>> = (0..arenas).map(|a| AgentBrain::new(s, agent, a)).collect();
     let mut driver = match scripted {
         Some(brains) => Driver::Scripted(brains),
-        None => Driver::Learned(Box::new(LearnedBrain::new(s, agent).map_err(StageError::Failure)?)),
+        None => {
+            let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
+            Driver::Learned(Box::new(LearnedBrain::new(s, agent, resume.segment).map_err(StageError::Failure)?))
+        }
     };
     let learns = team.learn;
     let frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;

@@ -1,0 +1,114 @@
+//! Where a resumed run picks up (`orchestrator up --resume runs/<id>`): the orchestrator writes
+//! [`RESUME_FILE`] into the run directory before the stages start, and each stage reads it.
+//!
+//! A run goes on in segments. Every segment's tick counts from 0 (the learner's meetings and
+//! weights versions with it); each arena starts the episode after the last one it finished (an
+//! episode cut by the stop is played again from its initial state); exploration streams are
+//! drawn afresh for the segment; the learner restores its checkpoint and replay buffer.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::Role;
+
+/// The file in the run directory that holds the resume point of the current segment.
+pub const RESUME_FILE: &str = "resume.toml";
+
+/// The replay buffer's file in a role's checkpoint directory.
+pub const REPLAY_FILE: &str = "replay.bin";
+
+/// Where the learner keeps learning role `role`'s checkpoint: `checkpoint/<role>/` in the run
+/// directory.
+pub fn checkpoint_dir(run_dir: &Path, role: Role) -> PathBuf {
+    run_dir.join("checkpoint").join(role.name())
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResumePoint {
+    /// 0 for a fresh run, then 1, 2, … for each resume.
+    pub segment: u32,
+    /// Episodes each arena finished in the earlier segments (its next episode's index).
+    pub arena_episodes: Vec<u64>,
+}
+
+impl ResumePoint {
+    /// The start of a fresh run of `arenas` arenas.
+    pub fn fresh(arenas: usize) -> Self {
+        Self {
+            segment: 0,
+            arena_episodes: vec![0; arenas],
+        }
+    }
+
+    pub fn is_fresh(&self) -> bool {
+        self.segment == 0
+    }
+
+    /// Episodes finished in the earlier segments, all arenas together.
+    pub fn finished_episodes(&self) -> u64 {
+        self.arena_episodes.iter().sum()
+    }
+
+    /// The resume point in `run_dir`, or a fresh start where there is none; `arenas` is the
+    /// scenario's arena count, which the file must match.
+    pub fn read(run_dir: &Path, arenas: usize) -> Result<Self, String> {
+        let path = run_dir.join(RESUME_FILE);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Self::fresh(arenas)),
+            Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
+        };
+        let point: Self = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        if point.arena_episodes.len() != arenas {
+            return Err(format!(
+                "{}: arena_episodes holds {} arenas, the scenario has {arenas}",
+                path.display(),
+                point.arena_episodes.len()
+            ));
+        }
+        Ok(point)
+    }
+
+    /// Opens one of the run's tables at `path`: empty in a fresh run, to append to in a resumed
+    /// one. Returns whether it is new (and wants its header).
+    pub fn open_table(&self, path: &Path) -> std::io::Result<(std::fs::File, bool)> {
+        let fresh = self.is_fresh();
+        let file = std::fs::OpenOptions::new().create(true).write(true).append(!fresh).truncate(fresh).open(path)?;
+        Ok((file, fresh))
+    }
+
+    pub fn write(&self, run_dir: &Path) -> Result<(), String> {
+        let path = run_dir.join(RESUME_FILE);
+        let text =
+            toml::to_string(self).map_err(|e| format!("cannot encode the resume point: {e}"))?;
+        std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_directory_without_the_file_starts_fresh_and_a_written_point_reads_back() {
+        let dir = std::env::temp_dir().join(format!("boidspe-resume-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let _ = std::fs::remove_file(dir.join(RESUME_FILE));
+        assert_eq!(ResumePoint::read(&dir, 3).unwrap(), ResumePoint::fresh(3));
+        let point = ResumePoint {
+            segment: 2,
+            arena_episodes: vec![4, 5, 3],
+        };
+        point.write(&dir).unwrap();
+        assert_eq!(ResumePoint::read(&dir, 3).unwrap(), point);
+        assert_eq!(point.finished_episodes(), 12);
+        let wrong = ResumePoint::read(&dir, 2).unwrap_err();
+        assert!(
+            wrong.contains("holds 3 arenas, the scenario has 2"),
+            "{wrong}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
