@@ -2,12 +2,17 @@
 """A boids-pe learner in Python, on iceoryx2's Python bindings: it takes the Rust learner's place
 (`[learner] command = [...]` in a scenario) and speaks the contract of docs/learner-protocol.md.
 
-Algorithm: REINFORCE with a truncated, discounted reward-to-go. The policies explore with
-noise around the actor's output μ(o) (Gaussian, or Ornstein–Uhlenbeck, whose direction persists
-over ticks so that its effect on the flight shows), so the noise ε = a − μ(o) of every transition
-is known here; at every meeting the actor moves along
-Σ A·ε/σ² · ∂μ/∂θ, A the reward-to-go over the window (γ = `learner.gamma`, cut at episode ends
-and at the window's end) minus its mean, over its standard deviation. Plain numpy, no autodiff.
+Algorithm: advantage-weighted regression (AWR; Peng et al. 2019) of a linear-Gaussian policy.
+The policy is linear in a few features of the observation: the evader's position relative to
+the pursuer, the pursuer's own position, the evader's velocity, and a bias,
+z = Θ·φ(o), μ = tanh(z). It is written into the actor's layout exactly (each feature through a
+ReLU pair x = relu(x) − relu(−x), passed on by the second layer, Θ in the output layer), so the
+policies run it as any actor. The policies explore around μ; at every meeting the learner takes
+the last `HISTORY_TICKS` ticks of transitions, computes the discounted reward-to-go of each
+(γ = `learner.gamma`, cut at episode ends, bootstrapped at the history's end), fits a value
+baseline V(o) by ridge regression, and refits Θ by least squares of atanh(a) on φ(o) weighted by
+exp(A / β), A = return − V(o), β the advantages' spread: the actions that did better than
+expected pull the policy toward them. Plain numpy, no autodiff.
 
 Usage (the orchestrator passes these): learner.py --run-id ID --scenario FILE --run-dir DIR
 """
@@ -31,8 +36,14 @@ CONTROL_STOP, CONTROL_START = 1, 2
 UAV_FEATURES = 13
 ACTION_DIM = 4
 IDLE_REPORT_S = 0.25
-LEARNING_RATE = 0.3
-MAX_STEP_NORM = 1.0
+# Transitions the fit looks back over, in ticks of every arena.
+HISTORY_TICKS = 960
+# Ridge terms of the value and policy fits, and how far Θ moves toward each new fit.
+VALUE_RIDGE = 1e-2
+POLICY_RIDGE = 1.0
+POLICY_STEP = 0.5
+# atanh of a clipped action stays finite.
+ACTION_CLIP = 0.995
 
 
 class TransitionHeader(ctypes.Structure):
@@ -82,51 +93,96 @@ def layout_hash(obs_dim, hidden):
     return fnv1a(text.encode())
 
 
-class Actor:
-    """obs → h1 → h2 → 4 (ReLU, ReLU, tanh); weights as [in][out] then biases, as the policy reads them."""
-
-    def __init__(self, obs_dim, hidden, rng):
-        dims = [obs_dim, hidden[0], hidden[1], ACTION_DIM]
-        self.params = []
-        for i, (fan_in, fan_out) in enumerate(zip(dims, dims[1:])):
-            bound = 3e-3 if i == 2 else 1.0 / np.sqrt(fan_in)
-            self.params.append(rng.uniform(-bound, bound, (fan_in, fan_out)).astype(np.float32))
-            self.params.append(rng.uniform(-bound, bound, fan_out).astype(np.float32))
-        # The speed is |v_m|: around v_m = 0 a Gaussian policy's gradient for it cancels out, so
-        # the speed output starts at tanh(0.42) ≈ 0.4 (the direction outputs start near 0).
-        self.params[-1][3] = 0.42
-
-    def flat(self):
-        return np.concatenate([p.ravel() for p in self.params]).astype(np.float32)
-
-    def forward(self, obs):
-        w1, b1, w2, b2, w3, b3 = self.params
-        h1 = np.maximum(obs @ w1 + b1, 0.0)
-        h2 = np.maximum(h1 @ w2 + b2, 0.0)
-        return h1, h2, np.tanh(h2 @ w3 + b3)
-
-    def reinforce(self, obs, actions, advantages, sigma):
-        """One step along Σ A·ε/σ² · ∂μ/∂θ, its norm capped."""
-        w1, b1, w2, b2, w3, b3 = self.params
-        h1, h2, mu = self.forward(obs)
-        g = advantages[:, None] * (actions - mu) / (sigma * sigma) / len(obs)
-        dz3 = g * (1.0 - mu * mu)
-        dh2 = (dz3 @ w3.T) * (h2 > 0)
-        dh1 = (dh2 @ w2.T) * (h1 > 0)
-        grads = [obs.T @ dh1, dh1.sum(0), h1.T @ dh2, dh2.sum(0), h2.T @ dz3, dz3.sum(0)]
-        norm = np.sqrt(sum(float((gr * gr).sum()) for gr in grads))
-        scale = LEARNING_RATE * min(1.0, MAX_STEP_NORM / max(norm, 1e-12))
-        self.params = [p + (scale * gr).astype(np.float32) for p, gr in zip(self.params, grads)]
+# Observation indices (docs/learner-protocol.md; 13 per UAV, own UAV first, the evader second):
+# the evader's relative position, the pursuer's own position, the evader's velocity. Not the
+# pursuer's own velocity: it follows the exploration noise, so a regression of the actions on it
+# would learn to repeat the noise ("keep flying the way you fly").
+FEATURES = [13, 14, 15, 0, 1, 2]
+# Which of φ's entries each output uses: the direction outputs the relative position alone (an
+# offset from the arena or a bias would aim beside the evader once close), the speed all of φ.
+USES = [[0, 1, 2]] * 3 + [list(range(len(FEATURES) + 1))]
 
 
-def reward_to_go(rewards, dones, gamma):
-    """Per arena sequence [ticks, arenas]: discounted sums, cut at episode ends and the window's end."""
-    out = np.zeros_like(rewards)
-    running = np.zeros(rewards.shape[1], dtype=np.float64)
-    for t in range(rewards.shape[0] - 1, -1, -1):
+def features(obs):
+    """φ(o): the chosen observation entries and a bias."""
+    return np.concatenate([obs[..., FEATURES], np.ones(obs.shape[:-1] + (1,), dtype=obs.dtype)], axis=-1)
+
+
+class LinearPolicy:
+    """μ = tanh(Θ·φ(o)), Θ of shape [ACTION_DIM, len(FEATURES) + 1]."""
+
+    def __init__(self):
+        self.theta = np.zeros((ACTION_DIM, len(FEATURES) + 1))
+        # The speed is |v_m|: around v_m = 0 better speeds on both signs would cancel out, so the
+        # speed output starts at tanh(0.42) ≈ 0.4 (the direction outputs start at 0).
+        self.theta[3, -1] = 0.42
+
+    def actor_weights(self, obs_dim, hidden):
+        """The actor (obs → h1 → h2 → 4, ReLU, ReLU, tanh; weights [in][out] then biases) that
+        computes exactly this policy."""
+        n = len(FEATURES)
+        w1 = np.zeros((obs_dim, hidden[0]))
+        b1 = np.zeros(hidden[0])
+        for j, index in enumerate(FEATURES):
+            w1[index, 2 * j], w1[index, 2 * j + 1] = 1.0, -1.0
+        b1[2 * n] = 1.0  # a constant unit for the bias
+        w2 = np.zeros((hidden[0], hidden[1]))
+        w2[: 2 * n + 1, : 2 * n + 1] = np.eye(2 * n + 1)
+        b2 = np.zeros(hidden[1])
+        w3 = np.zeros((hidden[1], ACTION_DIM))
+        w3[0 : 2 * n : 2] = self.theta[:, :n].T
+        w3[1 : 2 * n : 2] = -self.theta[:, :n].T
+        b3 = np.zeros(ACTION_DIM)
+        w3[2 * n] = self.theta[:, n]
+        return np.concatenate([p.ravel() for p in (w1, b1, w2, b2, w3, b3)]).astype(np.float32)
+
+    def fit(self, phi, actions, advantages):
+        """One AWR step: Θ moves by the difference between the least-squares fits of atanh(a) on φ
+        weighted by exp(A / β) and unweighted. The unweighted fit is what the data says without
+        the advantages (the current policy, and whatever the exploration noise left in φ: the
+        relative position drifts with the noise that moved the pursuer); only the difference is
+        what the advantages add."""
+        # A robust scale: the rare crash penalties would otherwise set it and flatten the rest.
+        centred = advantages - np.median(advantages)
+        beta = 1.4826 * np.median(np.abs(centred)) + 1e-8
+        weights = np.exp(np.clip(centred / beta, -3.0, 3.0))
+        # The speed is |v_m|: its sign says nothing, and fitted as is, better speeds of both signs
+        # would cancel out. The speed output stays positive and learns from |v_m|.
+        speed_fixed = np.concatenate([actions[:, :3], np.abs(actions[:, 3:])], axis=1)
+        targets = np.arctanh(np.clip(speed_fixed, -ACTION_CLIP, ACTION_CLIP))
+
+        def fit(w, k):
+            x = phi[:, USES[k]]
+            wx = x * (w / w.mean())[:, None]
+            return np.linalg.solve(x.T @ wx + POLICY_RIDGE * np.eye(x.shape[1]), wx.T @ targets[:, k])
+
+        for k in range(ACTION_DIM):
+            self.theta[k, USES[k]] += POLICY_STEP * (fit(weights, k) - fit(np.ones_like(weights), k))
+
+
+def value_features(obs):
+    """ψ(o) for the baseline: φ, the squared relative position, and the distance."""
+    rel = obs[..., 13:16]
+    return np.concatenate([features(obs), rel * rel, np.linalg.norm(rel, axis=-1, keepdims=True)], axis=-1)
+
+
+def ridge(x, y, strength):
+    return np.linalg.solve(x.T @ x + strength * np.eye(x.shape[1]), x.T @ y)
+
+
+def returns_and_advantages(obs, rewards, dones, next_obs, gamma, value):
+    """Per arena sequence [ticks, arenas]: the discounted reward-to-go, cut at episode ends and
+    bootstrapped with the baseline at the history's end; then the baseline refitted and the
+    advantages. Returns (advantages, new value weights)."""
+    ticks = rewards.shape[0]
+    running = value_features(next_obs[-1]) @ value
+    togo = np.zeros_like(rewards)
+    for t in range(ticks - 1, -1, -1):
         running = rewards[t] + gamma * running * (1.0 - dones[t])
-        out[t] = running
-    return out
+        togo[t] = running
+    psi = value_features(obs).reshape(-1, value.shape[0])
+    value = ridge(psi, togo.reshape(-1), VALUE_RIDGE)
+    return togo.reshape(-1) - psi @ value, value
 
 
 def main():
@@ -194,12 +250,15 @@ def main():
         health_out.send_copy(Health(LEARNER_SLOT, kind, tick))
         health_notify.notify()
 
-    actor = Actor(obs_dim, hidden, np.random.default_rng(s["seed"]))
+    if min(hidden) < 2 * len(FEATURES) + 1:
+        sys.exit(f"learner.py needs hidden layers of at least {2 * len(FEATURES) + 1} units, the scenario has {hidden}")
+    policy = LinearPolicy()
+    value = np.zeros(value_features(np.zeros((1, obs_dim))).shape[1])
     version = 0
     updates = 0
 
     def publish():
-        flat = actor.flat()
+        flat = policy.actor_weights(obs_dim, hidden)
         sample = weights_out.loan_slice_uninit(len(flat))
         h = sample.user_header().contents
         h.version, h.layout_hash, h.updates, h.obs_dim = version, layout_hash(obs_dim, hidden), updates, obs_dim
@@ -212,7 +271,7 @@ def main():
     log = open(a.run_dir / "learning.csv", "w")
     log.write("role,version,updates,transitions,critic_loss,actor_loss\n")
     staged = [deque() for _ in agents]  # per agent: (tick, rows [count, row])
-    window = []  # rows since the last meeting, per tick: (rows of every agent)
+    history = deque(maxlen=HISTORY_TICKS)  # per tick: rows of every agent [agents, arenas, row]
     taken = 0
     report(HEALTH_READY, 0)
     last_report = last_busy = time.monotonic()
@@ -224,7 +283,7 @@ def main():
                 publish()
                 log.write(f"pursuer,{version},{updates},{taken},,\n")
             elif command == CONTROL_STOP:
-                flat = actor.flat()
+                flat = policy.actor_weights(obs_dim, hidden)
                 header = b"BPEACTR1" + struct.pack("<QIIIIQ", layout_hash(obs_dim, hidden), obs_dim, hidden[0], hidden[1], ACTION_DIM, len(flat))
                 (a.run_dir / "pursuer.weights").write_bytes(header + flat.astype("<f4").tobytes())
                 log.close()
@@ -244,21 +303,22 @@ def main():
                 tick, r = queue.popleft()
                 rows.append(r)
             if all(len(r) == arenas for r in rows):
-                window.append(np.stack(rows))  # [agents, arenas, row]
+                history.append(np.stack(rows))
                 taken += sum(len(r) for r in rows)
             if tick > 0 and tick % sync_ticks == 0:
-                if window:
-                    w = np.stack(window)  # [ticks, agents, arenas, row]
+                if len(history) >= sync_ticks:
+                    w = np.stack(history).astype(np.float64)  # [ticks, agents, arenas, row]
                     obs = w[..., :obs_dim]
                     act = w[..., obs_dim:obs_dim + ACTION_DIM]
-                    rew = w[..., obs_dim + ACTION_DIM].astype(np.float64)
-                    done = w[..., -1].astype(np.float64)
+                    rew = w[..., obs_dim + ACTION_DIM]
+                    next_obs = w[..., obs_dim + ACTION_DIM + 1:2 * obs_dim + ACTION_DIM + 1]
+                    done = w[..., -1]
                     ticks = w.shape[0]
-                    togo = reward_to_go(rew.reshape(ticks, -1), done.reshape(ticks, -1), gamma).reshape(rew.shape)
-                    adv = (togo - togo.mean()) / (togo.std() + 1e-6)
-                    actor.reinforce(obs.reshape(-1, obs_dim), act.reshape(-1, ACTION_DIM), adv.reshape(-1).astype(np.float32), sigma)
+                    flat = (ticks, -1)
+                    adv, value = returns_and_advantages(obs.reshape(ticks, -1, obs_dim), rew.reshape(flat), done.reshape(flat),
+                                                        next_obs.reshape(ticks, -1, obs_dim), gamma, value)
+                    policy.fit(features(obs.reshape(-1, obs_dim)), act.reshape(-1, ACTION_DIM), adv)
                     updates += 1
-                    window = []
                 version = tick // sync_ticks
                 publish()
                 log.write(f"pursuer,{version},{updates},{taken},,\n")

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use boidspe_shared::actor::read_weights_file;
+use boidspe_shared::actor::{FlatActor, read_weights_file};
+use boidspe_shared::observation::UAV_FEATURES;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{orchestrator, repo, run_dir, run_dir_of, scratch, signal, spawn_up};
 
@@ -61,28 +62,42 @@ fn td3_trains_through_the_same_process_boundary() {
 }
 
 #[test]
-fn the_python_learner_takes_the_learner_s_place_and_trains() {
+fn the_python_learner_takes_the_learner_s_place_and_trains_the_pursuer_to_fly_at_the_evader() {
     let runs = scratch("learning-python");
     let text = std::fs::read_to_string(repo().join("examples/python-learner/train-1v1.toml"))
         .unwrap()
-        .replace("episodes = 160", "episodes = 8")
-        .replace("max_s = 10.0", "max_s = 2.0")
-        .replace("count = 8", "count = 2")
+        .replace("episodes = 400", "episodes = 40")
         .replace("eval_trials = 2", "eval_trials = 1")
-        .replace("eval_episodes = 20", "eval_episodes = 2")
-        .replace("[learner]\n", "[learner]\nsync_ticks = 16\n");
-    let scenario = runs.join("python-tiny.toml");
+        .replace("eval_episodes = 20", "eval_episodes = 10");
+    let scenario = runs.join("python-short.toml");
     std::fs::write(&scenario, text).unwrap();
     let out = orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "exit {:?}\n{stdout}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
     let (version, updates) = last_publication(&dir);
-    assert!(version >= 5 && updates >= 5, "the Python learner met the loop and trained: version {version}, {updates} updates");
+    assert!(version >= 20 && updates >= 20, "the Python learner met the loop and trained: version {version}, {updates} updates");
     let s = Scenario::load(&dir.join("scenario.toml")).unwrap();
+    let layout = s.actor_layout();
     let (hash, weights) = read_weights_file(&dir.join("pursuer.weights")).unwrap();
-    assert_eq!((hash, weights.len()), (s.actor_layout().hash(), s.actor_layout().param_count()), "its weights fit the policy");
-    assert!(weights.iter().all(|w| w.is_finite()));
+    assert_eq!((hash, weights.len()), (layout.hash(), layout.param_count()), "its weights fit the policy");
+    let mut actor = FlatActor::zeros(layout);
+    actor.load(hash, &weights).unwrap();
+    // What it learned, seen through the policy's own forward pass: an untrained actor hovers
+    // (zero direction); this one flies toward the evader along each axis, at speed.
+    for axis in 0..3 {
+        for side in [1.0f32, -1.0] {
+            let mut obs = vec![0.0; layout.obs_dim as usize];
+            obs[UAV_FEATURES + axis] = 0.3 * side;
+            let mut action = [0.0; 4];
+            actor.act(&obs, &mut action);
+            assert!(action[axis] * side > 0.0, "evader at {side:+} along axis {axis}: action {action:?}");
+            assert!(action[3].abs() > 0.3, "speed: action {action:?}");
+        }
+    }
+    let eval = std::fs::read_to_string(dir.join("eval/eval.csv")).unwrap();
+    let captures: u32 = eval.lines().nth(1).unwrap().split(',').nth(2).unwrap().parse().unwrap();
+    assert!(captures >= 2, "the evaluation of the trained actor: {captures} captures of 10\n{eval}");
     assert!(stdout.contains("# Evaluation: python-learner-1v1"), "{stdout}");
     let _ = std::fs::remove_dir_all(&runs);
 }
