@@ -24,9 +24,9 @@ const POLL: Duration = Duration::from_millis(20);
 #[derive(Debug, thiserror::Error)]
 pub enum RunFailure {
     #[error("process `{name}` {how}")]
-    ProcessExited { name: String, how: String },
+    ProcessExited { name: String, how: String, slot: ProcessSlot },
     #[error("no progress for {seconds:.1} s at tick {tick}: {culprits} stopped responding")]
-    Hung { culprits: String, tick: u64, seconds: f64 },
+    Hung { culprits: String, tick: u64, seconds: f64, slots: Vec<ProcessSlot> },
     #[error("{missing} did not come up within {} s", STARTUP_TIMEOUT.as_secs())]
     StartTimeout { missing: String },
     #[error("interrupted")]
@@ -35,6 +35,17 @@ pub enum RunFailure {
     Bus(#[from] BusError),
     #[error("{0}")]
     Io(String),
+}
+
+impl RunFailure {
+    /// The processes a failure names: the one that exited, or the ones that stopped responding.
+    pub fn failed_slots(&self) -> &[ProcessSlot] {
+        match self {
+            RunFailure::ProcessExited { slot, .. } => std::slice::from_ref(slot),
+            RunFailure::Hung { slots, .. } => slots,
+            _ => &[],
+        }
+    }
 }
 
 /// What the conductor asks of whoever runs the stages, at every wake-up.
@@ -195,12 +206,9 @@ where
             } else if now.duration_since(last_progress) > self.stall_timeout {
                 // Every stage that waits for input reports idle; the silent ones hold the tick.
                 let fresh = 2 * IDLE_REPORT;
-                let culprits: Vec<String> = self
-                    .slots
-                    .iter()
-                    .filter(|s| seen[&s.index()].last_idle.is_none_or(|t| now.duration_since(t) > fresh))
-                    .map(|s| format!("`{s}`"))
-                    .collect();
+                let silent: Vec<ProcessSlot> =
+                    self.slots.iter().copied().filter(|s| seen[&s.index()].last_idle.is_none_or(|t| now.duration_since(t) > fresh)).collect();
+                let culprits: Vec<String> = silent.iter().map(|s| format!("`{s}`")).collect();
                 let waiting: Vec<String> = self
                     .slots
                     .iter()
@@ -211,7 +219,7 @@ where
                     (false, true) => culprits.join(", "),
                     (false, false) => format!("{} (the others wait: {})", culprits.join(", "), waiting.join(", ")),
                 };
-                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64() });
+                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64(), slots: silent });
             }
         }
     }

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
-use boidspe_shared::resume::{REPLAY_FILE, ResumePoint, checkpoint_dir};
-use boidspe_shared::scenario::Scenario;
+use boidspe_shared::resume::{ResumePoint, replay_path};
+use boidspe_shared::scenario::{RestartPolicy, Scenario};
 use boidspe_shared::stage::StageContext;
 use iceoryx2::prelude::ipc;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -124,7 +124,7 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
         let mut roles: Vec<_> = scenario.uav_teams().filter(|t| t.learn).map(|t| t.role).collect();
         roles.dedup();
         for role in roles {
-            let replay = checkpoint_dir(dir, role).join(REPLAY_FILE);
+            let replay = replay_path(dir, role);
             if !replay.is_file() {
                 return Err(format!("{}: no checkpoint of the {} learner ({} is missing)", dir.display(), role.name(), replay.display()));
             }
@@ -151,6 +151,8 @@ pub struct RunReport {
     pub episodes: Vec<EpisodeEnd>,
     /// Wall-clock seconds from the start of the tick to each episode's arrival.
     pub wall_s: Vec<f64>,
+    /// Times the pipeline restarted after a failure (`restarts.csv`).
+    pub restarts: u32,
 }
 
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
@@ -158,7 +160,8 @@ pub struct RunReport {
 /// shared memory. `quiet` hides the per-episode lines (evaluation prints its own); `timing` has
 /// physics time every tick into `timing.json`. With `earlier` ([`read_earlier`]) it is the next
 /// segment of the run in `dir`: the scenario there stays, the tables grow, and the report holds
-/// every segment's episodes.
+/// every segment's episodes. A process that fails under an `on-failure` restart policy (within
+/// `restart.limit`) restarts the pipeline as the next segment, from the episodes done so far.
 pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: bool, earlier: Option<Earlier>) -> Result<RunReport, RunFailure> {
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
@@ -172,17 +175,12 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             text
         }
     };
-    if let Some(e) = &earlier {
-        e.point.write(dir).map_err(RunFailure::Io)?;
-    }
     let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let bin_dir = stage_binaries()?;
-
-    let conductor = Conductor::<ipc::Service>::new(&ctx)?;
     let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, learner_command: &scenario.learner.command };
-    let mut stages = Stages::spawn(&launch, conductor.slots(), &dir.join("stages.log"))?;
 
-    let point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(scenario.arena.count as usize), |e| e.point.clone());
+    let arenas = scenario.arena.count as usize;
+    let mut point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(arenas), |e| e.point.clone());
     let table_file = |name: &str, header: &str| -> Result<BufWriter<File>, RunFailure> {
         let (file, new) = point.open_table(&dir.join(name)).map_err(|e| io(&format!("cannot open {name}"), e))?;
         let mut out = BufWriter::new(file);
@@ -203,19 +201,85 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     bar.set_position(episodes.len() as u64);
     let offset_s = wall_s.last().copied().unwrap_or(0.0);
     let began = std::time::Instant::now();
-    let result = conductor.run(&mut stages, &mut |e| {
-        episodes.push(*e);
-        let t = offset_s + began.elapsed().as_secs_f64();
-        wall_s.push(t);
-        writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
-        writeln!(wall, "{},{t:.3}", episodes.len()).map_err(|err| io("cannot write wall.csv", err))?;
-        if !quiet {
-            bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
+    let mut restarts = Vec::new();
+    let outcome = loop {
+        if !point.is_fresh() {
+            point.write(dir).map_err(RunFailure::Io)?;
         }
-        bar.inc(1);
-        Ok(())
-    });
+        let (result, stage_failures) = run_segment(&ctx, &launch, dir, timing, &mut |e| {
+            episodes.push(*e);
+            let t = offset_s + began.elapsed().as_secs_f64();
+            wall_s.push(t);
+            writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
+            writeln!(wall, "{},{t:.3}", episodes.len()).map_err(|err| io("cannot write wall.csv", err))?;
+            if !quiet {
+                bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
+            }
+            bar.inc(1);
+            Ok(())
+        })?;
+        match result {
+            Err(failure) if restartable(&failure, scenario, restarts.len()) => {
+                let mut next = vec![0u64; arenas];
+                for e in &episodes {
+                    next[e.arena as usize] = u64::from(e.episode) + 1;
+                }
+                point = ResumePoint { segment: point.segment + 1, arena_episodes: next };
+                let line = format!(
+                    "restart {} of {}: {failure}; the pipeline starts again from episode {} of {total} (segment {})",
+                    restarts.len() + 1,
+                    scenario.restart.limit,
+                    episodes.len() + 1,
+                    point.segment
+                );
+                bar.suspend(|| eprintln!("{line}"));
+                restarts.push((point.segment, episodes.len(), failure.to_string()));
+            }
+            Err(failure) => break Err(failure),
+            Ok(()) if !stage_failures.is_empty() => {
+                break Err(RunFailure::Io(format!("stages failed while stopping: {}", stage_failures.join(", "))));
+            }
+            Ok(()) => break Ok(()),
+        }
+    };
     bar.finish_and_clear();
+    table.flush().map_err(|e| io("cannot write episodes.csv", e))?;
+    wall.flush().map_err(|e| io("cannot write wall.csv", e))?;
+    if !restarts.is_empty() {
+        let rows: String = restarts.iter().map(|(segment, done, why)| format!("{segment},{done},\"{}\"\n", why.replace('"', "'"))).collect();
+        // Appended to across `--resume`s: the run's restarts in all.
+        let mut out = std::fs::OpenOptions::new().create(true).append(true).open(dir.join(RESTARTS_FILE)).map_err(|e| io("cannot open restarts.csv", e))?;
+        let empty = out.metadata().map_or(true, |m| m.len() == 0);
+        let header = if empty { "segment,episodes_done,failure\n" } else { "" };
+        write!(out, "{header}{rows}").map_err(|e| io("cannot write restarts.csv", e))?;
+    }
+    outcome?;
+    Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s, restarts: restarts.len() as u32 })
+}
+
+/// `restarts.csv`: one row per restart of the pipeline, `segment,episodes_done,failure`.
+pub const RESTARTS_FILE: &str = "restarts.csv";
+
+/// Whether `failure` restarts the pipeline: every process it names has the `on-failure` policy
+/// and the run has restarts left.
+fn restartable(failure: &RunFailure, scenario: &Scenario, done: usize) -> bool {
+    let slots = failure.failed_slots();
+    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|s| scenario.restart.of(*s) == RestartPolicy::OnFailure)
+}
+
+/// One segment of a run: starts every stage, runs the tick until the budget is spent or a
+/// failure, stops and reaps the stages and removes the segment's shared memory. Returns how the
+/// segment ended and the stages that ended badly while stopping.
+fn run_segment(
+    ctx: &StageContext,
+    launch: &Launch,
+    dir: &Path,
+    timing: bool,
+    on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<(), RunFailure>,
+) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
+    let conductor = Conductor::<ipc::Service>::new(ctx)?;
+    let mut stages = Stages::spawn(launch, conductor.slots(), &dir.join("stages.log"))?;
+    let result = conductor.run(&mut stages, on_episode);
     if timing {
         // Read while the stages still run: the kernel forgets a process's peak once it is reaped.
         let mut own = String::new();
@@ -235,18 +299,12 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     let stage_failures = stages.failures();
     drop(stages);
     drop(conductor);
-    let stray = clean_run(run_id);
+    let stray = clean_run(&ctx.run_id);
     if !stray.is_empty() {
         let paths: Vec<String> = stray.iter().map(|p| p.display().to_string()).collect();
         tracing::warn!("removed files the run left behind: {}", paths.join(", "));
     }
-    table.flush().map_err(|e| io("cannot write episodes.csv", e))?;
-    wall.flush().map_err(|e| io("cannot write wall.csv", e))?;
-    result?;
-    if !stage_failures.is_empty() {
-        return Err(RunFailure::Io(format!("stages failed while stopping: {}", stage_failures.join(", "))));
-    }
-    Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s })
+    Ok((result, stage_failures))
 }
 
 #[cfg(test)]

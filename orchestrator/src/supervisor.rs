@@ -217,7 +217,10 @@ impl Watch for Stages {
     fn check(&mut self) -> Result<(), RunFailure> {
         self.poll();
         match self.stages.iter().find(|s| s.status.is_some()) {
-            Some(s) => Err(RunFailure::ProcessExited { name: s.slot.to_string(), how: describe(s.status.expect("found with a status")) }),
+            Some(s) => {
+                let how = describe(s.status.expect("found with a status"));
+                Err(RunFailure::ProcessExited { name: s.slot.to_string(), how, slot: s.slot })
+            }
             None => Ok(()),
         }
     }

@@ -15,13 +15,15 @@ use crate::scenario::Role;
 /// The file in the run directory that holds the resume point of the current segment.
 pub const RESUME_FILE: &str = "resume.toml";
 
-/// The replay buffer's file in a role's checkpoint directory.
-pub const REPLAY_FILE: &str = "replay.bin";
-
-/// Where the learner keeps learning role `role`'s checkpoint: `checkpoint/<role>/` in the run
-/// directory.
+/// Where the learner keeps learning role `role`'s checkpoint of its algorithm:
+/// `checkpoint/<role>/` in the run directory.
 pub fn checkpoint_dir(run_dir: &Path, role: Role) -> PathBuf {
     run_dir.join("checkpoint").join(role.name())
+}
+
+/// The file that holds role `role`'s replay buffer for the whole run: `checkpoint/<role>.replay`.
+pub fn replay_path(run_dir: &Path, role: Role) -> PathBuf {
+    run_dir.join("checkpoint").join(format!("{}.replay", role.name()))
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,9 +74,16 @@ impl ResumePoint {
     }
 
     /// Opens one of the run's tables at `path`: empty in a fresh run, to append to in a resumed
-    /// one. Returns whether it is new (and wants its header).
+    /// one (cut back to its last whole line: a killed writer may have left half of one). Returns
+    /// whether it is new (and wants its header).
     pub fn open_table(&self, path: &Path) -> std::io::Result<(std::fs::File, bool)> {
         let fresh = self.is_fresh();
+        if !fresh && let Ok(text) = std::fs::read(path) {
+            let whole = text.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+            if whole < text.len() {
+                std::fs::OpenOptions::new().write(true).open(path)?.set_len(whole as u64)?;
+            }
+        }
         let file = std::fs::OpenOptions::new().create(true).write(true).append(!fresh).truncate(fresh).open(path)?;
         Ok((file, fresh))
     }

@@ -235,6 +235,41 @@ pub struct Run {
     pub eval_episodes: u32,
 }
 
+/// What the orchestrator does when a process of the run fails (exits, is killed, or hangs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RestartPolicy {
+    /// The run ends with exit 1, naming the process.
+    Never,
+    /// The pipeline restarts from the last episode boundary (see `Restart`), up to the limit.
+    OnFailure,
+}
+
+/// Restart policy per process kind, and how many restarts a run may take in all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Restart {
+    pub physics: RestartPolicy,
+    pub controller: RestartPolicy,
+    /// Every policy process.
+    pub policy: RestartPolicy,
+    pub learner: RestartPolicy,
+    /// Restarts over the whole run, all processes together; one more failure ends it.
+    pub limit: u32,
+}
+
+impl Restart {
+    /// The policy for the process in `slot`.
+    pub fn of(&self, slot: crate::messages::ProcessSlot) -> RestartPolicy {
+        use crate::messages::ProcessSlot;
+        match slot {
+            ProcessSlot::Physics => self.physics,
+            ProcessSlot::Controller => self.controller,
+            ProcessSlot::Policy(_) => self.policy,
+            ProcessSlot::Learner => self.learner,
+        }
+    }
+}
+
 /// How the controller fuses each pursuer's high-level action with the bio-inspired module into
 /// its velocity command: v = policy_weight·a + boids_weight·F_boids + apollonius_weight·S, where
 /// a is the action as a velocity (fraction of full speed), F_boids = K1 f_sep + K2 f_coh + K3 f_align
@@ -344,6 +379,9 @@ pub struct Learner {
     /// TD3: σ of the target policy's smoothing noise, and its clip.
     pub target_noise: f64,
     pub target_noise_clip: f64,
+    /// Publications between two checkpoints of the networks and the replay buffer (and one at
+    /// every stop): what a restart after a killed learner goes on from.
+    pub checkpoint_every: u32,
 }
 
 /// `[reward]`: the paper's Eq. 3 (1v1) and Eqs. 4–7 (many-vs-one). The paper gives no values;
@@ -390,6 +428,7 @@ pub struct Scenario {
     pub controller: Controller,
     pub learner: Learner,
     pub reward: Reward,
+    pub restart: Restart,
     #[serde(rename = "team")]
     pub teams: Vec<Team>,
 }
@@ -475,6 +514,7 @@ struct RawScenario {
     controller: Option<S<RawController>>,
     learner: Option<S<RawLearner>>,
     reward: Option<S<RawReward>>,
+    restart: Option<S<RawRestart>>,
     team: Option<Vec<S<RawTeam>>>,
 }
 
@@ -502,6 +542,7 @@ struct RawLearner {
     policy_delay: Option<S<u32>>,
     target_noise: Option<S<f64>>,
     target_noise_clip: Option<S<f64>>,
+    checkpoint_every: Option<S<u32>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -553,6 +594,16 @@ struct RawEpisode {
     max_s: Option<S<f64>>,
     end_on_collision: Option<S<Vec<CollisionClass>>>,
     end_on_out_of_bounds: Option<S<bool>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawRestart {
+    physics: Option<S<RestartPolicy>>,
+    controller: Option<S<RestartPolicy>>,
+    policy: Option<S<RestartPolicy>>,
+    learner: Option<S<RestartPolicy>>,
+    limit: Option<S<u32>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -796,7 +847,15 @@ impl RawScenario {
         }
         let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
         let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
-        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, teams })
+        let raw_restart = self.restart.map(|r| r.into_inner()).unwrap_or_default();
+        let restart = Restart {
+            physics: opt(&raw_restart.physics, RestartPolicy::Never),
+            controller: opt(&raw_restart.controller, RestartPolicy::Never),
+            policy: opt(&raw_restart.policy, RestartPolicy::Never),
+            learner: opt(&raw_restart.learner, RestartPolicy::Never),
+            limit: raw_restart.limit.as_ref().map_or(Ok(3), |v| in_range(source, "restart.limit", v, 0..=1_000))?,
+        };
+        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, teams })
     }
 }
 
@@ -997,6 +1056,7 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
         target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,
         target_noise_clip: number(&raw.target_noise_clip, "target_noise_clip", 0.5, 0.0..=10.0)?,
+        checkpoint_every: count(&raw.checkpoint_every, "checkpoint_every", 100, 1..=10_000_000)?,
     };
     if learner.batch_size > learner.replay_capacity {
         let span = raw.batch_size.as_ref().or(raw.replay_capacity.as_ref()).map(|s| s.span());

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
+use boidspe_shared::bus::domain_prefix;
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
 use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
 use boidspe_shared::scenario::Scenario;
@@ -147,4 +148,44 @@ pub fn processes_mentioning(needle: &str) -> Vec<u32> {
         .filter(|&pid| pid != me)
         .filter(|pid| std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| String::from_utf8_lossy(&c).contains(needle)))
         .collect()
+}
+
+/// Files of run `run_id`'s iceoryx2 domain in shared memory and iceoryx2's runtime folders.
+pub fn shm_leftovers(run_id: &str) -> Vec<String> {
+    let prefix = domain_prefix(run_id);
+    let mut found = Vec::new();
+    for root in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
+        for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with(&prefix) {
+                found.push(format!("{root}/{name}"));
+            }
+        }
+    }
+    found
+}
+
+/// Nothing of run `run_id` (directory `run_dir`) is left in shared memory or alive.
+pub fn assert_clean_run(run_id: &str, run_dir: &Path) {
+    let leftovers = shm_leftovers(run_id);
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+    let alive = processes_mentioning(&run_dir.to_string_lossy());
+    assert!(alive.is_empty(), "processes of the run still alive: {alive:?}");
+}
+
+/// A run of `orchestrator up`, whose id is its directory's name.
+pub fn assert_clean(run_dir: &Path) {
+    assert_clean_run(&run_dir.file_name().unwrap().to_string_lossy(), run_dir);
+}
+
+/// Children of `parent` whose executable name is `comm`.
+pub fn child_named(parent: u32, comm: &str) -> Option<u32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        let (name, rest) = stat.split_once(") ")?;
+        let name = name.split_once(" (")?.1;
+        let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
+        (ppid == parent && name == comm).then_some(pid)
+    })
 }

@@ -6,34 +6,10 @@ use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, signal, spawn_up};
-
-fn shm_leftovers(run_id: &str) -> Vec<String> {
-    let prefix = domain_prefix(run_id);
-    let mut found = Vec::new();
-    for root in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
-        for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
-            let name = entry.file_name().to_string_lossy().into_owned();
-            if name.starts_with(&prefix) {
-                found.push(format!("{root}/{name}"));
-            }
-        }
-    }
-    found
-}
-
-/// Nothing of run `run_id` (directory `run_dir`) is left in shared memory or alive.
-fn assert_clean_run(run_id: &str, run_dir: &Path) {
-    let leftovers = shm_leftovers(run_id);
-    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
-    let alive = processes_mentioning(&run_dir.to_string_lossy());
-    assert!(alive.is_empty(), "processes of the run still alive: {alive:?}");
-}
-
-/// A run of `orchestrator up`, whose id is its directory's name.
-fn assert_clean(run_dir: &Path) {
-    assert_clean_run(&run_dir.file_name().unwrap().to_string_lossy(), run_dir);
-}
+use boidspe_tests::{
+    assert_clean, assert_clean_run, child_named, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, shm_leftovers, signal,
+    spawn_up,
+};
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
     orchestrator(&["up", scenario, "--runs-dir", runs.to_str().unwrap()])
@@ -133,18 +109,6 @@ fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
         assert_eq!(std::fs::read_to_string(dir.join("episodes.csv")).unwrap(), golden);
         assert_clean(&dir);
     }
-}
-
-/// Children of `parent` whose executable name is `comm`.
-fn child_named(parent: u32, comm: &str) -> Option<u32> {
-    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
-        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-        let (name, rest) = stat.split_once(") ")?;
-        let name = name.split_once(" (")?.1;
-        let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
-        (ppid == parent && name == comm).then_some(pid)
-    })
 }
 
 /// Starts `orchestrator up` on a long version of the smoke scenario; returns it and its physics

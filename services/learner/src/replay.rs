@@ -1,11 +1,12 @@
-//! The replay buffer: a ring of transitions (o, a, r, o', done) stored as flat rows in one
-//! allocation made at construction, and seeded uniform sampling into a reusable [`Batch`].
+//! The replay buffer: a ring of transitions (o, a, r, o', done) stored as flat rows in one memory
+//! map made at construction (a file of the run, so that it outlives a killed learner), and seeded
+//! uniform sampling into a reusable [`Batch`].
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::fs::{File, OpenOptions};
 use std::path::Path;
 
 use boidspe_shared::bus::fnv1a;
+use memmap2::MmapMut;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -60,13 +61,44 @@ impl Batch {
     }
 }
 
-#[derive(Clone, Debug)]
+/// The ring's header, as little-endian u64 words before the rows: [`REPLAY_MAGIC`], capacity,
+/// obs_dim, action_dim, len, next, pushed, clean, checksum, the sampler's word position (low,
+/// high), its stream and its key (4 words). `clean` is 1 from a [`Replay::checkpoint`] until the
+/// next push; `checksum` and the sampler are those of the last checkpoint.
+const HEADER_WORDS: usize = 16;
+const HEADER_BYTES: usize = HEADER_WORDS * 8;
+/// The first 8 bytes of a replay file.
+pub const REPLAY_MAGIC: &[u8; 8] = b"BPEREPL2";
+const CAPACITY: usize = 1;
+const OBS_DIM: usize = 2;
+const ACTION_DIM: usize = 3;
+const LEN: usize = 4;
+const NEXT: usize = 5;
+const PUSHED: usize = 6;
+const CLEAN: usize = 7;
+const CHECKSUM: usize = 8;
+const SAMPLER: usize = 9;
+
+/// How a replay file came back ([`Replay::open`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Restored {
+    /// As its last checkpoint left it: the checksum matched, the sampler goes on where it was.
+    Checkpointed,
+    /// Written to after its last checkpoint, by a learner that did not stop cleanly (killed): every
+    /// row it counted is there; the sampler is the last checkpoint's.
+    AfterCrash,
+}
+
+/// The replay buffer, in one memory map: a file in the run directory ([`Replay::create`],
+/// [`Replay::open`]) whose rows a killed learner leaves behind (the kernel keeps a shared
+/// mapping's pages), or anonymous memory ([`Replay::new`]).
+#[derive(Debug)]
 pub struct Replay {
     obs_dim: usize,
     action_dim: usize,
     row: usize,
     capacity: usize,
-    data: Vec<f32>,
+    map: MmapMut,
     /// Rows held (≤ capacity).
     len: usize,
     /// Where the next row goes.
@@ -75,10 +107,101 @@ pub struct Replay {
     pushed: u64,
 }
 
+fn map_size(capacity: usize, row: usize) -> usize {
+    HEADER_BYTES + capacity * row * 4
+}
+
 impl Replay {
+    /// A buffer in anonymous memory.
     pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
+        let map = MmapMut::map_anon(map_size(capacity, row_len(obs_dim, action_dim))).expect("anonymous memory for the replay buffer");
+        Self::init(map, capacity, obs_dim, action_dim)
+    }
+
+    /// A new, empty buffer in the file `path` (sparse: only what is written takes disk space).
+    pub fn create(path: &Path, capacity: usize, obs_dim: usize, action_dim: usize) -> Result<Self, String> {
+        let fail = |e: std::io::Error| format!("cannot create the replay buffer {}: {e}", path.display());
+        let file = OpenOptions::new().read(true).write(true).create(true).truncate(true).open(path).map_err(fail)?;
+        file.set_len(map_size(capacity, row_len(obs_dim, action_dim)) as u64).map_err(fail)?;
+        Ok(Self::init(map_file(&file).map_err(fail)?, capacity, obs_dim, action_dim))
+    }
+
+    fn init(map: MmapMut, capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
+        let mut replay = Self { obs_dim, action_dim, row: row_len(obs_dim, action_dim), capacity, map, len: 0, next: 0, pushed: 0 };
+        replay.map[..8].copy_from_slice(REPLAY_MAGIC);
+        for (i, v) in [(CAPACITY, capacity), (OBS_DIM, obs_dim), (ACTION_DIM, action_dim)] {
+            replay.set_word(i, v as u64);
+        }
+        replay.sync_counters();
+        replay
+    }
+
+    /// The buffer a learner of this shape left in `path` — stopped, or killed — and `sampler` as
+    /// of the buffer's last checkpoint. A file of another shape or a damaged one is refused.
+    pub fn open(path: &Path, capacity: usize, obs_dim: usize, action_dim: usize, sampler: &mut ChaCha8Rng) -> Result<(Self, Restored), String> {
+        let bad = |what: String| format!("replay buffer {}: {what}", path.display());
+        let file = OpenOptions::new().read(true).write(true).open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
         let row = row_len(obs_dim, action_dim);
-        Self { obs_dim, action_dim, row, capacity, data: vec![0.0; capacity * row], len: 0, next: 0, pushed: 0 }
+        let size = file.metadata().map_err(|e| bad(e.to_string()))?.len();
+        if size < HEADER_BYTES as u64 {
+            return Err(bad("not a replay buffer file".into()));
+        }
+        let map = map_file(&file).map_err(|e| bad(format!("cannot map: {e}")))?;
+        let mut replay = Self { obs_dim, action_dim, row, capacity, map, len: 0, next: 0, pushed: 0 };
+        if &replay.map[..8] != REPLAY_MAGIC {
+            return Err(bad("not a replay buffer file".into()));
+        }
+        let shape = [replay.word(CAPACITY), replay.word(OBS_DIM), replay.word(ACTION_DIM)];
+        if shape != [capacity, obs_dim, action_dim].map(|v| v as u64) || size != map_size(capacity, row) as u64 {
+            return Err(bad(format!(
+                "capacity {} of rows ({} obs, {} actions) in {size} bytes, expected {capacity} of ({obs_dim}, {action_dim})",
+                shape[0], shape[1], shape[2]
+            )));
+        }
+        let (len, next) = (replay.word(LEN) as usize, replay.word(NEXT) as usize);
+        if len > capacity || next >= capacity.max(1) || (len < capacity && next != len) {
+            return Err(bad(format!("{len} rows with the next at {next}")));
+        }
+        (replay.len, replay.next, replay.pushed) = (len, next, replay.word(PUSHED));
+        let restored = if replay.word(CLEAN) == 1 {
+            if replay.checksum() != replay.word(CHECKSUM) {
+                return Err(bad("the rows do not match their checksum".into()));
+            }
+            Restored::Checkpointed
+        } else {
+            Restored::AfterCrash
+        };
+        if replay.word(CLEAN) == 1 || replay.word(SAMPLER + 3) != 0 {
+            let mut key = [0u8; 32];
+            for (i, chunk) in key.chunks_exact_mut(8).enumerate() {
+                chunk.copy_from_slice(&replay.word(SAMPLER + 3 + i).to_le_bytes());
+            }
+            *sampler = ChaCha8Rng::from_seed(key);
+            sampler.set_stream(replay.word(SAMPLER + 2));
+            sampler.set_word_pos(u128::from(replay.word(SAMPLER)) | (u128::from(replay.word(SAMPLER + 1)) << 64));
+        }
+        Ok((replay, restored))
+    }
+
+    fn word(&self, i: usize) -> u64 {
+        u64::from_le_bytes(self.map[8 * i..8 * i + 8].try_into().expect("8 bytes"))
+    }
+
+    fn set_word(&mut self, i: usize, v: u64) {
+        self.map[8 * i..8 * i + 8].copy_from_slice(&v.to_le_bytes());
+    }
+
+    /// The counters into the header, after the row they count is written (a kill between the
+    /// two leaves a row that is not counted, never a counted row half written).
+    fn sync_counters(&mut self) {
+        self.set_word(LEN, self.len as u64);
+        self.set_word(NEXT, self.next as u64);
+        self.set_word(PUSHED, self.pushed);
+        self.set_word(CLEAN, 0);
+    }
+
+    fn rows(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.map[HEADER_BYTES..])
     }
 
     pub fn len(&self) -> usize {
@@ -101,124 +224,67 @@ impl Replay {
     /// Stores the row `values` yields (its first [`row_len`] values).
     pub fn push_from(&mut self, values: impl Iterator<Item = f32>) {
         let at = self.next * self.row;
-        for (slot, v) in self.data[at..at + self.row].iter_mut().zip(values) {
+        let rows: &mut [f32] = bytemuck::cast_slice_mut(&mut self.map[HEADER_BYTES..]);
+        for (slot, v) in rows[at..at + self.row].iter_mut().zip(values) {
             *slot = v;
         }
         self.next = (self.next + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
         self.pushed += 1;
+        self.sync_counters();
     }
 
     /// `size` rows drawn uniformly with replacement into `batch`.
     pub fn sample(&self, rng: &mut ChaCha8Rng, size: usize, batch: &mut Batch) {
         batch.clear();
+        let rows = self.rows();
         for _ in 0..size {
             let i = rng.random_range(0..self.len);
-            batch.push_row(&self.data[i * self.row..(i + 1) * self.row], self.obs_dim, self.action_dim);
+            batch.push_row(&rows[i * self.row..(i + 1) * self.row], self.obs_dim, self.action_dim);
         }
     }
 
     /// FNV-1a over the rows held, oldest first: equal contents give equal checksums.
     pub fn checksum(&self) -> u64 {
         let start = if self.len < self.capacity { 0 } else { self.next };
+        let rows = self.rows();
         let bytes: Vec<u8> = (0..self.len)
             .flat_map(|k| {
                 let i = (start + k) % self.capacity;
-                self.data[i * self.row..(i + 1) * self.row].iter().flat_map(|f| f.to_le_bytes())
+                rows[i * self.row..(i + 1) * self.row].iter().flat_map(|f| f.to_le_bytes())
             })
             .collect();
         fnv1a(&bytes)
     }
 
-    /// Writes the rows held, the ring's position and counters, and `sampler`'s state into
-    /// `path` ([`REPLAY_MAGIC`], then little-endian u64s and f32s), for [`Replay::load`].
-    pub fn save(&self, sampler: &ChaCha8Rng, path: &Path) -> Result<(), String> {
-        let fail = |e: std::io::Error| format!("cannot write {}: {e}", path.display());
-        let mut out = BufWriter::new(File::create(path).map_err(fail)?);
-        out.write_all(REPLAY_MAGIC).map_err(fail)?;
+    /// Records the checksum and `sampler`'s state in the header, marks the buffer clean and
+    /// flushes it to its file, so that [`Replay::open`] restores exactly this.
+    pub fn checkpoint(&mut self, sampler: &ChaCha8Rng) -> Result<(), String> {
         let position = sampler.get_word_pos();
         let key = sampler.get_seed();
-        let key_word = |i: usize| u64::from_le_bytes(key[8 * i..8 * i + 8].try_into().expect("8 bytes"));
-        let fields = [
-            self.capacity as u64,
-            self.obs_dim as u64,
-            self.action_dim as u64,
-            self.len as u64,
-            self.next as u64,
-            self.pushed,
-            self.checksum(),
-            position as u64,
-            (position >> 64) as u64,
-            sampler.get_stream(),
-            key_word(0),
-            key_word(1),
-            key_word(2),
-            key_word(3),
-        ];
-        for f in fields {
-            out.write_all(&f.to_le_bytes()).map_err(fail)?;
+        let checksum = self.checksum();
+        self.set_word(CHECKSUM, checksum);
+        self.set_word(SAMPLER, position as u64);
+        self.set_word(SAMPLER + 1, (position >> 64) as u64);
+        self.set_word(SAMPLER + 2, sampler.get_stream());
+        for i in 0..4 {
+            self.set_word(SAMPLER + 3 + i, u64::from_le_bytes(key[8 * i..8 * i + 8].try_into().expect("8 bytes")));
         }
-        for v in &self.data[..self.len * self.row] {
-            out.write_all(&v.to_le_bytes()).map_err(fail)?;
-        }
-        out.flush().map_err(fail)
-    }
-
-    /// Restores what [`Replay::save`] wrote into this buffer (of the same capacity and row
-    /// shape) and `sampler`; a file of another shape, cut short or with another checksum is
-    /// refused and nothing changes.
-    pub fn load(&mut self, sampler: &mut ChaCha8Rng, path: &Path) -> Result<(), String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let bad = |what: String| format!("{}: {what}", path.display());
-        let header = REPLAY_MAGIC.len() + REPLAY_FIELDS * 8;
-        if bytes.len() < header || &bytes[..REPLAY_MAGIC.len()] != REPLAY_MAGIC {
-            return Err(bad("not a replay buffer file".into()));
-        }
-        let field = |i: usize| {
-            let at = REPLAY_MAGIC.len() + 8 * i;
-            u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"))
-        };
-        let shape = [self.capacity, self.obs_dim, self.action_dim].map(|v| v as u64);
-        if [field(0), field(1), field(2)] != shape {
-            return Err(bad(format!(
-                "capacity {} of rows ({} obs, {} actions), expected {} of ({}, {})",
-                field(0),
-                field(1),
-                field(2),
-                shape[0],
-                shape[1],
-                shape[2]
-            )));
-        }
-        let (len, next) = (field(3) as usize, field(4) as usize);
-        if len > self.capacity || next >= self.capacity.max(1) || bytes.len() != header + len * self.row * 4 {
-            return Err(bad(format!("{len} rows (next {next}) in {} bytes", bytes.len())));
-        }
-        let mut restored = self.clone();
-        for (slot, chunk) in restored.data.iter_mut().zip(bytes[header..].chunks_exact(4)) {
-            *slot = f32::from_le_bytes(chunk.try_into().expect("4 bytes"));
-        }
-        (restored.len, restored.next, restored.pushed) = (len, next, field(5));
-        if restored.checksum() != field(6) {
-            return Err(bad("the rows do not match their checksum".into()));
-        }
-        *self = restored;
-        let mut key = [0u8; 32];
-        for (i, chunk) in key.chunks_exact_mut(8).enumerate() {
-            chunk.copy_from_slice(&field(10 + i).to_le_bytes());
-        }
-        *sampler = ChaCha8Rng::from_seed(key);
-        sampler.set_stream(field(9));
-        sampler.set_word_pos(u128::from(field(7)) | (u128::from(field(8)) << 64));
-        Ok(())
+        self.set_word(CLEAN, 1);
+        self.map.flush().map_err(|e| format!("cannot write the replay buffer: {e}"))
     }
 }
 
-/// The first bytes of a replay buffer file.
-pub const REPLAY_MAGIC: &[u8; 8] = b"BPEREPL1";
-/// The u64 fields after the magic: capacity, obs_dim, action_dim, len, next, pushed, checksum,
-/// the sampler's word position (low, high), stream and key (4 words).
-const REPLAY_FIELDS: usize = 14;
+/// Maps `file` shared and writable.
+fn map_file(file: &File) -> std::io::Result<MmapMut> {
+    // SAFETY: the file is this run's, in its run directory, written by this process alone
+    // (one learner per run, the orchestrator starts a new one only after the old one is gone);
+    // nothing truncates it while it is mapped.
+    #[allow(unsafe_code)]
+    unsafe {
+        MmapMut::map_mut(file)
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -250,39 +316,46 @@ mod tests {
     }
 
     #[test]
-    fn a_saved_buffer_loads_back_with_its_sampler_and_a_damaged_file_is_refused() {
+    fn a_file_buffer_comes_back_after_a_checkpoint_and_after_a_crash_and_a_damaged_one_is_refused() {
         let dir = std::env::temp_dir().join(format!("boidspe-replay-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("replay.bin");
-        let mut replay = Replay::new(4, 2, 1);
+        let mut replay = Replay::create(&path, 4, 2, 1).unwrap();
         for v in 0..6 {
             replay.push(&row(v as f32));
         }
         let mut sampler = ChaCha8Rng::seed_from_u64(9);
         let mut batch = Batch::default();
         replay.sample(&mut sampler, 5, &mut batch);
-        replay.save(&sampler, &path).unwrap();
+        replay.checkpoint(&sampler).unwrap();
 
-        let (mut restored, mut restored_sampler) = (Replay::new(4, 2, 1), ChaCha8Rng::seed_from_u64(0));
-        restored.load(&mut restored_sampler, &path).unwrap();
+        let mut restored_sampler = ChaCha8Rng::seed_from_u64(0);
+        let (restored, how) = Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap();
+        assert_eq!(how, Restored::Checkpointed);
         assert_eq!((restored.len(), restored.pushed(), restored.checksum()), (replay.len(), replay.pushed(), replay.checksum()));
         let (mut a, mut b) = (Batch::default(), Batch::default());
         replay.sample(&mut sampler, 16, &mut a);
         restored.sample(&mut restored_sampler, 16, &mut b);
         assert_eq!(a.rewards, b.rewards, "the sampler goes on where it was");
-        restored.push(&row(7.0));
-        replay.push(&row(7.0));
-        assert_eq!(restored.checksum(), replay.checksum(), "the ring goes on where it was");
+        drop(restored);
 
-        let mut other = Replay::new(8, 2, 1);
-        assert!(other.load(&mut restored_sampler, &path).unwrap_err().contains("capacity 4"));
+        // Rows pushed after the checkpoint by a learner that never stops cleanly are all there.
+        replay.push(&row(7.0));
+        let (len, pushed, checksum) = (replay.len(), replay.pushed(), replay.checksum());
+        std::mem::forget(replay);
+        let (after_crash, how) = Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap();
+        assert_eq!(how, Restored::AfterCrash);
+        assert_eq!((after_crash.len(), after_crash.pushed(), after_crash.checksum()), (len, pushed, checksum));
+        drop(after_crash);
+
+        assert!(Replay::open(&path, 8, 2, 1, &mut restored_sampler).unwrap_err().contains("capacity 4"));
+        let mut again = Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap().0;
+        again.checkpoint(&restored_sampler).unwrap();
+        drop(again);
         let mut bytes = std::fs::read(&path).unwrap();
-        let last = bytes.len() - 1;
-        bytes[last] ^= 0x40;
+        bytes[HEADER_BYTES + 4] ^= 0x40;
         std::fs::write(&path, &bytes).unwrap();
-        let before = restored.checksum();
-        assert!(restored.load(&mut restored_sampler, &path).unwrap_err().contains("checksum"));
-        assert_eq!(restored.checksum(), before, "a refused file changes nothing");
+        assert!(Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap_err().contains("checksum"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -17,11 +17,12 @@
 use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::path::Path;
 
 use boidspe_shared::actor::write_weights_file;
 use boidspe_shared::bus::{Bus, SliceInlet, SliceOutlet};
 use boidspe_shared::messages::{ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
-use boidspe_shared::resume::{REPLAY_FILE, ResumePoint, checkpoint_dir};
+use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
@@ -30,7 +31,7 @@ use iceoryx2::prelude::*;
 use rand_chacha::ChaCha8Rng;
 
 use crate::algorithm::{Algorithm, TrainStats, build};
-use crate::replay::{Batch, Replay, row_len};
+use crate::replay::{Batch, Replay, Restored, row_len};
 
 /// `learning.csv`'s header.
 pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss";
@@ -80,6 +81,60 @@ impl<S: Service> RoleLearner<S> {
     }
 }
 
+impl<S: Service> RoleLearner<S> {
+    /// Writes the algorithm into `checkpoint/<role>/` (a whole new directory swapped in, so that
+    /// a kill while writing leaves the previous one) and checkpoints the replay buffer.
+    fn checkpoint(&mut self, run_dir: &Path) -> Result<(), StageError> {
+        let dir = checkpoint_dir(run_dir, self.role);
+        let (new, old) = (dir.with_extension("new"), dir.with_extension("old"));
+        let fail = |what: &str, path: &Path, e: std::io::Error| StageError::Failure(format!("cannot {what} {}: {e}", path.display()));
+        let _ = std::fs::remove_dir_all(&new);
+        std::fs::create_dir_all(&new).map_err(|e| fail("create", &new, e))?;
+        self.algorithm.save(&new).map_err(|e| StageError::Failure(e.to_string()))?;
+        let _ = std::fs::remove_dir_all(&old);
+        if dir.exists() {
+            std::fs::rename(&dir, &old).map_err(|e| fail("move aside", &dir, e))?;
+        }
+        std::fs::rename(&new, &dir).map_err(|e| fail("move into place", &new, e))?;
+        let _ = std::fs::remove_dir_all(&old);
+        self.replay.checkpoint(&self.sampling).map_err(StageError::Failure)
+    }
+}
+
+/// A role's algorithm, replay buffer and sampler: new in a fresh run; in a resumed or restarted
+/// one, the replay buffer as the last learner left it (stopped or killed) and the algorithm from
+/// its last checkpoint (new if it never wrote one).
+fn restore(
+    ctx: &StageContext,
+    role: Role,
+    resume: &ResumePoint,
+    mut algorithm: Box<dyn Algorithm>,
+    mut sampling: ChaCha8Rng,
+) -> Result<(Box<dyn Algorithm>, Replay, ChaCha8Rng), StageError> {
+    let l = &ctx.scenario.learner;
+    let layout = ctx.scenario.actor_layout();
+    let (capacity, obs_dim, action_dim) = (l.replay_capacity as usize, layout.obs_dim as usize, layout.action_dim as usize);
+    let path = replay_path(&ctx.run_dir, role);
+    let dir = checkpoint_dir(&ctx.run_dir, role);
+    if resume.is_fresh() {
+        std::fs::create_dir_all(path.parent().expect("in checkpoint/")).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
+        let replay = Replay::create(&path, capacity, obs_dim, action_dim).map_err(StageError::Failure)?;
+        return Ok((algorithm, replay, sampling));
+    }
+    let fail = |e: String| StageError::Failure(format!("cannot resume: {e}"));
+    let (replay, how) = Replay::open(&path, capacity, obs_dim, action_dim, &mut sampling).map_err(fail)?;
+    // A kill between the two renames of a checkpoint leaves it under `.old`.
+    let saved = [dir.clone(), dir.with_extension("old")].into_iter().find(|d| d.is_dir());
+    match &saved {
+        Some(d) => algorithm.load(d).map_err(|e| fail(e.to_string()))?,
+        None => tracing::warn!(role = role.name(), "no checkpoint of the networks yet: they start afresh"),
+    }
+    let (updates, transitions, checksum) = (algorithm.updates(), replay.pushed(), replay.checksum());
+    let after_crash = how == Restored::AfterCrash;
+    tracing::info!(role = role.name(), updates, transitions, replay_checksum = checksum, after_crash, "resumed from the checkpoint");
+    Ok((algorithm, replay, sampling))
+}
+
 /// One learning agent's transitions, staged until the learner takes them.
 struct AgentInput {
     agent: u32,
@@ -103,6 +158,7 @@ where
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);
     let teams: Vec<_> = s.uav_teams().collect();
+    let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
     let mut roles: Vec<RoleLearner<S>> = Vec::new();
     let mut inputs: Vec<AgentInput> = Vec::new();
     let mut inlets: Vec<SliceInlet<S, TransitionHeader, f32>> = Vec::new();
@@ -112,12 +168,13 @@ where
             None => {
                 let index = team.role.index();
                 let seed = rng::derive_seed(s.seed, u64::from(index));
+                let (algorithm, replay, sampling) = restore(ctx, team.role, &resume, build(l, layout, seed), rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0))?;
                 roles.push(RoleLearner {
                     role: team.role,
-                    algorithm: build(l, layout, seed),
-                    replay: Replay::new(l.replay_capacity as usize, obs_dim, action_dim),
+                    algorithm,
+                    replay,
                     batch: Batch::with_capacity(l.batch_size as usize, obs_dim, action_dim),
-                    sampling: rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0),
+                    sampling,
                     weights: bus.slice_outlet(WEIGHTS.of(index), layout.param_count())?,
                     export: Vec::with_capacity(layout.param_count()),
                     version: 0,
@@ -140,17 +197,6 @@ where
     if roles.is_empty() {
         return Err(StageError::Failure("no team learns: a learner has nothing to do".into()));
     }
-    let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
-    if !resume.is_fresh() {
-        for r in &mut roles {
-            let dir = checkpoint_dir(&ctx.run_dir, r.role);
-            let fail = |e: String| StageError::Failure(format!("cannot resume: {e}"));
-            r.algorithm.load(&dir).map_err(|e| fail(e.to_string()))?;
-            r.replay.load(&mut r.sampling, &dir.join(REPLAY_FILE)).map_err(fail)?;
-            let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());
-            tracing::info!(role = r.role.name(), updates, transitions, replay_checksum = r.replay.checksum(), "resumed from the checkpoint");
-        }
-    }
     let log_path = ctx.run_dir.join("learning.csv");
     let (file, new) = resume.open_table(&log_path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", log_path.display())))?;
     let mut log = BufWriter::new(file);
@@ -166,12 +212,19 @@ where
     let mut progress = 0u64;
 
     let cell = std::cell::RefCell::new((roles, &mut log));
+    let publications = std::cell::Cell::new(0u64);
     let publish = |roles: &mut Vec<RoleLearner<S>>, log: &mut BufWriter<File>, role: usize, version: u64| -> Result<(), StageError> {
         let r = &mut roles[role];
         r.publish(version)?;
         let actor = r.last.actor_loss.map_or(String::new(), |a| a.to_string());
         let name = r.role.name();
-        writeln!(log, "{name},{version},{},{},{},{actor}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss).map_err(write_error)
+        writeln!(log, "{name},{version},{},{},{},{actor}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss).map_err(write_error)?;
+        publications.set(publications.get() + 1);
+        if publications.get().is_multiple_of(u64::from(l.checkpoint_every)) {
+            log.flush().map_err(write_error)?;
+            r.checkpoint(&ctx.run_dir)?;
+        }
+        Ok(())
     };
     let ended = links.serve(
         bus,
@@ -245,23 +298,20 @@ where
             Ok(())
         },
     )?;
-    let (roles, log) = cell.into_inner();
+    let (mut roles, log) = cell.into_inner();
     log.flush().map_err(write_error)?;
     for input in &inputs {
         if input.missed > 0 {
             tracing::warn!(agent = input.agent, missed = input.missed, "ticks of transitions were overwritten before the learner took them");
         }
     }
-    for r in &roles {
+    for r in &mut roles {
         let name = r.role.name();
         let mut weights = Vec::new();
         r.algorithm.export_actor(&mut weights);
         let path = ctx.run_dir.join(format!("{name}.weights"));
         write_weights_file(&path, &layout, &weights).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
-        let dir = checkpoint_dir(&ctx.run_dir, r.role);
-        std::fs::create_dir_all(&dir).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
-        r.algorithm.save(&dir).map_err(|e| StageError::Failure(e.to_string()))?;
-        r.replay.save(&r.sampling, &dir.join(REPLAY_FILE)).map_err(StageError::Failure)?;
+        r.checkpoint(&ctx.run_dir)?;
         let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());
         tracing::info!(role = name, updates, transitions, replay_checksum = r.replay.checksum(), "final weights and checkpoint written");
     }
