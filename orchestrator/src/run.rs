@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cleanup::clean_run;
 use crate::conductor::{Conductor, RunFailure};
-use crate::supervisor::{Launch, Stages, stage_binaries};
+use crate::supervisor::{Launch, Rung, Stages, stage_binaries};
 
 /// The episode table's header.
 pub const EPISODES_HEADER: &str =
@@ -177,7 +177,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     };
     let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let bin_dir = stage_binaries()?;
-    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, learner_command: &scenario.learner.command };
+    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, resolved: scenario };
 
     let arenas = scenario.arena.count as usize;
     let mut point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(arenas), |e| e.point.clone());
@@ -295,7 +295,12 @@ fn run_segment(
         }
     }
     let _ = conductor.stop();
-    stages.stop();
+    let (rung, stragglers) = stages.stop();
+    if rung != Rung::Message {
+        let names: Vec<String> = stragglers.iter().map(|s| format!("`{s}`")).collect();
+        let how = if rung == Rung::Terminate { "stopped with SIGTERM" } else { "ignored SIGTERM too: killed with SIGKILL" };
+        eprintln!("warning: {} did not stop when told: {how}", names.join(", "));
+    }
     let stage_failures = stages.failures();
     drop(stages);
     drop(conductor);

@@ -8,6 +8,7 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use boidspe_shared::messages::ProcessSlot;
+use boidspe_shared::scenario::Scenario;
 
 use crate::conductor::{RunFailure, Watch};
 
@@ -39,7 +40,9 @@ pub struct Launch<'a> {
     /// Ask physics to time every tick (`timing.json`).
     pub timing: bool,
     /// `[learner] command`: empty for the workspace's `learner`.
-    pub learner_command: &'a [String],
+    /// The resolved scenario: which programs replace the built-in stages (`[learner] command`,
+    /// `[[team]] command`).
+    pub resolved: &'a Scenario,
 }
 
 struct Stage {
@@ -65,12 +68,13 @@ impl Stages {
                 ProcessSlot::Physics if launch.timing => (bin("physics"), vec!["run".into(), "--timing".into()]),
                 ProcessSlot::Physics => (bin("physics"), vec!["run".into()]),
                 ProcessSlot::Controller => (bin("controller"), vec![]),
-                ProcessSlot::Policy(agent) => (bin("policy"), vec!["--agent".into(), agent.to_string()]),
-                // Another program in the learner's place (`[learner] command`).
-                ProcessSlot::Learner => match launch.learner_command.split_first() {
-                    Some((program, args)) => (PathBuf::from(program), args.to_vec()),
-                    None => (bin("learner"), vec![]),
-                },
+                ProcessSlot::Policy(agent) => {
+                    let team = launch.resolved.uav_teams().nth(agent as usize).expect("a policy per agent of the arena");
+                    let (program, mut args) = replacement(&team.command).unwrap_or_else(|| (bin("policy"), vec![]));
+                    args.extend(["--agent".into(), agent.to_string()]);
+                    (program, args)
+                }
+                ProcessSlot::Learner => replacement(&launch.resolved.learner.command).unwrap_or_else(|| (bin("learner"), vec![])),
             };
             let stderr = std::fs::OpenOptions::new()
                 .create(true)
@@ -163,17 +167,21 @@ impl Stages {
     }
 
     /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait, then SIGTERM
-    /// the group, wait, then SIGKILL it; reap every child. Returns the rung that ended it.
-    pub fn stop(&mut self) -> Rung {
+    /// the group, wait, then SIGKILL it; reap every child. Returns the rung that ended it and
+    /// the stages still running when that rung came.
+    pub fn stop(&mut self) -> (Rung, Vec<ProcessSlot>) {
         if self.wait_all(LADDER_STEP) {
-            return Rung::Message;
+            return (Rung::Message, Vec::new());
         }
+        let running = |stages: &Self| stages.stages.iter().filter(|s| s.status.is_none()).map(|s| s.slot).collect::<Vec<_>>();
+        let ignored_stop = running(self);
         self.signal_group(libc::SIGTERM);
         if self.wait_all(LADDER_STEP) {
-            return Rung::Terminate;
+            return (Rung::Terminate, ignored_stop);
         }
+        let ignored_term = running(self);
         self.kill_all();
-        Rung::Kill
+        (Rung::Kill, ignored_term)
     }
 
     /// Stages that ended with a failure status (after the ladder), named.
@@ -191,6 +199,11 @@ pub enum Rung {
     Message,
     Terminate,
     Kill,
+}
+
+/// The program and arguments of a scenario's `command` that replaces a built-in stage, if any.
+fn replacement(command: &[String]) -> Option<(PathBuf, Vec<String>)> {
+    command.split_first().map(|(program, args)| (PathBuf::from(program), args.to_vec()))
 }
 
 fn describe(status: ExitStatus) -> String {

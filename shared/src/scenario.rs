@@ -173,6 +173,11 @@ pub struct Team {
     /// An actor's initial weights (a `.weights` file a learner wrote); zero weights without one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub weights: Option<PathBuf>,
+    /// Another program in the place of the `policy` process of each of the team's agents (its
+    /// arguments; the orchestrator appends `--agent N` and the stage arguments), as
+    /// `[learner] command` replaces the learner.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub command: Vec<String>,
 }
 
 /// What drives an agent: a scripted brain or a learned actor.
@@ -673,6 +678,7 @@ struct RawTeam {
     random_change_s: Option<S<f64>>,
     learn: Option<S<bool>>,
     weights: Option<S<PathBuf>>,
+    command: Option<S<Vec<String>>>,
 }
 
 struct Source<'a> {
@@ -1096,6 +1102,12 @@ fn validate_reward(source: &Source, raw: RawReward, episode: &Episode) -> Result
 
 fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {
     let key = |k: &str| format!("team[{index}].{k}");
+    let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
+    if let Some(c) = &raw.command
+        && c.get_ref().first().is_none_or(|program| program.is_empty())
+    {
+        return Err(source.error(Some(c.span()), &key("command"), ErrorKind::OutOfRange, "the command needs a program".into()));
+    }
     let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, &key("count"), v, 1..=MAX_UAVS_PER_ARENA))?;
     let max_speed = raw.max_speed.as_ref().map_or(Ok(0.5), |v| in_range(source, &key("max_speed"), v, 0.0..=10.0))?;
     let inset = |b: [f64; 3], sign: f64| b.map(|c| c + sign * SPAWN_INSET);
@@ -1161,6 +1173,7 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
         brain,
         learn,
         weights: raw.weights.map(|w| w.into_inner()),
+        command,
         random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
         control,
         max_speed,
