@@ -1,7 +1,8 @@
 //! Removing what runs leave in shared memory: the resources of their dead nodes (through
 //! iceoryx2), then any file of their domain still in `/dev/shm` or iceoryx2's folder. After a run
 //! its own domain is cleaned; `orchestrator clean` (and the start of `up`) cleans the domains of
-//! runs whose processes are all gone, e.g. after an orchestrator was killed with SIGKILL.
+//! runs whose processes are all gone, e.g. after an orchestrator was killed with SIGKILL. And
+//! keeping a domain's files to their owner.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,6 +42,24 @@ fn domain_files(prefix: &str) -> Vec<PathBuf> {
         collect(root, prefix, &mut found);
     }
     found
+}
+
+/// Takes every permission of group and others away from the files of run `run_id`'s domain in
+/// `/dev/shm`. iceoryx2 0.10 creates the domain's global management segment readable and
+/// writable by everyone (0666) and the rest for its owner alone; the orchestrator calls this once
+/// its node and the run's services exist, before any stage starts, so that only the run's user
+/// can open any of it.
+pub fn restrict_to_owner(run_id: &str) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut found = Vec::new();
+    collect(Path::new("/dev/shm"), &domain_prefix(run_id), &mut found);
+    for path in found {
+        let mode = std::fs::metadata(&path)?.permissions().mode();
+        if mode & 0o077 != 0 {
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode & 0o700))?;
+        }
+    }
+    Ok(())
 }
 
 /// Removes the stale resources of the domain's dead nodes, then its remaining files; returns

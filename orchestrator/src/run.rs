@@ -13,7 +13,7 @@ use boidspe_shared::stage::StageContext;
 use iceoryx2::prelude::ipc;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::cleanup::clean_run;
+use crate::cleanup::{clean_run, restrict_to_owner};
 use crate::conductor::{Conductor, RunFailure};
 use crate::supervisor::{Launch, Rung, Stages, stage_binaries};
 
@@ -278,6 +278,7 @@ fn run_segment(
     on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<(), RunFailure>,
 ) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
     let conductor = Conductor::<ipc::Service>::new(ctx)?;
+    restrict_to_owner(&ctx.run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
     let mut stages = Stages::spawn(launch, conductor.slots(), &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);
     if timing {

@@ -380,3 +380,48 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inlet<S, T> {
 
 /// How long a stage waits for input before it reports itself idle.
 pub const IDLE_REPORT: Duration = Duration::from_millis(250);
+
+#[cfg(test)]
+mod tests {
+    use iceoryx2::prelude::*;
+
+    use super::*;
+    use crate::messages::{EPISODE, EpisodeEnd};
+
+    /// An older version of a message type: same fields, the name of another protocol.
+    #[repr(C)]
+    #[derive(Debug, Default, ZeroCopySend)]
+    #[type_name("boidspe.EpisodeEnd.v1")]
+    struct EpisodeEndV1 {
+        arena: u32,
+    }
+
+    #[test]
+    fn only_a_process_of_the_same_run_scenario_protocol_and_types_attaches() {
+        let run = format!("bus-attach-{}", std::process::id());
+        let topology = Topology { agents: 1 };
+        let owner = Bus::<ipc::Service>::join(&run, "owner", topology, 7).unwrap();
+        let _topic = owner.create_topic::<EpisodeEnd>(&EPISODE).unwrap();
+        let same = Bus::<ipc::Service>::join(&run, "same", topology, 7).unwrap();
+        assert!(same.inlet::<EpisodeEnd>(&EPISODE).is_ok());
+        let other_scenario = Bus::<ipc::Service>::join(&run, "other-scenario", topology, 8).unwrap();
+        assert!(other_scenario.inlet::<EpisodeEnd>(&EPISODE).is_err(), "another scenario's hash");
+        let other_run = Bus::<ipc::Service>::join(&format!("{run}-other"), "other-run", topology, 7).unwrap();
+        assert!(other_run.inlet::<EpisodeEnd>(&EPISODE).is_err(), "another run's domain");
+
+        let node = NodeBuilder::new().config(&domain_config(&run)).create::<ipc::Service>().unwrap();
+        let name = ServiceName::new(&Channel::from(&EPISODE).to_string()).unwrap();
+        let verifier = |protocol: &str| {
+            AttributeVerifier::new()
+                .require(&ATTR_PROTOCOL.try_into().unwrap(), &protocol.try_into().unwrap())
+                .unwrap()
+                .require(&ATTR_SCENARIO.try_into().unwrap(), &format!("{:016x}", 7).as_str().try_into().unwrap())
+                .unwrap()
+        };
+        let open_as = |protocol: &str| node.service_builder(&name).publish_subscribe::<EpisodeEnd>().open_with_attributes(&verifier(protocol));
+        assert!(open_as(&PROTOCOL_VERSION.to_string()).is_ok(), "the same protocol, by hand");
+        assert!(open_as(&(PROTOCOL_VERSION - 1).to_string()).is_err(), "another protocol version");
+        let old_type = node.service_builder(&name).publish_subscribe::<EpisodeEndV1>().open_with_attributes(&verifier(&PROTOCOL_VERSION.to_string()));
+        assert!(old_type.is_err(), "a message type of another version");
+    }
+}

@@ -2,6 +2,7 @@
 //! a killed stage, broken scenario files, and nothing left behind.
 
 use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::domain_prefix;
@@ -251,4 +252,36 @@ fn eval_writes_the_papers_table_and_a_csv_per_trial() {
     for trial in [1, 2] {
         assert_clean_run(&format!("{eval_id}-t{trial}"), &dir.join(format!("trial-{trial}")));
     }
+}
+
+#[test]
+fn another_user_cannot_open_the_shared_memory_of_a_run() {
+    use std::os::unix::fs::PermissionsExt;
+    use std::os::unix::process::CommandExt;
+    let runs = scratch("e2e-other-user");
+    let (child, _) = start_long_run(&runs);
+    let dir = only_run_dir(&runs);
+    let files: Vec<String> = shm_leftovers(&dir.file_name().unwrap().to_string_lossy()).into_iter().filter(|f| f.starts_with("/dev/shm/")).collect();
+    assert!(!files.is_empty(), "the run has shared memory");
+    for file in &files {
+        let mode = std::fs::metadata(file).unwrap().permissions().mode();
+        assert_eq!(mode & 0o077, 0, "{file}: mode {mode:o}, readable or writable by others");
+    }
+    // SAFETY: geteuid has no preconditions.
+    #[allow(unsafe_code)]
+    let root = unsafe { libc::geteuid() } == 0;
+    if root {
+        // Another user: a uid and gid no account of this machine uses (the kernel needs no account).
+        for file in &files {
+            let out = Command::new("cat").arg(file).uid(54_321).gid(54_321).output().unwrap();
+            assert!(!out.status.success(), "uid 54321 read {file}");
+            assert!(String::from_utf8_lossy(&out.stderr).contains("Permission denied"), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+    } else {
+        eprintln!("not root: checked the modes only, not an open by another user");
+    }
+    signal(child.id(), libc::SIGINT);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    assert_clean(&dir);
 }
