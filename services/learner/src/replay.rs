@@ -234,6 +234,16 @@ impl Replay {
         self.sync_counters();
     }
 
+    /// Stores the row `values` yields unless one of its values is not finite (it would poison
+    /// every update that samples it); returns whether it stored it.
+    pub fn push_if_finite(&mut self, values: impl Iterator<Item = f32> + Clone) -> bool {
+        let finite = values.clone().take(self.row).all(f32::is_finite);
+        if finite {
+            self.push_from(values);
+        }
+        finite
+    }
+
     /// `size` rows drawn uniformly with replacement into `batch`.
     pub fn sample(&self, rng: &mut ChaCha8Rng, size: usize, batch: &mut Batch) {
         batch.clear();
@@ -357,6 +367,18 @@ mod tests {
         std::fs::write(&path, &bytes).unwrap();
         assert!(Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap_err().contains("checksum"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_row_with_a_non_finite_value_is_refused() {
+        let mut replay = Replay::new(3, 2, 1);
+        assert!(replay.push_if_finite(row(1.0).into_iter()));
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut r = row(2.0);
+            r[3] = bad;
+            assert!(!replay.push_if_finite(r.into_iter()));
+        }
+        assert_eq!((replay.len(), replay.pushed()), (1, 1));
     }
 
     #[test]

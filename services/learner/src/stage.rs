@@ -146,6 +146,8 @@ struct AgentInput {
     /// The tick expected next, and the ticks that never came (overwritten while the learner lagged).
     next_tick: u64,
     missed: u64,
+    /// Transitions refused for a non-finite value.
+    non_finite: u64,
 }
 
 pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>) -> Result<Ended, StageError>
@@ -192,6 +194,7 @@ where
             rows: VecDeque::with_capacity((l.sync_ticks as usize + 2) * rows_per_tick),
             next_tick: 0,
             missed: 0,
+            non_finite: 0,
         });
     }
     if roles.is_empty() {
@@ -254,7 +257,10 @@ where
                 let (tick, count) = input.ticks.pop_front()?;
                 let replay = &mut roles[input.role].replay;
                 for _ in 0..count {
-                    replay.push_from(input.rows.drain(..row));
+                    if !replay.push_if_finite(input.rows.range(..row).copied()) {
+                        input.non_finite += 1;
+                    }
+                    input.rows.drain(..row);
                 }
                 Some(tick)
             };
@@ -301,6 +307,9 @@ where
     let (mut roles, log) = cell.into_inner();
     log.flush().map_err(write_error)?;
     for input in &inputs {
+        if input.non_finite > 0 {
+            tracing::warn!(agent = input.agent, refused = input.non_finite, "transitions with a non-finite value refused");
+        }
         if input.missed > 0 {
             tracing::warn!(agent = input.agent, missed = input.missed, "ticks of transitions were overwritten before the learner took them");
         }
