@@ -74,7 +74,10 @@ if [ $quick = 0 ]; then
     echo "growth < 1%."
     echo
     echo "$report"
+    echo
+    echo "Every sample (episodes done, then \`process-pid=KiB\` per stage): [\`soak-rss.txt\`](soak-rss.txt)."
   } > benches/results/soak.md
-  echo "wrote benches/results/soak.md"
+  cp "$work/rss.csv" benches/results/soak-rss.txt
+  echo "wrote benches/results/soak.md and soak-rss.txt"
 fi
 awk -v w="$worst" 'BEGIN { exit (w < 1.0) ? 0 : 1 }' || { echo "a stage grew by 1% or more"; exit 1; }
