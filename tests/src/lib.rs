@@ -189,3 +189,25 @@ pub fn child_named(parent: u32, comm: &str) -> Option<u32> {
         (ppid == parent && name == comm).then_some(pid)
     })
 }
+
+/// The value of `key=…` on the first line of the stages' `log` that contains `message` (the
+/// tracing format: ` key=value` fields).
+pub fn logged(log: &str, message: &str, key: &str) -> String {
+    let line = log.lines().find(|l| l.contains(message)).unwrap_or_else(|| panic!("no `{message}` in\n{log}"));
+    let at = line.find(&format!(" {key}=")).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len() + 2;
+    line[at..].split(' ').next().unwrap().to_string()
+}
+
+/// `episodes.csv` in `dir` holds `budget` episodes, each arena's numbered from 0 without a gap or
+/// a repeat (what a resumed or restarted run must keep).
+pub fn assert_every_episode_once(dir: &Path, budget: usize) {
+    let table = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + budget, "{table}");
+    let mut next = std::collections::HashMap::<u32, u32>::new();
+    for row in table.lines().skip(1) {
+        let f: Vec<u32> = row.split(',').take(2).map(|v| v.parse().unwrap()).collect();
+        let expected = next.entry(f[0]).or_insert(0);
+        assert_eq!(f[1], *expected, "{row}");
+        *expected += 1;
+    }
+}

@@ -7,7 +7,7 @@ use std::path::Path;
 use boidspe_shared::actor::{FlatActor, read_weights_file};
 use boidspe_shared::observation::UAV_FEATURES;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{orchestrator, repo, run_dir, run_dir_of, scratch, signal, spawn_up};
+use boidspe_tests::{assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, spawn_up};
 
 const TINY: &str = "tests/fixtures/learn-tiny.toml";
 
@@ -102,13 +102,6 @@ fn the_python_learner_takes_the_learner_s_place_and_trains_the_pursuer_to_fly_at
     let _ = std::fs::remove_dir_all(&runs);
 }
 
-/// `key=value` of the first line of `log` that contains `message`.
-fn logged(log: &str, message: &str, key: &str) -> u64 {
-    let line = log.lines().find(|l| l.contains(message)).unwrap_or_else(|| panic!("no `{message}` in\n{log}"));
-    let at = line.find(&format!(" {key}=")).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len() + 2;
-    line[at..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
-}
-
 #[test]
 fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buffer() {
     use std::io::BufRead;
@@ -146,14 +139,7 @@ fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buf
         assert_eq!(logged(&log, "final weights and checkpoint written", key), logged(&log, "resumed from the checkpoint", key), "{key}");
     }
     // Every episode once, each arena's numbered on from where it stopped; the learner's counts go on.
-    let table = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
-    assert_eq!(table.lines().count(), 1 + 24, "{table}");
-    let mut next = [0u32; 2];
-    for row in table.lines().skip(1) {
-        let f: Vec<u32> = row.split(',').take(2).map(|v| v.parse().unwrap()).collect();
-        assert_eq!(f[1], next[f[0] as usize], "{row}");
-        next[f[0] as usize] += 1;
-    }
+    assert_every_episode_once(&dir, 24);
     let learning = std::fs::read_to_string(dir.join("learning.csv")).unwrap();
     assert_eq!(learning.lines().filter(|l| l.starts_with("role,")).count(), 1);
     let updates: Vec<u64> = learning.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().parse().unwrap()).collect();

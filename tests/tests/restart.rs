@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use boidspe_learner::replay::Replay;
 use boidspe_shared::resume::replay_path;
 use boidspe_shared::scenario::{Role, Scenario};
-use boidspe_tests::{assert_clean, child_named, repo, run_dir_of, scratch, signal, spawn_up};
+use boidspe_tests::{assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, spawn_up};
 
 const EPISODES: usize = 40;
 
@@ -56,18 +56,6 @@ fn kill_mid_run(scenario: &Path, runs: &Path, comm: &str, before_kill: impl FnOn
     (code, seen, stderr, dir)
 }
 
-/// Every episode of the budget once, each arena's numbered on without a gap or a repeat.
-fn assert_every_episode_once(dir: &Path) {
-    let table = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
-    assert_eq!(table.lines().count(), 1 + EPISODES, "{table}");
-    let mut next = [0u32; 2];
-    for row in table.lines().skip(1) {
-        let f: Vec<u32> = row.split(',').take(2).map(|v| v.parse().unwrap()).collect();
-        assert_eq!(f[1], next[f[0] as usize], "{row}");
-        next[f[0] as usize] += 1;
-    }
-}
-
 #[test]
 fn each_process_kind_killed_mid_training_with_on_failure_restarts_the_pipeline_and_the_run_completes() {
     let runs = scratch("restart-on-failure");
@@ -82,7 +70,7 @@ fn each_process_kind_killed_mid_training_with_on_failure_restarts_the_pipeline_a
         let restarts = std::fs::read_to_string(dir.join("restarts.csv")).unwrap();
         assert_eq!(restarts.lines().count(), 2, "{restarts}");
         assert!(restarts.lines().nth(1).unwrap().starts_with("1,"), "{restarts}");
-        assert_every_episode_once(&dir);
+        assert_every_episode_once(&dir, EPISODES);
         assert!(stdout.contains("# Evaluation: learn-tiny"), "{stdout}");
         assert_clean(&dir);
     }
@@ -101,13 +89,6 @@ fn each_process_kind_killed_with_never_ends_the_run_with_exit_1_naming_it() {
         assert_clean(&dir);
     }
     let _ = std::fs::remove_dir_all(&runs);
-}
-
-/// `key=value` of the first line of `log` that contains `message`.
-fn logged(log: &str, message: &str, key: &str) -> String {
-    let line = log.lines().find(|l| l.contains(message)).unwrap_or_else(|| panic!("no `{message}` in\n{log}"));
-    let at = line.find(&format!(" {key}=")).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len() + 2;
-    line[at..].split(' ').next().unwrap().to_string()
 }
 
 #[test]
@@ -145,7 +126,7 @@ fn a_learner_killed_mid_training_comes_back_with_every_row_of_its_replay_buffer(
     assert_eq!(logged(&log, resumed, "transitions"), pushed.to_string(), "the count across the kill");
     assert_eq!(logged(&log, resumed, "replay_checksum"), checksum.to_string(), "the checksum across the kill");
     assert_eq!(logged(&log, resumed, "after_crash"), "true");
-    assert_every_episode_once(&dir);
+    assert_every_episode_once(&dir, EPISODES);
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
 }
