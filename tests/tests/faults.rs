@@ -81,3 +81,22 @@ fn a_hanging_stage_that_ignores_sigterm_is_killed_by_the_ladder_s_last_rung() {
     assert!(took < ladder_bound() && took > 2.0 * LADDER_STEP.as_secs_f64(), "took {took:.1} s");
     let _ = std::fs::remove_dir_all(&runs);
 }
+
+#[test]
+fn a_hang_under_on_failure_restarts_the_pipeline_until_the_limit_then_ends_the_run() {
+    let runs = scratch("faults-hang-restart");
+    let scenario = faulty(&runs, "hang", "stall_timeout_s = 1.0\n");
+    let text = std::fs::read_to_string(&scenario).unwrap() + "\n[restart]\npolicy = \"on-failure\"\nlimit = 1\n";
+    std::fs::write(&scenario, text).unwrap();
+    let out = orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The fixture hangs again in every segment: one restart, then the limit ends the run.
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("restart 1 of 1: no progress for") && stderr.contains("`policy-1`"), "{stderr}");
+    assert_eq!(stderr.matches("restart ").count(), 1, "{stderr}");
+    let dir = run_dir(&out);
+    let restarts = std::fs::read_to_string(dir.join("restarts.csv")).unwrap();
+    assert_eq!(restarts.lines().count(), 2, "{restarts}");
+    assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
+}
