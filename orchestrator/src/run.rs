@@ -212,6 +212,9 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             wall_s.push(t);
             writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
             writeln!(wall, "{},{t:.3}", episodes.len()).map_err(|err| io("cannot write wall.csv", err))?;
+            // Both rows on disk together, episode by episode: a killed orchestrator leaves tables
+            // that `--resume` can go on from.
+            table.flush().and_then(|()| wall.flush()).map_err(|err| io("cannot write episodes.csv and wall.csv", err))?;
             if !quiet {
                 bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
             }

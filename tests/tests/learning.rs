@@ -153,3 +153,36 @@ fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buf
     assert!(String::from_utf8_lossy(&again.stderr).contains("is complete: 24 of 24 episodes"));
     let _ = std::fs::remove_dir_all(&runs);
 }
+
+#[test]
+fn a_training_run_whose_orchestrator_was_killed_resumes_from_what_its_stages_left() {
+    use std::io::BufRead;
+    let runs = scratch("learning-orchestrator-killed");
+    let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("episodes = 6", "episodes = 24");
+    let scenario = runs.join("resume-tiny.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let mut child = spawn_up(scenario.to_str().unwrap(), &runs, &[]);
+    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("episode 8/24") {
+        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended early:\n{seen}");
+    }
+    signal(child.id(), libc::SIGKILL);
+    let _ = child.wait();
+    let dir = std::fs::read_dir(&runs).unwrap().flatten().map(|e| e.path()).find(|p| p.is_dir()).unwrap();
+    // Its stages get SIGTERM from the kernel (their parent died); the learner checkpoints first.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !boidspe_tests::processes_mentioning(&dir.to_string_lossy()).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "the stages outlived their orchestrator");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = orchestrator(&["up", "--resume", dir.to_str().unwrap()]);
+    let resumed = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "exit {:?}\n{resumed}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(resumed.contains("segment 1, "), "{resumed}");
+    assert_every_episode_once(&dir, 24);
+    let log = std::fs::read_to_string(dir.join("stages.log")).unwrap();
+    assert_eq!(logged(&log, "resumed from the checkpoint", "after_crash"), "false", "the learner stopped cleanly on SIGTERM");
+    let _ = orchestrator(&["clean", "--min-age-s", "0"]);
+    let _ = std::fs::remove_dir_all(&runs);
+}
