@@ -167,6 +167,10 @@ fn main() -> ExitCode {
         }
         Command::Up { scenario, runs_dir, resume, timing } => {
             let (scenario, resume) = match (scenario, resume) {
+                (_, Some(dir)) if !dir.join("scenario.toml").is_file() => {
+                    eprintln!("error: cannot resume: {} is not a run directory (it has no scenario.toml)", dir.display());
+                    return ExitCode::from(EXIT_BAD_INPUT);
+                }
                 (_, Some(dir)) => (dir.join("scenario.toml"), Some(dir)),
                 (Some(file), None) => (file, None),
                 (None, None) => unreachable!("clap asks for a scenario unless --resume is given"),

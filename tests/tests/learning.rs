@@ -151,6 +151,9 @@ fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buf
     let again = orchestrator(&["up", "--resume", dir.to_str().unwrap()]);
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("is complete: 24 of 24 episodes"));
+    let not_a_run = orchestrator(&["up", "--resume", runs.to_str().unwrap()]);
+    assert_eq!(not_a_run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&not_a_run.stderr).contains("is not a run directory"));
     let _ = std::fs::remove_dir_all(&runs);
 }
 
