@@ -130,7 +130,9 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
             }
         }
     }
-    Ok(Earlier { point: ResumePoint { segment: last.segment + 1, arena_episodes }, episodes, wall_s })
+    let point = ResumePoint::after(last.segment + 1, arenas, &episodes);
+    debug_assert_eq!(point.arena_episodes, arena_episodes);
+    Ok(Earlier { point, episodes, wall_s })
 }
 
 /// The line printed for a finished episode.
@@ -223,11 +225,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
         })?;
         match result {
             Err(failure) if restartable(&failure, scenario, restarts.len()) => {
-                let mut next = vec![0u64; arenas];
-                for e in &episodes {
-                    next[e.arena as usize] = u64::from(e.episode) + 1;
-                }
-                point = ResumePoint { segment: point.segment + 1, arena_episodes: next };
+                point = ResumePoint::after(point.segment + 1, arenas, &episodes);
                 let line = format!(
                     "restart {} of {}: {failure}; the pipeline starts again from episode {} of {total} (segment {})",
                     restarts.len() + 1,

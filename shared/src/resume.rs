@@ -33,15 +33,16 @@ pub struct ResumePoint {
     pub segment: u32,
     /// Episodes each arena finished in the earlier segments (its next episode's index).
     pub arena_episodes: Vec<u64>,
+    /// Environment steps (ticks × arenas) of those episodes: what counts toward the learner's
+    /// warm-up.
+    #[serde(default)]
+    pub steps_done: u64,
 }
 
 impl ResumePoint {
     /// The start of a fresh run of `arenas` arenas.
     pub fn fresh(arenas: usize) -> Self {
-        Self {
-            segment: 0,
-            arena_episodes: vec![0; arenas],
-        }
+        Self { segment: 0, arena_episodes: vec![0; arenas], steps_done: 0 }
     }
 
     pub fn is_fresh(&self) -> bool {
@@ -51,6 +52,15 @@ impl ResumePoint {
     /// Episodes finished in the earlier segments, all arenas together.
     pub fn finished_episodes(&self) -> u64 {
         self.arena_episodes.iter().sum()
+    }
+
+    /// The point after `episodes` (all finished so far, in order), as segment `segment`.
+    pub fn after(segment: u32, arenas: usize, episodes: &[crate::messages::EpisodeEnd]) -> Self {
+        let mut next = vec![0u64; arenas];
+        for e in episodes {
+            next[e.arena as usize] = u64::from(e.episode) + 1;
+        }
+        Self { segment, arena_episodes: next, steps_done: episodes.iter().map(|e| u64::from(e.ticks)).sum() }
     }
 
     /// The resume point in `run_dir`, or a fresh start where there is none; `arenas` is the
@@ -106,10 +116,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let _ = std::fs::remove_file(dir.join(RESUME_FILE));
         assert_eq!(ResumePoint::read(&dir, 3).unwrap(), ResumePoint::fresh(3));
-        let point = ResumePoint {
-            segment: 2,
-            arena_episodes: vec![4, 5, 3],
-        };
+        let point = ResumePoint { segment: 2, arena_episodes: vec![4, 5, 3], steps_done: 1200 };
         point.write(&dir).unwrap();
         assert_eq!(ResumePoint::read(&dir, 3).unwrap(), point);
         assert_eq!(point.finished_episodes(), 12);

@@ -10,6 +10,7 @@
 use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
 use boidspe_shared::messages::UavState;
 use boidspe_shared::observation::Observer;
+use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::rng::{self, Stream};
 use boidspe_shared::scenario::{Exploration, Scenario};
 use rand::Rng;
@@ -44,9 +45,9 @@ pub struct LearnedBrain {
 }
 
 impl LearnedBrain {
-    /// Agent `agent`'s actor in run segment `segment` (0 unless resumed, see
+    /// Agent `agent`'s actor in the run segment that `resume` starts (see
     /// `boidspe_shared::resume`); loads the team's weights file when it names one.
-    pub fn new(s: &Scenario, agent: u32, segment: u32) -> Result<Self, String> {
+    pub fn new(s: &Scenario, agent: u32, resume: &ResumePoint) -> Result<Self, String> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
         let layout = s.actor_layout();
         let arenas = s.arena.count as usize;
@@ -67,11 +68,11 @@ impl LearnedBrain {
             exploration: l.exploration,
             sigma: l.exploration_sigma as f32,
             theta: l.ou_theta as f32,
-            // A resumed run's replay buffer is past its warm-up already.
-            warmup_ticks: if segment == 0 { u64::from(l.warmup_steps).div_ceil(arenas as u64) } else { 0 },
+            // The warm-up counts the steps of the earlier segments too.
+            warmup_ticks: u64::from(l.warmup_steps).saturating_sub(resume.steps_done).div_ceil(arenas as u64),
             // Each segment draws its own noise, not the first segment's again.
             noise: (0..arenas)
-                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), u64::from(segment)))
+                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), u64::from(resume.segment)))
                 .collect(),
             ou: vec![[0.0; 4]; arenas],
             current: vec![0.0; arenas * obs_dim],
@@ -159,9 +160,29 @@ mod tests {
     use super::*;
     use std::path::Path;
 
+    fn brain_at(resume: &ResumePoint) -> LearnedBrain {
+        let text = "[learner]\nhidden = [8, 8]\nwarmup_steps = 100\nexploration_sigma = 0.01\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
+        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, resume).unwrap()
+    }
+
     fn brain() -> LearnedBrain {
-        let text = "[learner]\nhidden = [8, 8]\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
-        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, 0).unwrap()
+        brain_at(&ResumePoint::fresh(1))
+    }
+
+    #[test]
+    fn the_warm_up_counts_the_steps_of_earlier_segments() {
+        let largest = |resume: &ResumePoint| {
+            let mut b = brain_at(resume);
+            let layout = *b.layout();
+            b.load_weights(0, layout.hash(), &vec![0.0; layout.param_count()]).unwrap();
+            (0..50).map(|tick| b.act(0, tick).iter().fold(0.0f32, |m, a| m.max(a.abs()))).fold(0.0, f32::max)
+        };
+        // Uniform actions during the warm-up; the zero actor and σ = 0.01 noise after it.
+        assert!(largest(&ResumePoint::fresh(1)) > 0.5);
+        let past = ResumePoint { segment: 1, arena_episodes: vec![3], steps_done: 100 };
+        assert!(largest(&past) < 0.1, "a segment after 100 steps has no warm-up left");
+        let partway = ResumePoint { segment: 1, arena_episodes: vec![1], steps_done: 60 };
+        assert_eq!(brain_at(&partway).warmup_ticks, 40, "60 of 100 warm-up steps done, one arena");
     }
 
     #[test]

@@ -41,7 +41,7 @@ where
         Some(brains) => Driver::Scripted(brains),
         None => {
             let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
-            Driver::Learned(Box::new(LearnedBrain::new(s, agent, resume.segment).map_err(StageError::Failure)?))
+            Driver::Learned(Box::new(LearnedBrain::new(s, agent, &resume).map_err(StageError::Failure)?))
         }
     };
     let learns = team.learn;
