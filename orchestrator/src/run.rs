@@ -92,11 +92,12 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
         return Err(format!("{}: not an episode table of this version (its first line differs)", table.display()));
     }
     let mut episodes = Vec::new();
-    let mut arena_episodes = vec![0u64; arenas];
+    // Each arena's next episode: the table must hold them in order.
+    let mut expected = vec![0u64; arenas];
     for (i, line) in lines.enumerate() {
         let at = format!("{}:{}", table.display(), i + 2);
         let e = parse_episode_row(line, scenario.physics.control_hz).ok_or_else(|| format!("{at}: a malformed row"))?;
-        let next = arena_episodes.get_mut(e.arena as usize).ok_or_else(|| format!("{at}: arena {} of {arenas}", e.arena))?;
+        let next = expected.get_mut(e.arena as usize).ok_or_else(|| format!("{at}: arena {} of {arenas}", e.arena))?;
         if u64::from(e.episode) != *next {
             return Err(format!("{at}: arena {} episode {}, expected episode {next}", e.arena, e.episode));
         }
@@ -130,9 +131,7 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
             }
         }
     }
-    let point = ResumePoint::after(last.segment + 1, arenas, &episodes);
-    debug_assert_eq!(point.arena_episodes, arena_episodes);
-    Ok(Earlier { point, episodes, wall_s })
+    Ok(Earlier { point: ResumePoint::after(last.segment + 1, arenas, &episodes), episodes, wall_s })
 }
 
 /// The line printed for a finished episode.

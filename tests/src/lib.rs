@@ -2,7 +2,8 @@
 //! whole pipeline run as threads of this process.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::io::{BufRead, BufReader};
+use std::process::{Child, ChildStdout, Command, Output, Stdio};
 
 use boidspe_shared::bus::domain_prefix;
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
@@ -50,6 +51,18 @@ pub fn spawn_up(scenario: &str, runs: &Path, extra: &[&str]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .expect("orchestrator starts")
+}
+
+/// [`spawn_up`] read until its output has a line containing `line`: returns it, the reader of
+/// the rest of its stdout, and what it printed so far.
+pub fn up_until(scenario: &Path, runs: &Path, line: &str) -> (Child, BufReader<ChildStdout>, String) {
+    let mut child = spawn_up(scenario.to_str().unwrap(), runs, &[]);
+    let mut stdout = BufReader::new(child.stdout.take().expect("stdout is piped"));
+    let mut seen = String::new();
+    while !seen.contains(line) {
+        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended before `{line}`:\n{seen}");
+    }
+    (child, stdout, seen)
 }
 
 /// Sends `signal` to process `pid`.

@@ -7,7 +7,7 @@ use std::path::Path;
 use boidspe_shared::actor::{FlatActor, read_weights_file};
 use boidspe_shared::observation::UAV_FEATURES;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, spawn_up};
+use boidspe_tests::{assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until};
 
 const TINY: &str = "tests/fixtures/learn-tiny.toml";
 
@@ -102,20 +102,19 @@ fn the_python_learner_takes_the_learner_s_place_and_trains_the_pursuer_to_fly_at
     let _ = std::fs::remove_dir_all(&runs);
 }
 
-#[test]
-fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buffer() {
-    use std::io::BufRead;
-    let runs = scratch("learning-resume");
+/// The tiny training scenario with 24 episodes, written into `runs`.
+fn tiny_of_24(runs: &Path) -> std::path::PathBuf {
     let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("episodes = 6", "episodes = 24");
     let scenario = runs.join("resume-tiny.toml");
     std::fs::write(&scenario, text).unwrap();
-    let mut child = spawn_up(scenario.to_str().unwrap(), &runs, &[]);
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut seen = String::new();
+    scenario
+}
+
+#[test]
+fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buffer() {
+    let runs = scratch("learning-resume");
     // Stopped once the learner has trained for a while: after episode 8 of 24.
-    while !seen.contains("episode 8/24") {
-        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended early:\n{seen}");
-    }
+    let (mut child, mut stdout, mut seen) = up_until(&tiny_of_24(&runs), &runs, "episode 8/24");
     signal(child.id(), libc::SIGINT);
     std::io::Read::read_to_string(&mut stdout, &mut seen).unwrap();
     assert_eq!(child.wait().unwrap().code(), Some(130), "{seen}");
@@ -159,17 +158,9 @@ fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buf
 
 #[test]
 fn a_training_run_whose_orchestrator_was_killed_resumes_from_what_its_stages_left() {
-    use std::io::BufRead;
     let runs = scratch("learning-orchestrator-killed");
-    let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("episodes = 6", "episodes = 24");
-    let scenario = runs.join("resume-tiny.toml");
-    std::fs::write(&scenario, text).unwrap();
-    let mut child = spawn_up(scenario.to_str().unwrap(), &runs, &[]);
-    let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
-    let mut seen = String::new();
-    while !seen.contains("episode 8/24") {
-        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended early:\n{seen}");
-    }
+    // Its stdout stays open until the kill: a closed pipe would end it another way.
+    let (mut child, _stdout, _) = up_until(&tiny_of_24(&runs), &runs, "episode 8/24");
     signal(child.id(), libc::SIGKILL);
     let _ = child.wait();
     let dir = std::fs::read_dir(&runs).unwrap().flatten().map(|e| e.path()).find(|p| p.is_dir()).unwrap();

@@ -3,14 +3,14 @@
 //! (the learner from its checkpoint and the replay buffer it left); with `never` the run ends with
 //! exit 1 naming the process and its signal. Either way nothing of the run is left behind.
 
-use std::io::{BufRead, BufReader, Read};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use boidspe_learner::replay::Replay;
 use boidspe_shared::resume::replay_path;
 use boidspe_shared::scenario::{Role, Scenario};
-use boidspe_tests::{assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, spawn_up};
+use boidspe_tests::{assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, up_until};
 
 const EPISODES: usize = 40;
 
@@ -32,12 +32,7 @@ fn scenario(runs: &Path, restart: &str) -> PathBuf {
 /// A run of `scenario` whose process `comm` gets `before_kill` called on it (its pid) and then
 /// SIGKILL once the run has finished 6 episodes. Returns (exit code, stdout, stderr, run dir).
 fn kill_mid_run(scenario: &Path, runs: &Path, comm: &str, before_kill: impl FnOnce(u32)) -> (Option<i32>, String, String, PathBuf) {
-    let mut child = spawn_up(scenario.to_str().unwrap(), runs, &[]);
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
-    let mut seen = String::new();
-    while !seen.contains(&format!("episode 6/{EPISODES} ")) {
-        assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended early:\n{seen}");
-    }
+    let (mut child, mut stdout, mut seen) = up_until(scenario, runs, &format!("episode 6/{EPISODES} "));
     let deadline = Instant::now() + Duration::from_secs(10);
     let pid = loop {
         if let Some(pid) = child_named(child.id(), comm) {

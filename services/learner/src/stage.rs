@@ -79,9 +79,7 @@ impl<S: Service> RoleLearner<S> {
         self.version = version;
         Ok(())
     }
-}
 
-impl<S: Service> RoleLearner<S> {
     /// Writes the algorithm into `checkpoint/<role>/` (a whole new directory swapped in, so that
     /// a kill while writing leaves the previous one) and checkpoints the replay buffer.
     fn checkpoint(&mut self, run_dir: &Path) -> Result<(), StageError> {
