@@ -46,6 +46,8 @@ struct RoleLearner<S: Service> {
     weights: SliceOutlet<S, WeightsHeader, f32>,
     export: Vec<f32>,
     version: u64,
+    /// Weights published by this process, for `checkpoint_every`.
+    publications: u64,
     last: TrainStats,
 }
 
@@ -178,6 +180,7 @@ where
                     weights: bus.slice_outlet(WEIGHTS.of(index), layout.param_count())?,
                     export: Vec::with_capacity(layout.param_count()),
                     version: 0,
+                    publications: 0,
                     last: TrainStats::default(),
                 });
                 roles.len() - 1
@@ -213,15 +216,14 @@ where
     let mut progress = 0u64;
 
     let cell = std::cell::RefCell::new((roles, &mut log));
-    let publications = std::cell::Cell::new(0u64);
     let publish = |roles: &mut Vec<RoleLearner<S>>, log: &mut BufWriter<File>, role: usize, version: u64| -> Result<(), StageError> {
         let r = &mut roles[role];
         r.publish(version)?;
         let actor = r.last.actor_loss.map_or(String::new(), |a| a.to_string());
         let name = r.role.name();
         writeln!(log, "{name},{version},{},{},{},{actor}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss).map_err(write_error)?;
-        publications.set(publications.get() + 1);
-        if publications.get().is_multiple_of(u64::from(l.checkpoint_every)) {
+        r.publications += 1;
+        if r.publications.is_multiple_of(u64::from(l.checkpoint_every)) {
             log.flush().map_err(write_error)?;
             r.checkpoint(&ctx.run_dir)?;
         }
