@@ -3,6 +3,7 @@
 //! collects finished episodes, watches for a stall, and stops the stages.
 
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
@@ -138,8 +139,13 @@ where
     }
 
     /// Waits for every stage, starts the tick, hands each finished episode to `on_episode`, and
-    /// returns after the last one of the budget. `watch` is asked at every wake-up.
-    pub fn run(&self, watch: &mut dyn Watch, on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<(), RunFailure>) -> Result<(), RunFailure> {
+    /// returns after the last one of the budget, or once `on_episode` breaks (self-play's phase
+    /// switch). `watch` is asked at every wake-up.
+    pub fn run(
+        &self,
+        watch: &mut dyn Watch,
+        on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<ControlFlow<()>, RunFailure>,
+    ) -> Result<(), RunFailure> {
         let waitset = self.bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
         let _episode_guard = waitset.attach_notification(self.episodes.listener()).map_err(|e| attach(&e))?;
@@ -188,8 +194,7 @@ where
             while let Some(end) = self.episodes.receive()? {
                 last_progress = now;
                 tick = tick.max(end.end_tick);
-                on_episode(&end)?;
-                if end.last != 0 {
+                if on_episode(&end)?.is_break() || end.last != 0 {
                     return Ok(());
                 }
             }

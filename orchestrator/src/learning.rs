@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
+use boidspe_shared::resume::weights_path;
 use boidspe_shared::scenario::Scenario;
 use plotters::prelude::*;
 
@@ -111,12 +112,21 @@ pub fn write_curve(dir: &Path, name: &str, points: &[Point]) -> Result<PathBuf, 
 }
 
 /// The scenario that evaluates what a run in `dir` learned: every learning team frozen with the
-/// final weights its learner wrote (`<dir>/<role>.weights`).
+/// final weights its learner wrote (`<dir>/<role>.weights`). A self-play run is evaluated as the
+/// game of its last phases (capture, or escape into the safe area), each side with its latest
+/// actor (zero weights for a side that never learned).
 pub fn trained_scenario(s: &Scenario, dir: &Path) -> Scenario {
     let mut trained = s.clone();
-    for team in trained.teams.iter_mut().filter(|t| t.learn) {
+    let self_play = trained.self_play.take();
+    if let Some(sp) = self_play {
+        trained.episode.evader_target = Some(sp.safe_area);
+    }
+    for team in trained.teams.iter_mut().filter(|t| t.learn || self_play.is_some()) {
         team.learn = false;
-        team.weights = Some(dir.join(format!("{}.weights", team.role.name())));
+        let latest = weights_path(dir, team.role);
+        if self_play.is_none() || latest.is_file() {
+            team.weights = Some(latest);
+        }
     }
     trained
 }

@@ -8,4 +8,5 @@ pub mod eval;
 pub mod learning;
 pub mod plot;
 pub mod run;
+pub mod selfplay;
 pub mod supervisor;

@@ -3,6 +3,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -15,6 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cleanup::{clean_run, restrict_to_owner};
 use crate::conductor::{Conductor, RunFailure};
+use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario, snapshot_pool};
 use crate::supervisor::{Launch, Rung, Stages, stage_binaries};
 
 /// The episode table's header.
@@ -49,7 +51,7 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
     }
     let real = |i: usize| f[i].parse::<f32>().ok();
     let count = |i: usize| f[i].parse::<u32>().ok();
-    let outcome = [Outcome::Capture, Outcome::Timeout, Outcome::Crash, Outcome::OutOfBounds].into_iter().find(|o| o.as_str() == f[2])?;
+    let outcome = Outcome::ALL.into_iter().find(|o| o.as_str() == f[2])?;
     let duration: f64 = f[3].parse().ok()?;
     Some(EpisodeEnd {
         arena: count(0)?,
@@ -122,7 +124,19 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
                 scenario.learner.command.join(" ")
             ));
         }
-        let mut roles: Vec<_> = scenario.uav_teams().filter(|t| t.learn).map(|t| t.role).collect();
+        let mut roles: Vec<_> = match &scenario.self_play {
+            Some(sp) => {
+                let m = PhaseMachine::replay(sp, &episodes);
+                if m.phase() == Phase::Done {
+                    let (steps, budget) = m.steps();
+                    return Err(format!("{} is complete: self-play spent {steps} of {budget} steps; nothing to resume", dir.display()));
+                }
+                // The sides that learned so far; one that has yet to learn starts afresh.
+                m.history().iter().filter(|r| r.episodes > 0).filter_map(|r| r.phase.learner()).collect()
+            }
+            None => scenario.uav_teams().filter(|t| t.learn).map(|t| t.role).collect(),
+        };
+        roles.sort_by_key(|r| r.index());
         roles.dedup();
         for role in roles {
             let replay = replay_path(dir, role);
@@ -176,9 +190,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             text
         }
     };
-    let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let bin_dir = stage_binaries()?;
-    let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, resolved: scenario };
 
     let arenas = scenario.arena.count as usize;
     let mut point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(arenas), |e| e.point.clone());
@@ -200,13 +212,36 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     );
     let (mut episodes, mut wall_s) = earlier.map_or_else(Default::default, |e| (e.episodes, e.wall_s));
     bar.set_position(episodes.len() as u64);
+    // Self-play's phase machine, where it was after the earlier segments' episodes.
+    let mut machine = scenario.self_play.as_ref().map(|sp| PhaseMachine::replay(sp, &episodes));
+    if let Some(m) = &machine {
+        bar.set_message(m.status());
+    }
     let offset_s = wall_s.last().copied().unwrap_or(0.0);
     let began = std::time::Instant::now();
     let mut restarts = Vec::new();
     let outcome = loop {
+        // The segment plays the run's own scenario, or in self-play the current phase's.
+        let phase_scenario_of_segment;
+        let (segment_scenario, segment_text, segment_path) = match &machine {
+            None => (scenario, text.clone(), scenario_path.clone()),
+            Some(m) => {
+                let s = phase_scenario(scenario, m.phase(), dir);
+                let path = dir.join(PHASE_SCENARIO_FILE);
+                let t = s.to_toml();
+                std::fs::write(&path, &t).map_err(|e| io(&format!("cannot write {}", path.display()), e))?;
+                // The warm-up counts the steps in which this phase's side learned before.
+                point.steps_done = m.phase().learner().map_or(0, |role| m.learned_steps(role));
+                phase_scenario_of_segment = s;
+                (&phase_scenario_of_segment, t, path)
+            }
+        };
+        let ctx = StageContext::from_text(run_id, &segment_text, &segment_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
+        let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &segment_path, run_dir: dir, timing, resolved: segment_scenario };
         if !point.is_fresh() {
             point.write(dir).map_err(RunFailure::Io)?;
         }
+        let phases_before = machine.as_ref().map_or(0, |m| m.history().len());
         let (result, stage_failures) = run_segment(&ctx, &launch, dir, timing, &mut |e| {
             episodes.push(*e);
             let t = offset_s + began.elapsed().as_secs_f64();
@@ -220,7 +255,27 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
                 bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
             }
             bar.inc(1);
-            Ok(())
+            let Some(m) = machine.as_mut() else { return Ok(ControlFlow::Continue(())) };
+            let before = m.history().last().cloned().expect("the machine starts in a phase");
+            let command = m.on_episode(Outcome::from_u32(e.outcome).unwrap_or(Outcome::Timeout), u64::from(e.ticks));
+            bar.set_message(m.status());
+            let ended = |how: &str| {
+                let (steps, budget) = m.steps();
+                format!("phase {} {} {how} after {} episodes ({steps} of {budget} steps)", before.number, before.phase.name(), before.episodes + 1)
+            };
+            Ok(match command {
+                Command::Continue => ControlFlow::Continue(()),
+                Command::Switch { to } => {
+                    let line = ended("passed its gate");
+                    bar.suspend(|| println!("{line}: phase {} {} next, {} learns", m.history().len(), to.name(), to.learner().map_or("", |r| r.name())));
+                    ControlFlow::Break(())
+                }
+                Command::Finish => {
+                    let line = ended("ends the run: the step budget is spent");
+                    bar.suspend(|| println!("{line}"));
+                    ControlFlow::Break(())
+                }
+            })
         })?;
         match result {
             Err(failure) if restartable(&failure, scenario, restarts.len()) => {
@@ -239,9 +294,24 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             Ok(()) if !stage_failures.is_empty() => {
                 break Err(RunFailure::Io(format!("stages failed while stopping: {}", stage_failures.join(", "))));
             }
-            Ok(()) => break Ok(()),
+            Ok(()) => match &machine {
+                Some(m) if m.history().len() > phases_before => {
+                    // A phase ended: its learner checkpointed on stop; snapshot both sides.
+                    let ended = &m.history()[phases_before - 1];
+                    snapshot_pool(dir, ended).map_err(|e| io("cannot snapshot the policy pool", e))?;
+                    write_phases(dir, m)?;
+                    if m.phase() == Phase::Done {
+                        break Ok(());
+                    }
+                    point = ResumePoint::after(point.segment + 1, arenas, &episodes);
+                }
+                _ => break Ok(()),
+            },
         }
     };
+    if let Some(m) = &machine {
+        write_phases(dir, m)?;
+    }
     bar.finish_and_clear();
     table.flush().map_err(|e| io("cannot write episodes.csv", e))?;
     wall.flush().map_err(|e| io("cannot write wall.csv", e))?;
@@ -255,6 +325,13 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     }
     outcome?;
     Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s, restarts: restarts.len() as u32 })
+}
+
+/// The scenario of the current self-play phase, as the stages of its segment read it.
+pub const PHASE_SCENARIO_FILE: &str = "phase.toml";
+
+fn write_phases(dir: &Path, m: &PhaseMachine) -> Result<(), RunFailure> {
+    std::fs::write(dir.join(PHASES_FILE), m.table()).map_err(|e| RunFailure::Io(format!("cannot write {PHASES_FILE}: {e}")))
 }
 
 /// `restarts.csv`: one row per restart of the pipeline, `segment,episodes_done,failure`.
@@ -275,7 +352,7 @@ fn run_segment(
     launch: &Launch,
     dir: &Path,
     timing: bool,
-    on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<(), RunFailure>,
+    on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<ControlFlow<()>, RunFailure>,
 ) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
     let conductor = Conductor::<ipc::Service>::new(ctx)?;
     restrict_to_owner(&ctx.run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;

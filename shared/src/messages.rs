@@ -72,11 +72,15 @@ pub enum Outcome {
     Timeout = 2,
     Crash = 3,
     OutOfBounds = 4,
+    /// The evader reached its target area (`[episode] evader_target`).
+    Reached = 5,
 }
 
 impl Outcome {
+    pub const ALL: [Self; 5] = [Self::Capture, Self::Timeout, Self::Crash, Self::OutOfBounds, Self::Reached];
+
     pub fn from_u32(value: u32) -> Option<Self> {
-        [Self::Capture, Self::Timeout, Self::Crash, Self::OutOfBounds].into_iter().find(|o| *o as u32 == value)
+        Self::ALL.into_iter().find(|o| *o as u32 == value)
     }
 
     pub fn as_str(self) -> &'static str {
@@ -85,6 +89,7 @@ impl Outcome {
             Self::Timeout => "timeout",
             Self::Crash => "crash",
             Self::OutOfBounds => "out_of_bounds",
+            Self::Reached => "reached",
         }
     }
 }

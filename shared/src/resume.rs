@@ -21,6 +21,12 @@ pub fn checkpoint_dir(run_dir: &Path, role: Role) -> PathBuf {
     run_dir.join("checkpoint").join(role.name())
 }
 
+/// Where the learner writes role `role`'s final actor at the end of each segment in which the
+/// role learned: `<role>.weights` in the run directory (what evaluation and self-play load).
+pub fn weights_path(run_dir: &Path, role: Role) -> PathBuf {
+    run_dir.join(format!("{}.weights", role.name()))
+}
+
 /// The file that holds role `role`'s replay buffer for the whole run: `checkpoint/<role>.replay`.
 pub fn replay_path(run_dir: &Path, role: Role) -> PathBuf {
     run_dir.join("checkpoint").join(format!("{}.replay", role.name()))

@@ -221,6 +221,45 @@ pub struct Episode {
     pub end_on_collision: Vec<CollisionClass>,
     /// Leaving the arena's box ends the episode.
     pub end_on_out_of_bounds: bool,
+    /// The evader reaching this ball ends the episode (outcome `reached`): the goal or the safe
+    /// area of self-play, which sets it in each phase's scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evader_target: Option<Target>,
+}
+
+/// A ball in the arena: self-play's goal and safe area.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    pub center: [f64; 3],
+    /// m.
+    pub radius: f64,
+}
+
+/// How a self-play gate counts its successes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GateForm {
+    /// `successes` episodes in a row.
+    Consecutive,
+    /// `successes` of the last `window` episodes.
+    Window,
+}
+
+/// `[self_play]`: the paper's Sec. 3.4. The run alternates which side learns (the other is
+/// frozen): the evader learns to reach `goal`, then the pursuers learn to capture it, then the
+/// evader learns to escape into `safe_area`, and the last two alternate until `steps` are spent.
+/// A phase passes its gate after `successes` (consecutive, or of the last `window` episodes).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SelfPlay {
+    /// Environment steps (ticks × arenas) of the whole run.
+    pub steps: u64,
+    pub gate: GateForm,
+    pub successes: u32,
+    /// Episodes the `window` gate looks back over (`successes` for a consecutive gate).
+    pub window: u32,
+    pub goal: Target,
+    pub safe_area: Target,
 }
 
 /// What `orchestrator up` does.
@@ -418,6 +457,11 @@ pub struct Reward {
     /// Eq. 7: ρ / (d_ce + γ).
     pub global_rho: f64,
     pub global_gamma: f64,
+    /// Where the episode sets an evader target (self-play's goal and safe area; ours, the paper
+    /// gives no values): the evader's reward per metre it closes on the target in a tick…
+    pub target_gain: f64,
+    /// …and once on reaching it (−this for every pursuer).
+    pub target_reward: f64,
 }
 
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
@@ -434,6 +478,8 @@ pub struct Scenario {
     pub learner: Learner,
     pub reward: Reward,
     pub restart: Restart,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub self_play: Option<SelfPlay>,
     #[serde(rename = "team")]
     pub teams: Vec<Team>,
 }
@@ -520,7 +566,19 @@ struct RawScenario {
     learner: Option<S<RawLearner>>,
     reward: Option<S<RawReward>>,
     restart: Option<S<RawRestart>>,
+    self_play: Option<S<RawSelfPlay>>,
     team: Option<Vec<S<RawTeam>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSelfPlay {
+    steps: S<u64>,
+    gate: Option<S<GateForm>>,
+    successes: Option<S<u32>>,
+    window: Option<S<u32>>,
+    goal: S<Target>,
+    safe_area: S<Target>,
 }
 
 #[derive(Deserialize, Default)]
@@ -569,6 +627,8 @@ struct RawReward {
     local_k2: Option<S<f64>>,
     global_rho: Option<S<f64>>,
     global_gamma: Option<S<f64>>,
+    target_gain: Option<S<f64>>,
+    target_reward: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -599,6 +659,7 @@ struct RawEpisode {
     max_s: Option<S<f64>>,
     end_on_collision: Option<S<Vec<CollisionClass>>>,
     end_on_out_of_bounds: Option<S<bool>>,
+    evader_target: Option<S<Target>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -839,7 +900,9 @@ impl RawScenario {
                 ),
             ));
         }
-        let episode = validate_episode(source, self.episode.map(|e| e.into_inner()).unwrap_or_default(), &physics)?;
+        let raw_episode = self.episode.map(|e| e.into_inner()).unwrap_or_default();
+        let raw_target_span = raw_episode.evader_target.as_ref().map(|t| t.span());
+        let episode = validate_episode(source, raw_episode, &physics)?;
         let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
         let controller_span = self.controller.as_ref().map(|c| c.span());
         let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode)?;
@@ -854,6 +917,10 @@ impl RawScenario {
         let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
         let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
         let raw_restart = self.restart.map(|r| r.into_inner()).unwrap_or_default();
+        let self_play = match self.self_play {
+            Some(raw) => Some(validate_self_play(source, raw, &arena, &teams, &learner)?),
+            None => None,
+        };
         let restart = Restart {
             physics: opt(&raw_restart.physics, RestartPolicy::Never),
             controller: opt(&raw_restart.controller, RestartPolicy::Never),
@@ -861,7 +928,10 @@ impl RawScenario {
             learner: opt(&raw_restart.learner, RestartPolicy::Never),
             limit: raw_restart.limit.as_ref().map_or(Ok(3), |v| in_range(source, "restart.limit", v, 0..=1_000))?,
         };
-        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, teams })
+        if let Some(t) = &episode.evader_target {
+            check_target(source, "episode.evader_target", raw_target_span.clone(), t, &arena)?;
+        }
+        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, self_play, teams })
     }
 }
 
@@ -975,7 +1045,72 @@ fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physics) -> Resu
             .map(|v| v.into_inner())
             .unwrap_or_else(|| vec![CollisionClass::Floor, CollisionClass::Wall, CollisionClass::Obstacle]),
         end_on_out_of_bounds: opt(&raw.end_on_out_of_bounds, true),
+        evader_target: raw.evader_target.map(|t| t.into_inner()),
     })
+}
+
+/// A target ball lies inside the arena, with a positive radius.
+fn check_target(source: &Source, key: &str, span: Option<std::ops::Range<usize>>, t: &Target, arena: &Arena) -> Result<(), ScenarioError> {
+    let inside = t.center.iter().enumerate().all(|(a, c)| c.is_finite() && (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
+    if !inside {
+        return Err(source.error(
+            span,
+            key,
+            ErrorKind::Inconsistent,
+            format!("its center {:?} lies outside the arena bounds {:?}..{:?}", t.center, arena.bounds_min, arena.bounds_max),
+        ));
+    }
+    if !(t.radius.is_finite() && t.radius > 0.0) {
+        return Err(source.error(span, key, ErrorKind::OutOfRange, format!("its radius {} must be a positive finite number", t.radius)));
+    }
+    Ok(())
+}
+
+fn validate_self_play(source: &Source, raw: S<RawSelfPlay>, arena: &Arena, teams: &[Team], learner: &Learner) -> Result<SelfPlay, ScenarioError> {
+    let span = raw.span();
+    let raw = raw.into_inner();
+    let key = |k: &str| format!("self_play.{k}");
+    if let Some(t) = teams.iter().position(|t| t.brain != Brain::Actor) {
+        return Err(source.error(
+            Some(span),
+            &format!("team[{t}].brain"),
+            ErrorKind::Inconsistent,
+            format!("in self-play both sides learn in turn: every team needs brain = \"actor\" (team {t} is {:?})", teams[t].brain),
+        ));
+    }
+    if !learner.command.is_empty() {
+        return Err(source.error(
+            Some(span),
+            "learner.command",
+            ErrorKind::Inconsistent,
+            "self-play resumes the built-in learner from its checkpoint at every phase switch; `[learner] command` cannot".into(),
+        ));
+    }
+    let steps = in_range(source, &key("steps"), &raw.steps, 1..=u64::MAX / 2)?;
+    let gate = opt(&raw.gate, GateForm::Window);
+    let successes = raw.successes.as_ref().map_or(Ok(5), |v| in_range(source, &key("successes"), v, 1..=100_000))?;
+    let window = match (gate, &raw.window) {
+        (GateForm::Consecutive, Some(w)) => {
+            return Err(source.error(Some(w.span()), &key("window"), ErrorKind::Inconsistent, "a consecutive gate has no window".into()));
+        }
+        (GateForm::Consecutive, None) => successes,
+        (GateForm::Window, w) => {
+            let window = w.as_ref().map_or(Ok(successes * 2), |v| in_range(source, &key("window"), v, 1..=100_000))?;
+            if window < successes {
+                return Err(source.error(
+                    w.as_ref().map(|v| v.span()),
+                    &key("window"),
+                    ErrorKind::Inconsistent,
+                    format!("{successes} successes cannot fit in a window of {window} episodes"),
+                ));
+            }
+            window
+        }
+    };
+    for (name, t) in [("goal", &raw.goal), ("safe_area", &raw.safe_area)] {
+        check_target(source, &key(name), Some(t.span()), t.get_ref(), arena)?;
+    }
+    Ok(SelfPlay { steps, gate, successes, window, goal: raw.goal.into_inner(), safe_area: raw.safe_area.into_inner() })
 }
 
 fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
@@ -1097,6 +1232,8 @@ fn validate_reward(source: &Source, raw: RawReward, episode: &Episode) -> Result
         local_k2: number(&raw.local_k2, "local_k2", 1.0)?,
         global_rho: number(&raw.global_rho, "global_rho", 0.1)?,
         global_gamma: length(&raw.global_gamma, "global_gamma", 0.1)?,
+        target_gain: number(&raw.target_gain, "target_gain", 10.0)?,
+        target_reward: number(&raw.target_reward, "target_reward", 10.0)?,
     })
 }
 
@@ -1243,5 +1380,32 @@ mod tests {
         fails(&format!("{MINIMAL}count = 2\n"), 2, "team", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[episode]\nmax_s = 0.001\n"), 7, "episode.max_s", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}brain = \"telepathy\"\n"), 6, "team[1].brain", ErrorKind::OutOfRange);
+    }
+
+    const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
+
+    #[test]
+    fn a_self_play_section_resolves_its_gate_and_parses_back() {
+        let s = parse(SELF_PLAY).unwrap();
+        let sp = s.self_play.unwrap();
+        assert_eq!((sp.steps, sp.gate, sp.successes, sp.window), (1000, GateForm::Window, 2, 4), "the window defaults to twice the successes");
+        assert_eq!(sp.safe_area, Target { center: [-2.0, -2.0, 1.5], radius: 0.5 });
+        assert_eq!(parse(&s.to_toml()).unwrap(), s, "{}", s.to_toml());
+        let consecutive = parse(&SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"")).unwrap();
+        assert_eq!(consecutive.self_play.unwrap().window, 2);
+        let mut targeted = s.clone();
+        targeted.episode.evader_target = Some(sp.goal);
+        assert_eq!(parse(&targeted.to_toml()).unwrap(), targeted);
+    }
+
+    #[test]
+    fn a_broken_self_play_section_names_its_key() {
+        fails(&SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"\nwindow = 3"), 5, "self_play.window", ErrorKind::Inconsistent);
+        fails(&SELF_PLAY.replace("successes = 2", "successes = 4\nwindow = 3"), 4, "self_play.window", ErrorKind::Inconsistent);
+        fails(&SELF_PLAY.replace("[2.0, 0.0, 1.5]", "[2.0, 0.0, 9.0]"), 4, "self_play.goal", ErrorKind::Inconsistent);
+        fails(&SELF_PLAY.replace("radius = 0.5", "radius = 0.0"), 5, "self_play.safe_area", ErrorKind::OutOfRange);
+        fails(&SELF_PLAY.replacen("brain = \"actor\"\n", "brain = \"pure-pursuit\"\n", 1), 1, "team[0].brain", ErrorKind::Inconsistent);
+        fails(&SELF_PLAY.replace("steps = 1000\n", ""), 1, "self_play", ErrorKind::MissingKey);
+        fails(&format!("{MINIMAL}[episode]\nevader_target = {{ center = [0.0, 0.0, -1.0], radius = 0.2 }}\n"), 7, "episode.evader_target", ErrorKind::Inconsistent);
     }
 }

@@ -139,7 +139,7 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
     let mut episodes = Vec::new();
     let result = conductor.run(&mut NoWatch, &mut |e| {
         episodes.push(*e);
-        Ok(())
+        Ok(std::ops::ControlFlow::Continue(()))
     });
     conductor.stop()?;
     drop(release);

@@ -22,7 +22,7 @@ use std::path::Path;
 use boidspe_shared::actor::write_weights_file;
 use boidspe_shared::bus::{Bus, SliceInlet, SliceOutlet};
 use boidspe_shared::messages::{ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
-use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path};
+use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path, weights_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
@@ -101,9 +101,10 @@ impl<S: Service> RoleLearner<S> {
     }
 }
 
-/// A role's algorithm, replay buffer and sampler: new in a fresh run; in a resumed or restarted
-/// one, the replay buffer as the last learner left it (stopped or killed) and the algorithm from
-/// its last checkpoint (new if it never wrote one).
+/// A role's algorithm, replay buffer and sampler: new in a fresh run, and in a later segment
+/// where the role learns for the first time (self-play's pursuers after the first phase); else
+/// the replay buffer as the last learner left it (stopped or killed) and the algorithm from its
+/// last checkpoint (new if it never wrote one).
 fn restore(
     ctx: &StageContext,
     role: Role,
@@ -116,7 +117,8 @@ fn restore(
     let (capacity, obs_dim, action_dim) = (l.replay_capacity as usize, layout.obs_dim as usize, layout.action_dim as usize);
     let path = replay_path(&ctx.run_dir, role);
     let dir = checkpoint_dir(&ctx.run_dir, role);
-    if resume.is_fresh() {
+    // `up --resume` refuses a run whose learning role has no replay file before any stage starts.
+    if resume.is_fresh() || !path.exists() {
         std::fs::create_dir_all(path.parent().expect("in checkpoint/")).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
         let replay = Replay::create(&path, capacity, obs_dim, action_dim).map_err(StageError::Failure)?;
         return Ok((algorithm, replay, sampling));
@@ -318,7 +320,7 @@ where
         let name = r.role.name();
         let mut weights = Vec::new();
         r.algorithm.export_actor(&mut weights);
-        let path = ctx.run_dir.join(format!("{name}.weights"));
+        let path = weights_path(&ctx.run_dir, r.role);
         write_weights_file(&path, &layout, &weights).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
         r.checkpoint(&ctx.run_dir)?;
         let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());

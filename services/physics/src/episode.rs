@@ -1,11 +1,12 @@
 //! When an episode ends: capture (a pursuer within `capture_radius` of the evader for `hold_s`
 //! without a break), timeout (`max_s`), crash (a collision of a class the scenario names) or out
-//! of bounds. Pure bookkeeping over the arena's state after each tick.
+//! of bounds, or the evader reaching its target area. Pure bookkeeping over the arena's state after each tick.
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::scenario::{CollisionClass, Role, Scenario};
 
 use crate::arena::{Arena, CollisionCounts};
+use crate::math::DVec3;
 
 /// The scenario's episode rules in ticks.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,6 +17,8 @@ pub struct Rules {
     crash_on: [bool; 4],
     end_on_out_of_bounds: bool,
     control_dt: f64,
+    /// The evader's target ball: centre and radius.
+    evader_target: Option<(DVec3, f64)>,
     pursuers: Vec<usize>,
     evader: usize,
 }
@@ -33,6 +36,7 @@ impl Rules {
             crash_on: [class(CollisionClass::Uav), class(CollisionClass::Floor), class(CollisionClass::Wall), class(CollisionClass::Obstacle)],
             end_on_out_of_bounds: e.end_on_out_of_bounds,
             control_dt: 1.0 / hz,
+            evader_target: e.evader_target.map(|t| (DVec3::from_array(t.center), t.radius)),
             pursuers: roles.iter().enumerate().filter(|(_, r)| **r == Role::Pursuer).map(|(i, _)| i).collect(),
             evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
         }
@@ -69,6 +73,8 @@ impl Judge {
         let by_class = [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle];
         if self.held > 0 && self.held >= rules.hold_ticks {
             Some(Outcome::Capture)
+        } else if rules.evader_target.is_some_and(|(center, radius)| evader.distance(center) <= radius) {
+            Some(Outcome::Reached)
         } else if by_class.iter().zip(rules.crash_on).any(|(n, on)| on && *n > 0) {
             Some(Outcome::Crash)
         } else if rules.end_on_out_of_bounds && arena.out_of_bounds() != 0 {

@@ -5,6 +5,9 @@
 //! r_i = Σ_{j≠i} k_1 r_1(d_ij) + k_2 r_2(d_ie), r_1(d) = −R_r if d ≤ x_1 else −a·d,
 //! r_2(d) = β / (d + α), r_g = ρ / (d_ce + γ) (d_ce: the pursuers' centroid to the evader); the
 //! evader gets minus the pursuers' mean (the paper names no evader reward for this case).
+//! Where the episode sets an evader target (self-play), the evader also gets
+//! target_gain·(d^T_{t−1} − d^T_t) for closing on it, and +target_reward on reaching it (−it to
+//! every pursuer).
 //! On top, for both cases: +capture_reward to every pursuer on a capture (−it to the evader), and
 //! −crash_penalty to every UAV of the arena when a collision ends the episode (an arena counts
 //! collisions by class, not by UAV).
@@ -22,6 +25,9 @@ pub struct Rewards {
     evader: usize,
     /// d_{t−1} of each arena's single pursuer (Eq. 3).
     last_distance: Vec<f64>,
+    /// The evader's target centre, and the evader's last distance to it in each arena.
+    target: Option<DVec3>,
+    last_target_distance: Vec<f64>,
     /// Per arena: the episode's return so far, pursuers' mean and evader's.
     returns: Vec<[f64; 2]>,
     positions: Vec<DVec3>,
@@ -36,6 +42,8 @@ impl Rewards {
             pursuers: (0..roles.len()).filter(|&i| roles[i] == Role::Pursuer).collect(),
             evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
             last_distance: vec![0.0; arenas],
+            target: s.episode.evader_target.map(|t| DVec3::from_array(t.center)),
+            last_target_distance: vec![0.0; arenas],
             returns: vec![[0.0; 2]; arenas],
             positions: vec![DVec3::ZERO; roles.len()],
         }
@@ -55,6 +63,9 @@ impl Rewards {
 
     fn start_at(&mut self, index: usize) {
         self.last_distance[index] = self.positions[self.pursuers[0]].distance(self.positions[self.evader]);
+        if let Some(target) = self.target {
+            self.last_target_distance[index] = self.positions[self.evader].distance(target);
+        }
         self.returns[index] = [0.0; 2];
     }
 
@@ -102,9 +113,16 @@ impl Rewards {
             }
         }
         let pursuer_mean = pursuer_sum / self.pursuers.len() as f64;
-        out[self.evader] = -pursuer_mean as f32;
+        let mut evader_own = 0.0;
+        if let Some(target) = self.target {
+            let d = evader.distance(target);
+            evader_own = p.target_gain * (self.last_target_distance[index] - d);
+            self.last_target_distance[index] = d;
+        }
+        out[self.evader] = (evader_own - pursuer_mean) as f32;
         let (pursuer_bonus, all_bonus) = match outcome {
             Some(Outcome::Capture) => (p.capture_reward, 0.0),
+            Some(Outcome::Reached) => (-p.target_reward, 0.0),
             Some(Outcome::Crash) => (0.0, -p.crash_penalty),
             _ => (0.0, 0.0),
         };
@@ -160,5 +178,21 @@ mod tests {
         r.positions[1] = DVec3::new(-0.4, 0.0, 0.0);
         r.step_at(0, Some(Outcome::Crash), &mut out);
         assert!(out[0] < -10.5 && out[2] < -9.0, "the crash costs everyone: {out:?}");
+    }
+
+    #[test]
+    fn an_evader_target_pays_the_evader_for_closing_on_it_and_for_reaching_it() {
+        let text = "[episode]\nevader_target = { center = [2.0, 0.0, 1.0], radius = 0.3 }\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n";
+        let mut r = Rewards::new(&Scenario::parse(text, Path::new("r.toml")).unwrap());
+        r.positions = vec![DVec3::new(-1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
+        r.start_at(0);
+        r.positions[1] = DVec3::new(0.1, 0.0, 1.0);
+        let mut out = [0.0; 2];
+        r.step_at(0, None, &mut out);
+        // The pursuer lost 0.1 m (−1.0 at k = 10); the evader gets that plus 10·0.1 for the target.
+        assert!((out[0] + 1.0).abs() < 1e-5 && (out[1] - 2.0).abs() < 1e-5, "{out:?}");
+        r.positions[1] = DVec3::new(1.8, 0.0, 1.0);
+        r.step_at(0, Some(Outcome::Reached), &mut out);
+        assert!((out[1] - (17.0 + 17.0 + 10.0)).abs() < 1e-4 && (out[0] - (-17.0 - 10.0)).abs() < 1e-4, "{out:?}");
     }
 }
