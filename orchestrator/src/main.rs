@@ -9,6 +9,7 @@ use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{new_run_id, read_earlier, run};
+use boidspe_orchestrator::selfplay::PhaseMachine;
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
@@ -182,7 +183,8 @@ fn main() -> ExitCode {
             let earlier = match &resume {
                 Some(dir) => match read_earlier(dir, &s) {
                     Ok(e) => {
-                        println!("resuming {}: segment {}, {} of {} episodes done", dir.display(), e.point.segment, e.episodes.len(), s.run.episodes);
+                        let phase = s.self_play.as_ref().map_or(String::new(), |sp| format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status()));
+                        println!("resuming {}: segment {}, {} of {} episodes done{phase}", dir.display(), e.point.segment, e.episodes.len(), s.run.episodes);
                         Some(e)
                     }
                     Err(e) => {

@@ -169,7 +169,10 @@ impl<S: Service> StageLinks<S> {
         let ended = loop {
             let mut polled = false;
             for _ in 0..self.poll_spins {
-                let tick = on_input()?;
+                let tick = match on_input() {
+                    Ok(tick) => tick,
+                    Err(e) => return self.unless_stopped(e),
+                };
                 if tick != last_tick {
                     last_tick = tick;
                     quiet_since = None;
@@ -212,7 +215,10 @@ impl<S: Service> StageLinks<S> {
             if let Some(ended) = self.handle_control(&mut on_start)? {
                 break ended;
             }
-            let tick = on_input()?;
+            let tick = match on_input() {
+                Ok(tick) => tick,
+                Err(e) => return self.unless_stopped(e),
+            };
             if tick != last_tick {
                 unannounced += u64::from(!input_fired);
                 last_tick = tick;
@@ -229,6 +235,18 @@ impl<S: Service> StageLinks<S> {
             tracing::info!(unannounced, "inputs found without their notification");
         }
         Ok(ended)
+    }
+
+    /// A stage that fails to pass the tick on after the run was told to stop has stopped: the
+    /// stage it feeds may have taken the stop first and gone (seen at self-play's phase switches,
+    /// which stop the run mid-tick: the controller's send to an exited physics failed).
+    fn unless_stopped(&self, e: StageError) -> Result<Ended, StageError> {
+        while let Some(control) = self.control.receive()? {
+            if control.command == ControlCommand::Stop as u32 {
+                return Ok(Ended::Stopped);
+            }
+        }
+        Err(e)
     }
 
     fn handle_control(&self, on_start: &mut impl FnMut() -> Result<(), StageError>) -> Result<Option<Ended>, StageError> {
