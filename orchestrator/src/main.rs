@@ -9,7 +9,7 @@ use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{new_run_id, read_earlier, run};
-use boidspe_orchestrator::selfplay::PhaseMachine;
+use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
@@ -134,9 +134,14 @@ fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orches
         Ok(png) => println!("learning curve: {}", png.display()),
         Err(e) => eprintln!("warning: no learning curve: {e}"),
     }
-    match first_reaching(&points, 0.95) {
-        Some(p) => println!("95% capture rate over the last {} training episodes: at {:.1} s, {} steps", boidspe_orchestrator::learning::WINDOW, p.wall_s, p.steps),
-        None => println!("95% capture rate over {} training episodes: not reached", boidspe_orchestrator::learning::WINDOW),
+    if s.self_play.is_some() {
+        // Across phases the capture rate measures whichever side learns; the phases tell more.
+        println!("self-play phases: {}", report.dir.join(PHASES_FILE).display());
+    } else {
+        match first_reaching(&points, 0.95) {
+            Some(p) => println!("95% capture rate over the last {} training episodes: at {:.1} s, {} steps", boidspe_orchestrator::learning::WINDOW, p.wall_s, p.steps),
+            None => println!("95% capture rate over {} training episodes: not reached", boidspe_orchestrator::learning::WINDOW),
+        }
     }
     let trained = trained_scenario(s, &report.dir);
     let dir = report.dir.join("eval");

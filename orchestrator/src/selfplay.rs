@@ -126,6 +126,10 @@ pub const PHASES_FILE: &str = "phases.csv";
 pub const PHASES_HEADER: &str = "phase_number,phase,learns,first_episode,start_step,episodes,steps,successes,ended";
 
 impl PhaseRecord {
+    fn starting(number: u32, phase: Phase, first_episode: u64, start_step: u64) -> Self {
+        Self { number, phase, first_episode, start_step, episodes: 0, steps: 0, successes: 0, passed: None }
+    }
+
     pub fn row(&self) -> String {
         let learns = self.phase.learner().map_or("", Role::name);
         let ended = match self.passed {
@@ -170,7 +174,7 @@ pub struct PhaseMachine {
 
 impl PhaseMachine {
     pub fn new(sp: &SelfPlay) -> Self {
-        let first = PhaseRecord { number: 1, phase: Phase::EvaderToGoal, first_episode: 0, start_step: 0, episodes: 0, steps: 0, successes: 0, passed: None };
+        let first = PhaseRecord::starting(1, Phase::EvaderToGoal, 0, 0);
         Self { budget: sp.steps, gate: Gate::new(sp), steps: 0, episodes: 0, history: vec![first], learned: [0; 2] }
     }
 
@@ -229,36 +233,18 @@ impl PhaseMachine {
         current.episodes += 1;
         current.steps += steps;
         current.successes += u64::from(success);
+        let number = current.number + 1;
         if total_steps >= self.budget {
             current.passed = Some(passed);
-            let number = current.number + 1;
-            self.history.push(PhaseRecord {
-                number,
-                phase: Phase::Done,
-                first_episode: total_episodes,
-                start_step: total_steps,
-                episodes: 0,
-                steps: 0,
-                successes: 0,
-                passed: None,
-            });
+            self.history.push(PhaseRecord::starting(number, Phase::Done, total_episodes, total_steps));
             return Command::Finish;
         }
         if !passed {
             return Command::Continue;
         }
         current.passed = Some(true);
-        let (number, to) = (current.number + 1, phase.next());
-        self.history.push(PhaseRecord {
-            number,
-            phase: to,
-            first_episode: total_episodes,
-            start_step: total_steps,
-            episodes: 0,
-            steps: 0,
-            successes: 0,
-            passed: None,
-        });
+        let to = phase.next();
+        self.history.push(PhaseRecord::starting(number, to, total_episodes, total_steps));
         self.gate.reset();
         Command::Switch { to }
     }
