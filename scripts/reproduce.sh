@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# The paper's Tables 3–6, as far as this system can rerun them: trains the 1v1 pursuer with
-# self-play (scenarios/self-play-1v1.toml), the same pursuer without self-play (the same scenario
-# with a linear evader throughout, as many episodes) and without the bio-inspired module, then
-# evaluates every pursuer 5 trials × 20 episodes against the linear, the random and the
-# self-play-trained evader, beside the scripted baselines; writes docs/reproduction.md (with the
+# The paper's Tables 3–6, as far as this system can rerun them: trains 1v1 and 4v1 pursuers with
+# self-play (scenarios/self-play-{1v1,4v1}.toml), the same pursuers without self-play (the same
+# scenario with a linear evader throughout, as many episodes) and without the bio-inspired module,
+# then evaluates them 5 trials × 20 episodes (1v1 against the linear, the random and the
+# self-play-trained evader) beside the scripted baselines; writes docs/reproduction.md (with the
 # paper's published figures beside ours) and trajectory plots into docs/results/plots/.
-# About 15 minutes on 2 cores.
+# About 30 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
@@ -14,58 +14,73 @@ out=docs/reproduction.md
 plots=docs/results/plots
 mkdir -p "$plots"
 runs=$(mktemp -d)
-trap 'rm -rf "$runs"' EXIT
+# Kept when the script fails, for its logs.
+trap 'if [ $? = 0 ]; then rm -rf "$runs"; else echo "runs kept in $runs" >&2; fi' EXIT
 began_all=$(date +%s)
 now() { date +%s.%N; }
 took() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
 run_dir_of() { sed -n 's/^run: //p' | tail -1; }
 
 # --- Training -------------------------------------------------------------------------------
-sp_scenario=scenarios/self-play-1v1.toml
-t0=$(now)
-sp_dir=$("$orch" up "$sp_scenario" --runs-dir "$runs" | run_dir_of)
-sp_s=$(took "$t0" "$(now)")
-sp_episodes=$(($(wc -l < "$sp_dir/episodes.csv") - 1))
-
-# Without self-play: the same scenario, networks, rules and number of episodes; the pursuer learns
-# throughout against an evader in uniform linear motion (the paper trains it "in a manner
-# consistent with non-self-play experimental designs").
+# train SETTING (1v1 or 4v1): self-play with scenarios/self-play-SETTING.toml, then the same
+# pursuers without self-play (the same scenario, networks, rules and number of episodes; the
+# pursuers learn throughout against an evader in uniform linear motion: the paper trains them "in a
+# manner consistent with non-self-play experimental designs") and without the module.
+declare -A dir secs episodes
+# without_self_play SETTING NAME: the setting's self-play scenario with a linear evader throughout.
 without_self_play() {
-    sed -e '/^\[self_play\]/,/^$/d' -e "s/^name = .*/name = \"$1\"/" -e "s/^episodes = .*/episodes = $sp_episodes/" "$sp_scenario" |
+    sed -e '/^\[self_play\]/,/^$/d' -e "s/^name = .*/name = \"$2\"/" -e "s/^episodes = .*/episodes = ${episodes[$1]}/" "scenarios/self-play-$1.toml" |
         awk '/^role = "evader"/ { evader = 1 } evader && /^brain = / { $0 = "brain = \"linear\""; evader = 0 } { print }'
 }
-without_self_play train-1v1-no-self-play > "$runs/no-self-play.toml"
-without_self_play train-1v1-no-module |
-    sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' > "$runs/no-module.toml"
-t0=$(now)
-nsp_dir=$("$orch" up "$runs/no-self-play.toml" --runs-dir "$runs" | run_dir_of)
-nsp_s=$(took "$t0" "$(now)")
-t0=$(now)
-nm_dir=$("$orch" up "$runs/no-module.toml" --runs-dir "$runs" | run_dir_of)
-nm_s=$(took "$t0" "$(now)")
+train() {
+    local setting=$1 t0 kind
+    t0=$(now)
+    dir[sp-$setting]=$("$orch" up "scenarios/self-play-$setting.toml" --runs-dir "$runs" | run_dir_of)
+    secs[sp-$setting]=$(took "$t0" "$(now)")
+    episodes[$setting]=$(($(wc -l < "${dir[sp-$setting]}/episodes.csv") - 1))
+    without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
+    without_self_play "$setting" "train-$setting-no-module" |
+        sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' \
+            -e 's/^boids_weight = .*/boids_weight = 0.0/' > "$runs/no-module-$setting.toml"
+    for kind in no-self-play no-module; do
+        t0=$(now)
+        dir[$kind-$setting]=$("$orch" up "$runs/$kind-$setting.toml" --runs-dir "$runs" | run_dir_of)
+        secs[$kind-$setting]=$(took "$t0" "$(now)")
+    done
+}
+train 1v1
+train 4v1
 
 # --- Evaluation -----------------------------------------------------------------------------
 # One protocol for every cell: capture within 0.2 m held 5 s, a 20 s limit (the paper's hold and
 # limit; its 3 cm radius cannot be held by two airframes that touch at 0.12 m), the floor ends an
-# episode, the self-play scenario's arena and spawn boxes, 5 trials x 20 episodes, exploration off.
-# eval_scenario NAME PURSUER EVADER: PURSUER is pure-pursuit | module | actor:<weights>:<policy
-# weight>:<apollonius weight>; EVADER is linear | random | self-play.
+# episode, the self-play scenario's arena, teams and spawn boxes, 5 trials x 20 episodes,
+# exploration off.
+# scenario_value SETTING KEY: KEY's value in the setting's self-play scenario (0.0 if absent).
+scenario_value() { awk -v k="$2" '$1 == k && $2 == "=" { v = $3 } END { print (v == "" ? "0.0" : v) }' "scenarios/self-play-$1.toml"; }
+# eval_scenario SETTING NAME PURSUER EVADER: PURSUER is pure-pursuit | module | boids-pe:<weights>
+# (through the scenario's module) | no-module:<weights>; EVADER is linear | random | self-play.
 eval_scenario() {
-    local name=$1 pursuer=$2 evader=$3 pw=1.0 aw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false
+    local setting=$1 name=$2 pursuer=$3 evader=$4 sp=scenarios/self-play-$1.toml
+    local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false
     case $pursuer in
         pure-pursuit) pbrain=pure-pursuit ;;
-        module) pbrain=hover pw=0.0 aw=1.0 ;;
-        actor:*) IFS=: read -r _ w pw aw <<< "$pursuer"; pbrain=actor pweights="weights = \"$w\"" ;;
+        module) pbrain=hover pw=0.0 aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight) ;;
+        boids-pe:*)
+            pbrain=actor pweights="weights = \"${pursuer#boids-pe:}\""
+            pw=$(scenario_value "$setting" policy_weight) aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight)
+            ;;
+        no-module:*) pbrain=actor pweights="weights = \"${pursuer#no-module:}\"" ;;
     esac
     case $evader in
         linear | random) ebrain=$evader ;;
         self-play)
-            ebrain=actor eweights="weights = \"$sp_dir/pool/evader.weights\""
+            ebrain=actor eweights="weights = \"${dir[sp-$setting]}/pool/evader.weights\""
             # Its own goal stays: reaching the safe area ends the episode uncaptured.
-            target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' "$sp_scenario")
+            target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' "$sp")
             ;;
     esac
-    [ "$name" = table6-1v1-self-play ] && record=true
+    [[ $name == table6-*-self-play ]] && record=true
     cat << EOF
 name = "$name"
 seed = 2024
@@ -83,68 +98,60 @@ record = $record
 
 [controller]
 policy_weight = $pw
+boids_weight = $bw
 apollonius_weight = $aw
 
 [learner]
-$(grep '^hidden = ' "$sp_scenario")
+$(grep '^hidden = ' "$sp")
 
 [[team]]
 role = "pursuer"
 brain = "$pbrain"
 $pweights
-max_speed = 0.5
-initial_speed = [0.0, 0.5]
-$(awk '/^role = "pursuer"/ { p = 1 } /^role = "evader"/ { p = 0 } p && /^spawn_/' "$sp_scenario")
+$(awk '/^role = "pursuer"/ { p = 1 } /^role = "evader"/ { p = 0 } p && /^(count|max_speed|initial_speed|spawn_min|spawn_max) =/' "$sp")
 
 [[team]]
 role = "evader"
 brain = "$ebrain"
 $eweights
-max_speed = 0.5
-initial_speed = [0.0, 0.5]
-$(awk '/^role = "evader"/ { e = 1 } e && /^spawn_/' "$sp_scenario")
+$(awk '/^role = "evader"/ { e = 1 } e && /^(max_speed|initial_speed|spawn_min|spawn_max) =/' "$sp")
 EOF
 }
-# evaluate NAME PURSUER EVADER: prints "a, b, c, d, e (min~max)", the captures per trial.
+# evaluate SETTING NAME PURSUER EVADER: prints "a, b, c, d, e (min~max)", the captures per trial,
+# and keeps the plots of the first episode of a recorded evaluation.
 evaluate() {
-    eval_scenario "$@" > "$runs/$1.toml"
-    local dir
-    dir=$("$orch" eval "$runs/$1.toml" --runs-dir "$runs" | run_dir_of)
-    if [ "$1" = table6-1v1-self-play ]; then
-        for f in "$dir"/trial-1/plots/arena0-episode0*.png; do cp "$f" "$plots/self-play-1v1-$(basename "$f")"; done
-    fi
+    eval_scenario "$@" > "$runs/$2.toml"
+    local out f
+    out=$("$orch" eval "$runs/$2.toml" --runs-dir "$runs" | run_dir_of)
+    for f in "$out"/trial-1/plots/arena0-episode0*.png; do
+        if [ -e "$f" ]; then cp "$f" "$plots/$2-$(basename "$f")"; fi
+    done
     awk -F, 'NR > 1 { c[NR - 1] = $3; if (min == "" || $3 < min) min = $3; if ($3 > max) max = $3 }
-        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%s~%s)", s, min, max }' "$dir/eval.csv"
+        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%s~%s)", s, min, max }' "$out/eval.csv"
 }
-sp_pursuer="actor:$sp_dir/pool/pursuer.weights:0.3:1.0"
-nsp_pursuer="actor:$nsp_dir/pursuer.weights:0.3:1.0"
-nm_pursuer="actor:$nm_dir/pursuer.weights:1.0:0.0"
-t0=$(now)
 declare -A cell
+t0=$(now)
 for evader in linear random self-play; do
-    cell[sp-$evader]=$(evaluate "table-sp-$evader" "$sp_pursuer" "$evader")
-    cell[nsp-$evader]=$(evaluate "table-nsp-$evader" "$nsp_pursuer" "$evader")
+    cell[sp-$evader]=$(evaluate 1v1 "table-sp-$evader" "boids-pe:${dir[sp-1v1]}/pool/pursuer.weights" "$evader")
+    cell[nsp-$evader]=$(evaluate 1v1 "table-nsp-$evader" "boids-pe:${dir[no-self-play-1v1]}/pursuer.weights" "$evader")
 done
 tables_s=$(took "$t0" "$(now)")
 t0=$(now)
-pp=$(evaluate table6-1v1-pure-pursuit pure-pursuit linear)
-module=$(evaluate table6-1v1-module module linear)
-nomod=$(evaluate table6-1v1-no-module "$nm_pursuer" linear)
-boidspe=${cell[nsp-linear]}
-selfplay=$(evaluate table6-1v1-self-play "$sp_pursuer" linear)
-# 4v1, scripted: the paper's 4v1 scenarios as they are (default spawn boxes, walls end episodes).
-captures_of() {
-    local dir
-    dir=$("$orch" eval "$1" --runs-dir "$runs" | run_dir_of)
-    awk -F, 'NR > 1 { c[NR - 1] = $3; if (min == "" || $3 < min) min = $3; if ($3 > max) max = $3 }
-        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%s~%s)", s, min, max }' "$dir/eval.csv"
-}
-pp4=$(captures_of scenarios/paper-4v1-linear.toml)
-module4=$(captures_of scenarios/paper-4v1-linear-boids.toml)
+for setting in 1v1 4v1; do
+    cell[pp-$setting]=$(evaluate "$setting" "table6-$setting-pure-pursuit" pure-pursuit linear)
+    cell[module-$setting]=$(evaluate "$setting" "table6-$setting-module" module linear)
+    cell[nomod-$setting]=$(evaluate "$setting" "table6-$setting-no-module" "no-module:${dir[no-module-$setting]}/pursuer.weights" linear)
+    cell[boidspe-$setting]=$(evaluate "$setting" "table6-$setting-boids-pe" "boids-pe:${dir[no-self-play-$setting]}/pursuer.weights" linear)
+    cell[selfplay-$setting]=$(evaluate "$setting" "table6-$setting-self-play" "boids-pe:${dir[sp-$setting]}/pool/pursuer.weights" linear)
+done
 table6_s=$(took "$t0" "$(now)")
-phases=$(sed 's/,/ | /g; s/^/| /; s/$/ |/' "$sp_dir/phases.csv")
-header_cols=$(head -1 "$sp_dir/phases.csv" | tr -cd ',' | wc -c)
-phases_rule="|$(for _ in $(seq 0 "$header_cols"); do printf -- '---|'; done)"
+# phases_table SETTING: the self-play run's phases.csv as a markdown table.
+phases_table() {
+    local csv=${dir[sp-$1]}/phases.csv
+    sed -n '1 { s/,/ | /g; s/^/| /; s/$/ |/; p }' "$csv"
+    head -1 "$csv" | awk -F, '{ s = "|"; for (i = 1; i <= NF; i++) s = s "---|"; print s }'
+    sed -n '2,$ { s/,/ | /g; s/^/| /; s/$/ |/; p }' "$csv"
+}
 
 {
     echo "# Reproduction of the paper's Tables 3–6"
@@ -158,30 +165,33 @@ phases_rule="|$(for _ in $(seq 0 "$header_cols"); do printf -- '---|'; done)"
     echo "- Every cell: 5 trials × 20 episodes (\`orchestrator eval\`), learning and exploration off, trial k"
     echo "  seeded derive_seed(2024, k). A capture: a pursuer within **0.2 m** of the evader held **5 s**, within"
     echo "  **20 s**. The paper's 3 cm cannot be held by two cf2x airframes, which touch at 0.12 m centre to"
-    echo "  centre. The floor ends an episode as a crash; walls do not (the self-play scenario's rule)."
-    echo "- Arena: 6 × 6 × 3 m; 1v1 spawn boxes: the pursuer in the south-east corner region, the evader in the"
-    echo "  middle (\`$sp_scenario\`). Both 0.5 m/s at full action."
-    echo "- Pursuers learned with DDPG (hidden [64, 64], this repository's defaults otherwise) on the"
-    echo "  velocity action, through the Boids/Apollonius module (command = 0.3 × action + 1.0 × Apollonius"
-    echo "  steering) except where the row says \"without the module\". The paper gives no reward constants;"
-    echo "  ours are in the scenario files."
-    echo "- **Self-play** (\`orchestrator up $sp_scenario\`, $sp_s s): the phase machine of the paper's"
-    echo "  Fig. 6 with a gate of 3 successes in the last 6 episodes and a budget of 10⁶ steps; the phases it"
-    echo "  went through are below. Its training rules differ from the evaluation's: capture held 0.5 s,"
-    echo "  10 s episodes (a 5 s hold within 20 s gives the learners too few successes to gate on)."
-    echo "- **Without self-play** ($nsp_s s): the same scenario, networks and rules, the pursuer learning in"
-    echo "  all $sp_episodes episodes (as many as the self-play run played) against the linear evader."
+    echo "  centre. The floor ends an episode as a crash; walls do not."
+    echo "- Arena 6 × 6 × 3 m. 1v1: the pursuer starts in the south-east corner region, the evader in the"
+    echo "  middle (\`scenarios/self-play-1v1.toml\`); 4v1: four pursuers anywhere, the evader in the middle"
+    echo "  (\`scenarios/self-play-4v1.toml\`). Every UAV flies 0.5 m/s at full action."
+    echo "- Pursuers learned with DDPG (hidden [64, 64], this repository's defaults otherwise) on the velocity"
+    echo "  action, through the bio-inspired module (command = 0.3 × action + Apollonius steering, + Boids in"
+    echo "  4v1) except in the rows \"without the module\". The paper gives no reward constants; ours are in"
+    echo "  the scenario files."
+    echo "- **Self-play**: the phase machine of the paper's Fig. 6, a gate of 3 successes in the last 6"
+    echo "  episodes, a budget of 10⁶ steps (1v1: ${secs[sp-1v1]} s, 4v1: ${secs[sp-4v1]} s); its phases are below. Its"
+    echo "  training rules differ from the evaluation's: capture held 0.5 s, 10 s episodes (a 5 s hold within"
+    echo "  20 s gives the learners too few successes to gate on)."
+    echo "- **Without self-play** (1v1: ${secs[no-self-play-1v1]} s, 4v1: ${secs[no-self-play-4v1]} s): the same scenario, networks and"
+    echo "  rules, the pursuers learning in as many episodes as the self-play run played (1v1: ${episodes[1v1]}, 4v1:"
+    echo "  ${episodes[4v1]}) against the linear evader. **DDPG without the module**: the same, the actor alone"
+    echo "  (1v1: ${secs[no-module-1v1]} s, 4v1: ${secs[no-module-4v1]} s)."
     echo "- **The self-play-trained evader** is the pool's last evader (\`pool/evader.weights\`); reaching its"
     echo "  safe area ends an episode uncaptured."
     echo "- Not reproduced: the paper's 1-D scenario (Figs. 7–8; this simulator has no 1-D mode) and its four"
     echo "  published baselines (PSO-M3DDPG, DualCL, RL-CombatA3C, batA3C: no code to rerun)."
     echo
-    echo "Self-play's phases (\`phases.csv\`):"
-    echo
-    head -1 <<< "$phases"
-    echo "$phases_rule"
-    tail -n +2 <<< "$phases"
-    echo
+    for setting in 1v1 4v1; do
+        echo "Self-play's phases, $setting (\`phases.csv\`):"
+        echo
+        phases_table "$setting"
+        echo
+    done
     echo "## Tables 3–5: pursuers trained with and without self-play (1v1)"
     echo
     echo "Evaluation: $tables_s s for the three tables."
@@ -196,37 +206,37 @@ phases_rule="|$(for _ in $(seq 0 "$header_cols"); do printf -- '---|'; done)"
     echo
     echo "## Table 6: captures per trial of 20 against the linear evader"
     echo
-    echo "Evaluation: $table6_s s. The 1v1 rows use the protocol above; the 4v1 scripted rows run"
-    echo "\`scenarios/paper-4v1-linear.toml\` and \`paper-4v1-linear-boids.toml\` as they are (0.2 m held 5 s"
-    echo "within 20 s; default spawn boxes; walls end episodes too)."
+    echo "Evaluation: $table6_s s."
     echo
     echo "| scenario | model | trials 1–5 (ours) | trials 1–5 (paper, published) |"
     echo "|---|---|---|---|"
-    echo "| 1v1 | pure pursuit | $pp | – |"
-    echo "| 1v1 | scripted Boids + Apollonius (the module alone) | $module | – |"
-    echo "| 1v1 | DDPG without the module ($nm_s s of training) | $nomod | – |"
-    echo "| 1v1 | Boids-PE: DDPG + Boids/Apollonius, no self-play | $boidspe | 18, 15, 17, 17, 16 |"
-    echo "| 1v1 | Boids-PE + self-play | $selfplay | – |"
+    for setting in 1v1 4v1; do
+        echo "| $setting | pure pursuit | ${cell[pp-$setting]} | – |"
+        echo "| $setting | scripted Boids + Apollonius (the module alone) | ${cell[module-$setting]} | – |"
+        echo "| $setting | DDPG without the module | ${cell[nomod-$setting]} | – |"
+        if [ "$setting" = 1v1 ]; then paper_boidspe="18, 15, 17, 17, 16"; else paper_boidspe="19, 18, 19, 17, 20"; fi
+        echo "| $setting | Boids-PE: DDPG + the module, no self-play | ${cell[boidspe-$setting]} | $paper_boidspe (Boids-PE) |"
+        echo "| $setting | Boids-PE + self-play | ${cell[selfplay-$setting]} | – |"
+    done
     echo "| 1v1 | PSO-M3DDPG | not rerun | 12, 14, 14, 12, 15 |"
     echo "| 1v1 | DualCL | not rerun | 10, 11, 10, 8, 12 |"
     echo "| 1v1 | RL-CombatA3C | not rerun | 15, 15, 16, 14, 15 |"
-    echo "| 4v1 | pure pursuit | $pp4 | – |"
-    echo "| 4v1 | scripted Boids + Apollonius (the module alone) | $module4 | – |"
-    echo "| 4v1 | DDPG without the module, Boids-PE, Boids-PE + self-play | not run yet | Boids-PE: 19, 18, 19, 17, 20 |"
     echo "| 4v1 | PSO-M3DDPG | not rerun | 16, 16, 14, 15, 15 |"
     echo "| 4v1 | DualCL | not rerun | 12, 11, 13, 12, 14 |"
     echo "| 4v1 | RL-CombatA3C | not rerun | 18, 19, 18, 17, 17 |"
     echo
-    echo "The paper's Table 6 does not say which evader its rows face, and its text extraction garbles the"
-    echo "continued part: the 4v1 RL-CombatA3C and Boids-PE rows are read from it as printed above; its"
-    echo "batA3C rows are unreadable (its text gives averages of 13 captures in both settings)."
+    echo "The paper's Table 6 does not say whether its Boids-PE rows were trained with self-play, nor which"
+    echo "evader they face; its text extraction garbles the continued part: the 4v1 RL-CombatA3C and Boids-PE"
+    echo "rows are read from it as printed above, and its batA3C rows are unreadable (its text gives averages"
+    echo "of 13 captures in both settings)."
     echo
     echo "## Trajectories"
     echo
-    echo "The first episode of the Boids-PE + self-play evaluation (1v1, 3-D; the paper's Figs. 9–10):"
+    echo "The first episode of each Boids-PE + self-play evaluation against the linear evader, x, y, z"
+    echo "against time and a top view (1v1 in 3-D as the paper's Figs. 9–10, 4v1 as its Figs. 11–12):"
     echo
-    for f in "$plots"/self-play-1v1-arena0-episode0*.png; do
-        [ -e "$f" ] && echo "![$(basename "$f" .png)](results/plots/$(basename "$f"))"
+    for f in "$plots"/table6-*-self-play-arena0-episode0*.png; do
+        if [ -e "$f" ]; then echo "![$(basename "$f" .png)](results/plots/$(basename "$f"))"; fi
     done
     echo
     echo "Regenerate: \`scripts/reproduce.sh\`."

@@ -92,11 +92,12 @@ impl LearnedBrain {
     }
 
     /// Takes weights `version`; a blob of another layout or with a non-finite weight is refused
-    /// and the old weights stay.
+    /// and the old weights stay. Either way the version counts as arrived: in deterministic mode
+    /// the tick waits for it, and no later blob would come while it waits (a refused version
+    /// once hung a self-play run until its stall timeout).
     pub fn load_weights(&mut self, version: u64, hash: u64, weights: &[f32]) -> Result<(), WeightsError> {
-        self.actor.load(hash, weights)?;
         self.version = Some(version);
-        Ok(())
+        self.actor.load(hash, weights)
     }
 
     /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the arena had a
@@ -196,7 +197,8 @@ mod tests {
         let mut bad = good.clone();
         bad[3] = f32::NAN;
         assert!(matches!(b.load_weights(3, layout.hash(), &bad), Err(WeightsError::NonFinite { index: 3, .. })));
-        assert_eq!(b.version, Some(1), "the refused versions were not taken");
+        assert_eq!(b.actor.weights(), &good[..], "the refused blobs were not taken");
+        assert_eq!(b.version, Some(3), "but their versions arrived: the tick goes on with the old weights");
     }
 
     #[test]

@@ -85,7 +85,7 @@ where
                         Ok(()) => tracing::debug!(version = h.version, updates = h.updates, "weights applied"),
                         Err(e) => {
                             refused += 1;
-                            tracing::warn!(version = h.version, refused, "weights refused: {e}");
+                            tracing::warn!(version = h.version, refused, "weights refused, the old ones stay: {e}");
                         }
                     }
                 }
