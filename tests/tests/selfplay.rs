@@ -69,5 +69,8 @@ fn a_self_play_run_switches_sides_at_its_gates_and_resumes_in_its_phase() {
         assert!(log.lines().any(|l| l.contains("resumed from the checkpoint") && l.contains(&format!("role=\"{role}\""))), "{role}:\n{log}");
     }
     assert_clean(&dir);
+    let again = orchestrator(&["up", "--resume", dir.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(2), "a spent budget has nothing to resume");
+    assert!(String::from_utf8_lossy(&again.stderr).contains("is complete: self-play spent"), "{}", String::from_utf8_lossy(&again.stderr));
     let _ = std::fs::remove_dir_all(&runs);
 }

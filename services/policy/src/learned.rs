@@ -91,13 +91,17 @@ impl LearnedBrain {
         self.learn
     }
 
-    /// Takes weights `version`; a blob of another layout or with a non-finite weight is refused
-    /// and the old weights stay. Either way the version counts as arrived: in deterministic mode
-    /// the tick waits for it, and no later blob would come while it waits (a refused version
-    /// once hung a self-play run until its stall timeout).
-    pub fn load_weights(&mut self, version: u64, hash: u64, weights: &[f32]) -> Result<(), WeightsError> {
+    /// Takes weights `version` (returns whether it did). A version older than the one held is
+    /// ignored: the topic's history can hand a late subscriber version 0 after version 1, which
+    /// once put a self-play run's policy back to 0 and hung the tick that needed 1. A blob of
+    /// another layout or with a non-finite weight is refused and the old weights stay; its version
+    /// counts as arrived all the same, since the tick waits for it and no later blob would come.
+    pub fn load_weights(&mut self, version: u64, hash: u64, weights: &[f32]) -> Result<bool, WeightsError> {
+        if self.version.is_some_and(|held| version < held) {
+            return Ok(false);
+        }
         self.version = Some(version);
-        self.actor.load(hash, weights)
+        self.actor.load(hash, weights).map(|()| true)
     }
 
     /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the arena had a
@@ -199,6 +203,8 @@ mod tests {
         assert!(matches!(b.load_weights(3, layout.hash(), &bad), Err(WeightsError::NonFinite { index: 3, .. })));
         assert_eq!(b.actor.weights(), &good[..], "the refused blobs were not taken");
         assert_eq!(b.version, Some(3), "but their versions arrived: the tick goes on with the old weights");
+        assert!(matches!(b.load_weights(2, layout.hash(), &vec![0.02; layout.param_count()]), Ok(false)), "an older version is ignored");
+        assert_eq!((b.version, b.actor.weights()), (Some(3), &good[..]));
     }
 
     #[test]

@@ -82,7 +82,8 @@ where
                 while let Some(sample) = inlet.receive()? {
                     let h = *sample.user_header();
                     match brain.load_weights(h.version, h.layout_hash, sample.payload()) {
-                        Ok(()) => tracing::debug!(version = h.version, updates = h.updates, "weights applied"),
+                        Ok(true) => tracing::debug!(version = h.version, updates = h.updates, "weights applied"),
+                        Ok(false) => tracing::debug!(version = h.version, held = ?brain.version, "an older weights version ignored"),
                         Err(e) => {
                             refused += 1;
                             tracing::warn!(version = h.version, refused, "weights refused, the old ones stay: {e}");
