@@ -126,8 +126,8 @@ evaluate() {
     for f in "$out"/trial-1/plots/arena0-episode0*.png; do
         if [ -e "$f" ]; then cp "$f" "$plots/$2-$(basename "$f")"; fi
     done
-    awk -F, 'NR > 1 { c[NR - 1] = $3; if (min == "" || $3 < min) min = $3; if ($3 > max) max = $3 }
-        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%s~%s)", s, min, max }' "$out/eval.csv"
+    awk -F, 'NR > 1 { n = $3 + 0; c[NR - 1] = n; if (NR == 2 || n < min) min = n; if (NR == 2 || n > max) max = n }
+        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%d~%d)", s, min, max }' "$out/eval.csv"
 }
 declare -A cell
 t0=$(now)
