@@ -206,7 +206,7 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
         ("out-of-range.toml", Some(3), "episode.capture_radius"),
         ("inconsistent-counts.toml", Some(2), "team"),
         ("inconsistent-rates.toml", Some(4), "physics.control_hz"),
-        ("unknown-section.toml", Some(4), "self_play"),
+        ("unknown-section.toml", Some(4), "curriculum"),
         ("learn-scripted-brain.toml", Some(6), "team[0].learn"),
         ("learner-batch-over-capacity.toml", Some(3), "learner.batch_size"),
         ("controller-all-weights-zero.toml", Some(3), "controller.policy_weight"),
