@@ -12,6 +12,7 @@ use boidspe_shared::scenario::Scenario;
 use plotters::prelude::*;
 
 use crate::plot::{PlotError, register_font};
+use crate::selfplay::{Phase, phase_scenario};
 
 /// Episodes the rolling capture rate looks back over.
 pub const WINDOW: usize = 20;
@@ -116,17 +117,17 @@ pub fn write_curve(dir: &Path, name: &str, points: &[Point]) -> Result<PathBuf, 
 /// game of its last phases (capture, or escape into the safe area), each side with its latest
 /// actor (zero weights for a side that never learned).
 pub fn trained_scenario(s: &Scenario, dir: &Path) -> Scenario {
-    let mut trained = s.clone();
-    let self_play = trained.self_play.take();
-    if let Some(sp) = self_play {
-        trained.episode.evader_target = Some(sp.safe_area);
-    }
-    for team in trained.teams.iter_mut().filter(|t| t.learn || self_play.is_some()) {
-        team.learn = false;
-        let latest = weights_path(dir, team.role);
-        if self_play.is_none() || latest.is_file() {
-            team.weights = Some(latest);
+    if s.self_play.is_some() {
+        let mut trained = phase_scenario(s, Phase::EvaderEscape, dir);
+        for team in &mut trained.teams {
+            team.learn = false;
         }
+        return trained;
+    }
+    let mut trained = s.clone();
+    for team in trained.teams.iter_mut().filter(|t| t.learn) {
+        team.learn = false;
+        team.weights = Some(weights_path(dir, team.role));
     }
     trained
 }
