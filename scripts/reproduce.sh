@@ -41,7 +41,7 @@ train() {
     without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
     without_self_play "$setting" "train-$setting-no-module" |
         sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' \
-            -e 's/^boids_weight = .*/boids_weight = 0.0/' > "$runs/no-module-$setting.toml"
+            -e 's/^boids_weight = .*/boids_weight = 0.0/' -e '/^action_penalty = /d' -e "/^# Its action adds to the module's command/d" > "$runs/no-module-$setting.toml"
     for kind in no-self-play no-module; do
         t0=$(now)
         dir[$kind-$setting]=$("$orch" up "$runs/$kind-$setting.toml" --runs-dir "$runs" | run_dir_of)

@@ -173,6 +173,10 @@ pub struct Team {
     /// An actor's initial weights (a `.weights` file a learner wrote); zero weights without one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub weights: Option<PathBuf>,
+    /// This team's λ of `[learner] action_penalty`, in its place: a residual actor (its action
+    /// added to the module's command) wants one, an actor that is the whole command may not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub action_penalty: Option<f64>,
     /// Another program in the place of the `policy` process of each of the team's agents (its
     /// arguments; the orchestrator appends `--agent N` and the stage arguments), as
     /// `[learner] command` replaces the learner.
@@ -485,6 +489,11 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The learner of `team`'s role: `[learner]` with the team's own action penalty, if it has one.
+    pub fn learner_of(&self, team: &Team) -> Learner {
+        Learner { action_penalty: team.action_penalty.unwrap_or(self.learner.action_penalty), ..self.learner.clone() }
+    }
+
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             file: path.into(),
@@ -739,6 +748,7 @@ struct RawTeam {
     random_change_s: Option<S<f64>>,
     learn: Option<S<bool>>,
     weights: Option<S<PathBuf>>,
+    action_penalty: Option<S<f64>>,
     command: Option<S<Vec<String>>>,
 }
 
@@ -915,6 +925,17 @@ impl RawScenario {
             ));
         }
         let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
+        // One learner per role: its teams cannot ask for two penalties.
+        for (i, team) in teams.iter().enumerate() {
+            if let Some(other) = teams[..i].iter().find(|o| o.role == team.role && o.learn && team.learn && o.action_penalty != team.action_penalty) {
+                return Err(source.error(
+                    teams_span.clone(),
+                    &format!("team[{i}].action_penalty"),
+                    ErrorKind::Inconsistent,
+                    format!("{:?} differs from {:?} of another learning {} team: one learner trains a role", team.action_penalty, other.action_penalty, team.role.name()),
+                ));
+            }
+        }
         let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
         let raw_restart = self.restart.map(|r| r.into_inner()).unwrap_or_default();
         let self_play = match self.self_play {
@@ -1304,12 +1325,20 @@ fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> 
     {
         return Err(source.error(Some(w.span()), &key("weights"), ErrorKind::Inconsistent, "weights load into an actor brain only".into()));
     }
+    let action_penalty = match &raw.action_penalty {
+        Some(v) if brain != Brain::Actor => {
+            return Err(source.error(Some(v.span()), &key("action_penalty"), ErrorKind::Inconsistent, "only an actor's loss has an action penalty".into()));
+        }
+        Some(v) => Some(in_range(source, &key("action_penalty"), v, 0.0..=1e6)?),
+        None => None,
+    };
     Ok(Team {
         role,
         count,
         brain,
         learn,
         weights: raw.weights.map(|w| w.into_inner()),
+        action_penalty,
         command,
         random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
         control,
@@ -1380,6 +1409,18 @@ mod tests {
         fails(&format!("{MINIMAL}count = 2\n"), 2, "team", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[episode]\nmax_s = 0.001\n"), 7, "episode.max_s", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}brain = \"telepathy\"\n"), 6, "team[1].brain", ErrorKind::OutOfRange);
+    }
+
+    #[test]
+    fn a_team_action_penalty_replaces_the_learners_for_its_role_only() {
+        let actors = "[learner]\naction_penalty = 0.5\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\naction_penalty = 2.0\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
+        let s = parse(actors).unwrap();
+        assert_eq!((s.learner_of(&s.teams[0]).action_penalty, s.learner_of(&s.teams[1]).action_penalty), (2.0, 0.5));
+        assert_eq!(parse(&s.to_toml()).unwrap(), s);
+        fails(&format!("{MINIMAL}action_penalty = 1.0\n"), 6, "team[1].action_penalty", ErrorKind::Inconsistent);
+        fails(&actors.replace("2.0", "-1.0"), 6, "team[0].action_penalty", ErrorKind::OutOfRange);
+        let two = format!("{actors}[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n");
+        fails(&two, 3, "team[2].action_penalty", ErrorKind::Inconsistent);
     }
 
     const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";

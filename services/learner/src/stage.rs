@@ -172,7 +172,7 @@ where
             None => {
                 let index = team.role.index();
                 let seed = rng::derive_seed(s.seed, u64::from(index));
-                let (algorithm, replay, sampling) = restore(ctx, team.role, &resume, build(l, layout, seed), rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0))?;
+                let (algorithm, replay, sampling) = restore(ctx, team.role, &resume, build(&s.learner_of(team), layout, seed), rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0))?;
                 roles.push(RoleLearner {
                     role: team.role,
                     algorithm,
