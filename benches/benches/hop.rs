@@ -41,7 +41,7 @@ fn rounds_for(size: usize, rounds: usize) -> usize {
 // ---- iceoryx2 -------------------------------------------------------------------------------
 
 fn iceoryx2_echo(run_id: &str, size: usize) {
-    let bus = Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1 }, 0).expect("join");
+    let bus = Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1, pipelines: 1 }, 0).expect("join");
     let ping = bus.slice_inlet::<u64, u8>(&BENCH_PING).expect("ping inlet");
     let pong = bus.slice_outlet::<u64, u8>(&BENCH_PONG, size).expect("pong outlet");
     loop {
@@ -66,7 +66,7 @@ fn iceoryx2_ping(size: usize, rounds: usize) -> Vec<u64> {
 }
 
 fn iceoryx2_rounds(run_id: &str, size: usize, rounds: usize) -> Vec<u64> {
-    let bus = Bus::<ipc::Service>::join(run_id, "hop-ping", Topology { agents: 1 }, 0).expect("join");
+    let bus = Bus::<ipc::Service>::join(run_id, "hop-ping", Topology { agents: 1, pipelines: 1 }, 0).expect("join");
     let _ping_topic = bus.create_slice_topic::<u64, u8>(&BENCH_PING).expect("create ping");
     let _pong_topic = bus.create_slice_topic::<u64, u8>(&BENCH_PONG).expect("create pong");
     let ping = bus.slice_outlet::<u64, u8>(&BENCH_PING, size).expect("ping outlet");

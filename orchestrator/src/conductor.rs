@@ -1,6 +1,6 @@
 //! The orchestrator's side of a run's bus, independent of how the stages run (processes or, in
-//! tests, threads): it creates every topic, waits until every stage is ready, starts the tick,
-//! collects finished episodes, watches for a stall, and stops the stages.
+//! tests, threads): it creates every topic of every rollout pipeline, waits until every stage is
+//! ready, starts the tick, collects finished episodes, watches for a stall, and stops the stages.
 
 use std::collections::HashMap;
 use std::ops::ControlFlow;
@@ -9,8 +9,9 @@ use std::time::{Duration, Instant};
 use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
 use boidspe_shared::messages::{
     ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME, FrameHeader,
-    HEALTH, Health, HealthKind, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
+    HEALTH, Health, HealthKind, Member, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
 };
+use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::stage::StageContext;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -25,9 +26,9 @@ const POLL: Duration = Duration::from_millis(20);
 #[derive(Debug, thiserror::Error)]
 pub enum RunFailure {
     #[error("process `{name}` {how}")]
-    ProcessExited { name: String, how: String, slot: ProcessSlot },
+    ProcessExited { name: String, how: String, slot: Member },
     #[error("no progress for {seconds:.1} s at tick {tick}: {culprits} stopped responding")]
-    Hung { culprits: String, tick: u64, seconds: f64, slots: Vec<ProcessSlot> },
+    Hung { culprits: String, tick: u64, seconds: f64, slots: Vec<Member> },
     #[error("{missing} did not come up within {} s", STARTUP_TIMEOUT.as_secs())]
     StartTimeout { missing: String },
     #[error("interrupted")]
@@ -40,7 +41,7 @@ pub enum RunFailure {
 
 impl RunFailure {
     /// The processes a failure names: the one that exited, or the ones that stopped responding.
-    pub fn failed_slots(&self) -> &[ProcessSlot] {
+    pub fn failed_slots(&self) -> &[Member] {
         match self {
             RunFailure::ProcessExited { slot, .. } => std::slice::from_ref(slot),
             RunFailure::Hung { slots, .. } => slots,
@@ -64,12 +65,13 @@ impl Watch for NoWatch {
     }
 }
 
-/// Every topic of a run, held so that the services live as long as the run.
+/// Every topic of a run (those of each pipeline, one after the other), held so that the services
+/// live as long as the run.
 struct Topics<S: Service> {
-    _frame: TopicOwner<S, [UavState], FrameHeader>,
+    _frame: Vec<TopicOwner<S, [UavState], FrameHeader>>,
     _actions: Vec<TopicOwner<S, [[f32; 4]], ActionHeader>>,
-    _command: TopicOwner<S, [[f32; 4]], CommandHeader>,
-    _episode: TopicOwner<S, EpisodeEnd, ()>,
+    _command: Vec<TopicOwner<S, [[f32; 4]], CommandHeader>>,
+    _episode: Vec<TopicOwner<S, EpisodeEnd, ()>>,
     _health: Vec<TopicOwner<S, Health, ()>>,
     _control: TopicOwner<S, Control, ()>,
     _transitions: Vec<TopicOwner<S, [f32], TransitionHeader>>,
@@ -80,10 +82,13 @@ pub struct Conductor<S: Service> {
     bus: Bus<S>,
     // Dropped after the ports below (fields drop in order), which keeps the services alive to the end.
     control: Outlet<S, Control>,
-    episodes: Inlet<S, EpisodeEnd>,
+    /// Each pipeline's episodes.
+    episodes: Vec<Inlet<S, EpisodeEnd>>,
     health: Vec<Inlet<S, Health>>,
     _topics: Topics<S>,
-    slots: Vec<ProcessSlot>,
+    members: Vec<Member>,
+    /// The pipelines that play in this segment (a resumed run's others spent their share).
+    playing: Vec<bool>,
     stall_timeout: Duration,
 }
 
@@ -105,42 +110,61 @@ where
         let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
         let s = &ctx.scenario;
         let agents = s.uavs_per_arena();
-        let learner = s.learns().then_some(ProcessSlot::Learner);
-        let slots: Vec<ProcessSlot> =
-            [ProcessSlot::Physics, ProcessSlot::Controller].into_iter().chain((0..agents).map(ProcessSlot::Policy)).chain(learner).collect();
+        let pipelines = 0..s.scale.pipelines;
+        let learner = s.learns().then_some(Member { pipeline: 0, slot: ProcessSlot::Learner });
+        let members: Vec<Member> = pipelines
+            .clone()
+            .flat_map(|pipeline| {
+                [ProcessSlot::Physics, ProcessSlot::Controller]
+                    .into_iter()
+                    .chain((0..agents).map(ProcessSlot::Policy))
+                    .map(move |slot| Member { pipeline, slot })
+            })
+            .chain(learner)
+            .collect();
         let learning: Vec<(u32, u32)> =
             s.uav_teams().enumerate().filter(|(_, t)| t.learn).map(|(agent, t)| (agent as u32, t.role.index())).collect();
         let mut roles: Vec<u32> = learning.iter().map(|(_, role)| *role).collect();
         roles.dedup();
         let topics = Topics {
-            _frame: bus.create_slice_topic(&FRAME)?,
-            _actions: (0..agents).map(|a| bus.create_slice_topic(ACTION.of(a))).collect::<Result<_, _>>()?,
-            _command: bus.create_slice_topic(&COMMAND)?,
-            _episode: bus.create_topic(&EPISODE)?,
-            _health: slots.iter().map(|s| bus.create_topic(HEALTH.of(s.index()))).collect::<Result<_, _>>()?,
+            _frame: pipelines.clone().map(|p| bus.create_slice_topic(FRAME.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _actions: pipelines
+                .clone()
+                .flat_map(|p| (0..agents).map(move |a| ACTION.of(a).in_pipeline(p)))
+                .map(|c| bus.create_slice_topic(c))
+                .collect::<Result<_, _>>()?,
+            _command: pipelines.clone().map(|p| bus.create_slice_topic(COMMAND.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _episode: pipelines.clone().map(|p| bus.create_topic(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _health: members.iter().map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
             _control: bus.create_topic(&CONTROL)?,
-            _transitions: learning.iter().map(|(agent, _)| bus.create_slice_topic(TRANSITION.of(*agent))).collect::<Result<_, _>>()?,
+            _transitions: pipelines
+                .clone()
+                .flat_map(|p| learning.iter().map(move |(agent, _)| TRANSITION.of(*agent).in_pipeline(p)))
+                .map(|c| bus.create_slice_topic(c))
+                .collect::<Result<_, _>>()?,
             _weights: roles.iter().map(|role| bus.create_slice_topic(WEIGHTS.of(*role))).collect::<Result<_, _>>()?,
         };
+        let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(BusError::Node)?;
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
-            episodes: bus.inlet(&EPISODE)?,
-            health: slots.iter().map(|s| bus.inlet(HEALTH.of(s.index()))).collect::<Result<_, _>>()?,
+            episodes: pipelines.clone().map(|p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            health: members.iter().map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
-            slots,
+            members,
+            playing: pipelines.map(|p| !resume.pipeline_spent(s, p)).collect(),
             stall_timeout: Duration::from_secs_f64(ctx.scenario.run.stall_timeout_s),
         })
     }
 
-    /// Every stage of the run, in slot order.
-    pub fn slots(&self) -> &[ProcessSlot] {
-        &self.slots
+    /// Every stage of the run, pipeline by pipeline in slot order, then the learner.
+    pub fn members(&self) -> &[Member] {
+        &self.members
     }
 
     /// Waits for every stage, starts the tick, hands each finished episode to `on_episode`, and
-    /// returns after the last one of the budget, or once `on_episode` breaks (self-play's phase
-    /// switch). `watch` is asked at every wake-up.
+    /// returns after every pipeline's last one of the budget, or once `on_episode` breaks
+    /// (self-play's phase switch). `watch` is asked at every wake-up.
     pub fn run(
         &self,
         watch: &mut dyn Watch,
@@ -148,13 +172,15 @@ where
     ) -> Result<(), RunFailure> {
         let waitset = self.bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
-        let _episode_guard = waitset.attach_notification(self.episodes.listener()).map_err(|e| attach(&e))?;
+        let _episode_guards =
+            self.episodes.iter().map(|e| waitset.attach_notification(e.listener()).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
         let _health_guards = self
             .health
             .iter()
             .map(|h| waitset.attach_notification(h.listener()).map_err(|e| attach(&e)))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut seen: HashMap<u32, StageSeen> = self.slots.iter().map(|s| (s.index(), StageSeen::default())).collect();
+        let mut seen: HashMap<Member, StageSeen> = self.members.iter().map(|m| (*m, StageSeen::default())).collect();
+        let mut playing = self.playing.clone();
         let began = Instant::now();
         let mut started = false;
         let mut last_progress = Instant::now();
@@ -165,19 +191,21 @@ where
                 Ok(_) => {}
                 Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
             }
-            self.episodes.drain_notifications()?;
+            for inlet in &self.episodes {
+                inlet.drain_notifications()?;
+            }
             let now = Instant::now();
             for inlet in &self.health {
                 inlet.drain_notifications()?;
             }
             let mut reports = Vec::new();
-            for inlet in &self.health {
+            for (inlet, member) in self.health.iter().zip(&self.members) {
                 while let Some(h) = inlet.receive()? {
-                    reports.push(h);
+                    reports.push((*member, h));
                 }
             }
-            for h in reports {
-                let Some(stage) = seen.get_mut(&h.process) else { continue };
+            for (member, h) in reports {
+                let Some(stage) = seen.get_mut(&member) else { continue };
                 match h.kind {
                     k if k == HealthKind::Ready as u32 => stage.ready = true,
                     k if k == HealthKind::Idle as u32 => {
@@ -191,12 +219,20 @@ where
                     _ => {}
                 }
             }
-            while let Some(end) = self.episodes.receive()? {
-                last_progress = now;
-                tick = tick.max(end.end_tick);
-                if on_episode(&end)?.is_break() || end.last != 0 {
-                    return Ok(());
+            for (pipeline, inlet) in self.episodes.iter().enumerate() {
+                while let Some(end) = inlet.receive()? {
+                    last_progress = now;
+                    tick = tick.max(end.end_tick);
+                    if on_episode(&end)?.is_break() {
+                        return Ok(());
+                    }
+                    if end.last != 0 {
+                        playing[pipeline] = false;
+                    }
                 }
+            }
+            if !playing.contains(&true) {
+                return Ok(());
             }
             watch.check()?;
             if !started {
@@ -205,20 +241,17 @@ where
                     started = true;
                     last_progress = now;
                 } else if now.duration_since(began) > STARTUP_TIMEOUT {
-                    let missing = self.slots.iter().filter(|s| !seen[&s.index()].ready).map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ");
+                    let missing = self.members.iter().filter(|m| !seen[m].ready).map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
                     return Err(RunFailure::StartTimeout { missing });
                 }
             } else if now.duration_since(last_progress) > self.stall_timeout {
                 // Every stage that waits for input reports idle; the silent ones hold the tick.
                 let fresh = 2 * IDLE_REPORT;
-                let silent: Vec<ProcessSlot> =
-                    self.slots.iter().copied().filter(|s| seen[&s.index()].last_idle.is_none_or(|t| now.duration_since(t) > fresh)).collect();
-                let culprits: Vec<String> = silent.iter().map(|s| format!("`{s}`")).collect();
-                let waiting: Vec<String> = self
-                    .slots
-                    .iter()
-                    .filter_map(|s| seen[&s.index()].last_idle.map(|_| format!("`{s}` at tick {}", seen[&s.index()].tick)))
-                    .collect();
+                let silent: Vec<Member> =
+                    self.members.iter().copied().filter(|m| seen[m].last_idle.is_none_or(|t| now.duration_since(t) > fresh)).collect();
+                let culprits: Vec<String> = silent.iter().map(|m| format!("`{m}`")).collect();
+                let waiting: Vec<String> =
+                    self.members.iter().filter_map(|m| seen[m].last_idle.map(|_| format!("`{m}` at tick {}", seen[m].tick))).collect();
                 let culprits = match (culprits.is_empty(), waiting.is_empty()) {
                     (true, _) => format!("no stage (all wait: {})", waiting.join(", ")),
                     (false, true) => culprits.join(", "),

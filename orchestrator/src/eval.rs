@@ -49,6 +49,8 @@ pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
     }
     s.seed = derive_seed(base.seed, u64::from(trial));
     s.run.episodes = episodes;
+    // Each pipeline plays a share of the trial's episodes (at least one).
+    s.scale.pipelines = s.scale.pipelines.min(episodes.max(1));
     s.run.record = base.run.record && trial == 0;
     s
 }

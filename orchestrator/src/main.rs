@@ -162,7 +162,11 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Validate { scenario } => match load(&scenario) {
             Ok(s) => {
-                println!("{}: valid ({} arenas × {} UAVs, {} episodes)", scenario.display(), s.arena.count, s.uavs_per_arena(), s.run.episodes);
+                let pipelines = match s.scale.pipelines {
+                    1 => String::new(),
+                    n => format!(" in each of {n} pipelines"),
+                };
+                println!("{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)", scenario.display(), s.arena.count, s.uavs_per_arena(), s.run.episodes);
                 ExitCode::SUCCESS
             }
             Err(code) => code,

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use boidspe_shared::resume::pipeline_file;
 use boidspe_shared::scenario::{Role, Scenario};
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
@@ -192,7 +193,14 @@ pub fn plot_run(run_dir: &Path, max_episodes: usize) -> Result<Vec<PathBuf>, Plo
     if !recording.is_file() {
         return Err(input(&recording, "no recording (the scenario has run.record = false)"));
     }
-    let episodes = read_episodes(&recording, f64::from(s.physics.control_hz), s.uavs_per_arena() as usize, max_episodes)?;
+    // Every pipeline's recording, pipeline 0's first.
+    let mut episodes = Vec::new();
+    for pipeline in 0..s.scale.pipelines {
+        let file = run_dir.join(pipeline_file("trajectory.csv", pipeline));
+        if episodes.len() < max_episodes && file.is_file() {
+            episodes.extend(read_episodes(&file, f64::from(s.physics.control_hz), s.uavs_per_arena() as usize, max_episodes - episodes.len())?);
+        }
+    }
     let outcomes = read_outcomes(&run_dir.join("episodes.csv"));
     let evader: Vec<usize> = s.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).map(|(i, _)| i).collect();
     let out = run_dir.join("plots");

@@ -85,7 +85,7 @@ pub struct Earlier {
 /// resume point of its next segment. Refuses a run with nothing to resume or that cannot be
 /// resumed, saying why.
 pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> {
-    let arenas = scenario.arena.count as usize;
+    let arenas = scenario.total_arenas() as usize;
     let last = ResumePoint::read(dir, arenas)?;
     let table = dir.join("episodes.csv");
     let text = std::fs::read_to_string(&table).map_err(|e| format!("cannot read {}: {e}", table.display()))?;
@@ -192,7 +192,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     };
     let bin_dir = stage_binaries()?;
 
-    let arenas = scenario.arena.count as usize;
+    let arenas = scenario.total_arenas() as usize;
     let mut point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(arenas), |e| e.point.clone());
     let table_file = |name: &str, header: &str| -> Result<BufWriter<File>, RunFailure> {
         let (file, new) = point.open_table(&dir.join(name)).map_err(|e| io(&format!("cannot open {name}"), e))?;
@@ -341,7 +341,7 @@ pub const RESTARTS_FILE: &str = "restarts.csv";
 /// and the run has restarts left.
 fn restartable(failure: &RunFailure, scenario: &Scenario, done: usize) -> bool {
     let slots = failure.failed_slots();
-    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|s| scenario.restart.of(*s) == RestartPolicy::OnFailure)
+    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|m| scenario.restart.of(m.slot) == RestartPolicy::OnFailure)
 }
 
 /// One segment of a run: starts every stage, runs the tick until the budget is spent or a
@@ -356,7 +356,7 @@ fn run_segment(
 ) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
     let conductor = Conductor::<ipc::Service>::new(ctx)?;
     restrict_to_owner(&ctx.run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
-    let mut stages = Stages::spawn(launch, conductor.slots(), &dir.join("stages.log"))?;
+    let mut stages = Stages::spawn(launch, conductor.members(), &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);
     if timing {
         // Read while the stages still run: the kernel forgets a process's peak once it is reaped.

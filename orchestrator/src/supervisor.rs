@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use boidspe_shared::messages::ProcessSlot;
+use boidspe_shared::messages::{Member, ProcessSlot};
 use boidspe_shared::scenario::Scenario;
 
 use crate::conductor::{RunFailure, Watch};
@@ -46,7 +46,7 @@ pub struct Launch<'a> {
 }
 
 struct Stage {
-    slot: ProcessSlot,
+    slot: Member,
     child: Child,
     status: Option<ExitStatus>,
 }
@@ -58,13 +58,14 @@ pub struct Stages {
 }
 
 impl Stages {
-    /// Starts physics, the controller, one policy per agent and the learner if the run learns, in that order, in one new process
-    /// group. Their stderr goes to `log` in the run directory.
-    pub fn spawn(launch: &Launch, slots: &[ProcessSlot], log: &Path) -> Result<Self, RunFailure> {
+    /// Starts `members` (each pipeline's physics, controller and policies, then the learner if the
+    /// run learns), in that order, in one new process group. Their stderr goes to `log` in the
+    /// run directory.
+    pub fn spawn(launch: &Launch, members: &[Member], log: &Path) -> Result<Self, RunFailure> {
         let mut stages = Self { stages: Vec::new(), group: 0 };
-        for &slot in slots {
+        for &member in members {
             let bin = |name: &str| launch.bin_dir.join(name);
-            let (program, extra): (PathBuf, Vec<String>) = match slot {
+            let (program, mut extra): (PathBuf, Vec<String>) = match member.slot {
                 ProcessSlot::Physics if launch.timing => (bin("physics"), vec!["run".into(), "--timing".into()]),
                 ProcessSlot::Physics => (bin("physics"), vec!["run".into()]),
                 ProcessSlot::Controller => (bin("controller"), vec![]),
@@ -76,6 +77,10 @@ impl Stages {
                 }
                 ProcessSlot::Learner => replacement(&launch.resolved.learner.command).unwrap_or_else(|| (bin("learner"), vec![])),
             };
+            // The learner serves every pipeline.
+            if member.slot != ProcessSlot::Learner {
+                extra.extend(["--pipeline".into(), member.pipeline.to_string()]);
+            }
             let stderr = std::fs::OpenOptions::new()
                 .create(true)
                 .append(true)
@@ -98,19 +103,19 @@ impl Stages {
                 Ok(child) => child,
                 Err(e) => {
                     stages.kill_all();
-                    return Err(RunFailure::Io(format!("cannot start `{slot}`: {e}")));
+                    return Err(RunFailure::Io(format!("cannot start `{member}`: {e}")));
                 }
             };
             if stages.group == 0 {
                 stages.group = child.id() as i32;
             }
-            stages.stages.push(Stage { slot, child, status: None });
+            stages.stages.push(Stage { slot: member, child, status: None });
         }
         Ok(stages)
     }
 
     /// Peak resident memory (VmHWM, KiB) of every stage still running, from `/proc`.
-    pub fn peak_rss_kib(&self) -> Vec<(ProcessSlot, u64)> {
+    pub fn peak_rss_kib(&self) -> Vec<(Member, u64)> {
         self.stages
             .iter()
             .filter_map(|s| {
@@ -169,7 +174,7 @@ impl Stages {
     /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait, then SIGTERM
     /// the group, wait, then SIGKILL it; reap every child. Returns the rung that ended it and
     /// the stages still running when that rung came.
-    pub fn stop(&mut self) -> (Rung, Vec<ProcessSlot>) {
+    pub fn stop(&mut self) -> (Rung, Vec<Member>) {
         if self.wait_all(LADDER_STEP) {
             return (Rung::Message, Vec::new());
         }

@@ -64,30 +64,36 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
 
-/// How many of each port a run has: every count follows from the number of agents.
+/// How many of each port a run has: every count follows from the number of agents and of
+/// rollout pipelines.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Topology {
-    /// UAVs per arena; one policy process each.
+    /// UAVs per arena; one policy process each, in each pipeline.
     pub agents: usize,
+    /// Rollout pipelines (physics, controller and policies each), feeding the one learner.
+    pub pipelines: usize,
 }
 
 impl Topology {
     /// (publishers, subscribers) of a topic: one publisher each; the frame reaches every policy
-    /// and the controller, control every stage (the learner included), a role's weights each of
-    /// its policies.
+    /// and the controller of its pipeline, episodes the orchestrator and the learner, control
+    /// every stage (the learner included), a role's weights each of its policies in every
+    /// pipeline.
     fn ports(&self, channel: &Channel) -> (usize, usize) {
-        let n = self.agents;
+        let (n, p) = (self.agents, self.pipelines);
         match channel.topic.name {
             t if t == crate::messages::FRAME.name => (1, n + 1),
-            t if t == crate::messages::CONTROL.name => (1, n + 3),
-            t if t == crate::messages::WEIGHTS.name => (1, n),
+            t if t == crate::messages::EPISODE.name => (1, 2),
+            t if t == crate::messages::CONTROL.name => (1, p * (n + 2) + 1),
+            t if t == crate::messages::WEIGHTS.name => (1, p * n),
             _ => (1, 1),
         }
     }
 
-    /// The orchestrator, physics, the controller, the policies and the learner.
+    /// The orchestrator, the learner, and physics, the controller and the policies of each
+    /// pipeline.
     fn nodes(&self) -> usize {
-        self.agents + 4
+        self.pipelines * (self.agents + 2) + 2
     }
 }
 
@@ -96,6 +102,8 @@ pub struct Bus<S: Service> {
     node: Node<S>,
     topology: Topology,
     scenario_hash: u64,
+    /// The pipeline whose services a [`Scope::Pipeline`](crate::messages::Scope) channel that names none opens.
+    pipeline: u32,
 }
 
 impl<S: Service> Bus<S> {
@@ -108,7 +116,12 @@ impl<S: Service> Bus<S> {
             .config(&config)
             .create::<S>()
             .map_err(|e| BusError::Node(format!("cannot create node `{name}`: {e:?}")))?;
-        Ok(Self { node, topology, scenario_hash })
+        Ok(Self { node, topology, scenario_hash, pipeline: 0 })
+    }
+
+    /// This attachment as a stage of pipeline `pipeline` (0 unless told).
+    pub fn in_pipeline(self, pipeline: u32) -> Self {
+        Self { pipeline, ..self }
     }
 
     fn service_name(channel: &Channel) -> Result<ServiceName, BusError> {
@@ -175,7 +188,7 @@ impl<S: Service> Bus<S> {
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let (channel, attributes) = (channel.into(), self.attributes()?);
+        let (channel, attributes) = (channel.into().resolved(self.pipeline), self.attributes()?);
         let topic = &channel;
         Ok(TopicOwner {
             pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
@@ -185,7 +198,7 @@ impl<S: Service> Bus<S> {
 
     /// Creates a topic whose samples are one `T`.
     pub fn create_topic<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
-        let (channel, attributes) = (channel.into(), self.attributes()?);
+        let (channel, attributes) = (channel.into().resolved(self.pipeline), self.attributes()?);
         let topic = &channel;
         Ok(TopicOwner {
             pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
@@ -198,7 +211,7 @@ impl<S: Service> Bus<S> {
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let (channel, verifier) = (channel.into(), self.verifier()?);
+        let (channel, verifier) = (channel.into().resolved(self.pipeline), self.verifier()?);
         let topic = &channel;
         Ok(TopicOwner {
             pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
@@ -207,7 +220,7 @@ impl<S: Service> Bus<S> {
     }
 
     fn open_plain<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
-        let (channel, verifier) = (channel.into(), self.verifier()?);
+        let (channel, verifier) = (channel.into().resolved(self.pipeline), self.verifier()?);
         let topic = &channel;
         Ok(TopicOwner {
             pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
@@ -221,7 +234,7 @@ impl<S: Service> Bus<S> {
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + Copy + Default + 'static,
     {
-        let channel = channel.into();
+        let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_slice::<H, T>(channel)?;
         let topic = &channel;
         Ok(SliceOutlet {
@@ -237,7 +250,7 @@ impl<S: Service> Bus<S> {
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + 'static,
     {
-        let channel = channel.into();
+        let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_slice::<H, T>(channel)?;
         let topic = &channel;
         Ok(SliceInlet {
@@ -249,7 +262,7 @@ impl<S: Service> Bus<S> {
     }
 
     pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Outlet<S, T>, BusError> {
-        let channel = channel.into();
+        let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_plain::<T>(channel)?;
         let topic = &channel;
         Ok(Outlet {
@@ -261,7 +274,7 @@ impl<S: Service> Bus<S> {
     }
 
     pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Inlet<S, T>, BusError> {
-        let channel = channel.into();
+        let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_plain::<T>(channel)?;
         let topic = &channel;
         Ok(Inlet {
@@ -399,7 +412,7 @@ mod tests {
     #[test]
     fn only_a_process_of_the_same_run_scenario_protocol_and_types_attaches() {
         let run = format!("bus-attach-{}", std::process::id());
-        let topology = Topology { agents: 1 };
+        let topology = Topology { agents: 1, pipelines: 1 };
         let owner = Bus::<ipc::Service>::join(&run, "owner", topology, 7).unwrap();
         let _topic = owner.create_topic::<EpisodeEnd>(&EPISODE).unwrap();
         let same = Bus::<ipc::Service>::join(&run, "same", topology, 7).unwrap();

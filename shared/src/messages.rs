@@ -147,7 +147,7 @@ pub enum HealthKind {
 
 /// Which process a [`Health`] report comes from: physics 0, controller 1, policy of agent i at
 /// 2 + i, the learner after every possible policy.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ProcessSlot {
     Physics,
     Controller,
@@ -173,6 +173,24 @@ impl std::fmt::Display for ProcessSlot {
             Self::Controller => write!(f, "controller"),
             Self::Policy(agent) => write!(f, "policy-{agent}"),
             Self::Learner => write!(f, "learner"),
+        }
+    }
+}
+
+/// One process of a run: its slot in its rollout pipeline (the learner serves them all and
+/// counts as pipeline 0's). Named as its services are: `physics`, `policy-1` in pipeline 0,
+/// `p1/physics`, `p1/policy-1` in pipeline 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Member {
+    pub pipeline: u32,
+    pub slot: ProcessSlot,
+}
+
+impl std::fmt::Display for Member {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.pipeline {
+            0 => write!(f, "{}", self.slot),
+            p => write!(f, "p{p}/{}", self.slot),
         }
     }
 }
@@ -239,66 +257,110 @@ pub struct Topic {
     pub buffer: usize,
     /// Samples a late subscriber receives on connecting.
     pub history: usize,
+    /// One service per rollout pipeline, or one for the run.
+    pub scope: Scope,
 }
 
-/// A topic, or one instance of a per-agent or per-process topic (a service of its own).
+/// Whether a topic belongs to each rollout pipeline (`[scale] pipelines`) or to the whole run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// Physics, policies and controller of one pipeline talk over their own services; the
+    /// learner and the orchestrator open every pipeline's.
+    Pipeline,
+    /// One service for all pipelines: control from the orchestrator, weights from the learner.
+    Run,
+}
+
+/// A topic, or one instance of a per-agent or per-process topic (a service of its own), in one
+/// pipeline for a [`Scope::Pipeline`] topic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Channel {
     pub topic: &'static Topic,
     pub instance: Option<u32>,
+    /// The pipeline, where it is not the opener's own (the learner and the orchestrator open
+    /// every pipeline's services); ignored for a [`Scope::Run`] topic.
+    pub pipeline: Option<u32>,
 }
 
 impl Topic {
     /// Instance `instance` of a per-agent ([`ACTION`]) or per-process ([`HEALTH`]) topic.
     pub const fn of(&'static self, instance: u32) -> Channel {
-        Channel { topic: self, instance: Some(instance) }
+        Channel { topic: self, instance: Some(instance), pipeline: None }
+    }
+
+    /// The topic in pipeline `pipeline` (for the processes that open every pipeline's).
+    pub const fn in_pipeline(&'static self, pipeline: u32) -> Channel {
+        Channel { topic: self, instance: None, pipeline: Some(pipeline) }
+    }
+}
+
+impl Channel {
+    /// This channel in pipeline `pipeline`.
+    pub const fn in_pipeline(self, pipeline: u32) -> Self {
+        Self { pipeline: Some(pipeline), ..self }
+    }
+
+    /// The channel as a process of pipeline `own` opens it: with its pipeline settled.
+    pub fn resolved(self, own: u32) -> Self {
+        match self.topic.scope {
+            Scope::Pipeline => Self { pipeline: Some(self.pipeline.unwrap_or(own)), ..self },
+            Scope::Run => Self { pipeline: None, ..self },
+        }
     }
 }
 
 impl From<&'static Topic> for Channel {
     fn from(topic: &'static Topic) -> Self {
-        Channel { topic, instance: None }
+        Channel { topic, instance: None, pipeline: None }
     }
 }
 
+/// The service name: pipeline 0's services keep the names of a one-pipeline run (which the
+/// Python learner of `docs/learner-protocol.md` opens); pipeline p > 0 inserts `/p<p>` after
+/// `boidspe`, e.g. `boidspe/p1/frame`, `boidspe/p1/transition/0`.
 impl std::fmt::Display for Channel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.pipeline.filter(|p| *p > 0) {
+            Some(p) => write!(f, "boidspe/p{p}/{}", self.topic.name.strip_prefix("boidspe/").unwrap_or(self.topic.name))?,
+            None => write!(f, "{}", self.topic.name)?,
+        }
         match self.instance {
-            Some(i) => write!(f, "{}/{i}", self.topic.name),
-            None => write!(f, "{}", self.topic.name),
+            Some(i) => write!(f, "/{i}"),
+            None => Ok(()),
         }
     }
 }
 
 /// Physics → policies and controller: the state of every arena, once per tick.
-pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0 };
+pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0, scope: Scope::Pipeline };
 /// Policy → controller: one agent's actions for a tick, one service per agent (`ACTION.of(agent)`).
 /// Every topic has a single publisher: with several publishers on one service, iceoryx2 0.10 let
 /// the subscriber stop seeing one of them after 10⁴–10⁶ samples (measured here: the run stalled).
-pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 2, history: 0 };
+pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 2, history: 0, scope: Scope::Pipeline };
 /// Controller → physics: every UAV's command for a tick.
-pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0 };
-/// Physics → orchestrator: finished episodes. Deep, so that none is lost while the orchestrator
-/// is busy printing.
-pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0 };
+pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0, scope: Scope::Pipeline };
+/// Physics → orchestrator and learner: finished episodes. Deep, so that none is lost while the
+/// orchestrator is busy printing; the learner reads the budget's last one of each pipeline (the
+/// tick after which that pipeline's transitions end).
+pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0, scope: Scope::Pipeline };
 /// Each process → orchestrator: readiness, idleness and progress, one service per process
 /// (`HEALTH.of(slot.index())`).
-pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0 };
+pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0, scope: Scope::Pipeline };
 /// Orchestrator → every process.
-pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0 };
+pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0, scope: Scope::Run };
 /// Learning policy → learner: one agent's transitions per tick (`TRANSITION.of(agent)`). Deep:
 /// in deterministic mode a policy runs at most `learner.sync_ticks` ticks ahead of the learner
 /// (validated ≤ this depth); in throughput mode the oldest are overwritten when the learner lags,
 /// and the learner counts the ticks it missed.
-pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0 };
+pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0, scope: Scope::Pipeline };
 /// Learner → the policies of a role: its actor's weights (`WEIGHTS.of(role.index())`). A
 /// policy that connects late still gets the latest.
-pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1 };
+pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run };
 
 
 /// Benchmarks only: the two directions of the hop benchmark (`benches/benches/hop.rs`).
-pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0 };
-pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, history: 0 };
+pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0, scope: Scope::Run };
+pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, history: 0, scope: Scope::Run };
 
 /// Service attribute keys.
 pub const ATTR_PROTOCOL: &str = "boidspe.protocol";

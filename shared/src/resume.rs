@@ -27,6 +27,16 @@ pub fn weights_path(run_dir: &Path, role: Role) -> PathBuf {
     run_dir.join(format!("{}.weights", role.name()))
 }
 
+/// Pipeline `pipeline`'s file `name` (physics's `trajectory.csv`, `timing.json`) in the run
+/// directory: `name` itself for pipeline 0, `trajectory.p1.csv` for pipeline 1. A recording's
+/// arena column holds global arena indices, so that the pipelines' files merge.
+pub fn pipeline_file(name: &str, pipeline: u32) -> String {
+    match (pipeline, name.rsplit_once('.')) {
+        (0, _) | (_, None) => name.to_string(),
+        (p, Some((stem, ext))) => format!("{stem}.p{p}.{ext}"),
+    }
+}
+
 /// The file that holds role `role`'s replay buffer for the whole run: `checkpoint/<role>.replay`.
 pub fn replay_path(run_dir: &Path, role: Role) -> PathBuf {
     run_dir.join("checkpoint").join(format!("{}.replay", role.name()))
@@ -58,6 +68,19 @@ impl ResumePoint {
     /// Episodes finished in the earlier segments, all arenas together.
     pub fn finished_episodes(&self) -> u64 {
         self.arena_episodes.iter().sum()
+    }
+
+    /// The next episode of each of pipeline `pipeline`'s arenas (`arena_episodes` indexes every
+    /// pipeline's arenas together).
+    pub fn pipeline_episodes(&self, s: &crate::scenario::Scenario, pipeline: u32) -> &[u64] {
+        let (first, count) = ((pipeline * s.arena.count) as usize, s.arena.count as usize);
+        &self.arena_episodes[first..first + count]
+    }
+
+    /// Whether pipeline `pipeline` played its share of the budget in the earlier segments: it
+    /// sits this segment out.
+    pub fn pipeline_spent(&self, s: &crate::scenario::Scenario, pipeline: u32) -> bool {
+        self.pipeline_episodes(s, pipeline).iter().sum::<u64>() >= s.pipeline_budget(pipeline)
     }
 
     /// The point after `episodes` (all finished so far, in order), as segment `segment`.

@@ -468,6 +468,17 @@ pub struct Reward {
     pub target_reward: f64,
 }
 
+/// `[scale]`: rollout pipelines (physics, controller and policies each) feeding the one learner.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Scale {
+    /// Each runs `arena.count` arenas of its own: pipeline p holds the global arenas
+    /// p·count … (p+1)·count − 1, and plays its share of `[run] episodes`.
+    pub pipelines: u32,
+}
+
+/// Most rollout pipelines of one run.
+pub const MAX_PIPELINES: u32 = 16;
+
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
 /// default filled in, and it parses back to the same value.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -482,6 +493,7 @@ pub struct Scenario {
     pub learner: Learner,
     pub reward: Reward,
     pub restart: Restart,
+    pub scale: Scale,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub self_play: Option<SelfPlay>,
     #[serde(rename = "team")]
@@ -489,6 +501,17 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Arenas of all the pipelines together (what the episode table and the resume point index).
+    pub fn total_arenas(&self) -> u32 {
+        self.scale.pipelines * self.arena.count
+    }
+
+    /// Pipeline `pipeline`'s share of `[run] episodes`: an even split, the first ones one more.
+    pub fn pipeline_budget(&self, pipeline: u32) -> u64 {
+        let (episodes, pipelines) = (u64::from(self.run.episodes), u64::from(self.scale.pipelines));
+        episodes / pipelines + u64::from(u64::from(pipeline) < episodes % pipelines)
+    }
+
     /// The learner of `team`'s role: `[learner]` with the team's own action penalty, if it has one.
     pub fn learner_of(&self, team: &Team) -> Learner {
         Learner { action_penalty: team.action_penalty.unwrap_or(self.learner.action_penalty), ..self.learner.clone() }
@@ -575,6 +598,7 @@ struct RawScenario {
     learner: Option<S<RawLearner>>,
     reward: Option<S<RawReward>>,
     restart: Option<S<RawRestart>>,
+    scale: Option<S<RawScale>>,
     self_play: Option<S<RawSelfPlay>>,
     team: Option<Vec<S<RawTeam>>>,
 }
@@ -669,6 +693,12 @@ struct RawEpisode {
     end_on_collision: Option<S<Vec<CollisionClass>>>,
     end_on_out_of_bounds: Option<S<bool>>,
     evader_target: Option<S<Target>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawScale {
+    pipelines: Option<S<u32>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -952,7 +982,8 @@ impl RawScenario {
         if let Some(t) = &episode.evader_target {
             check_target(source, "episode.evader_target", raw_target_span.clone(), t, &arena)?;
         }
-        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, self_play, teams })
+        let scale = validate_scale(source, self.scale.map(|s| s.into_inner()).unwrap_or_default(), &run, &learner)?;
+        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, scale, self_play, teams })
     }
 }
 
@@ -1132,6 +1163,23 @@ fn validate_self_play(source: &Source, raw: S<RawSelfPlay>, arena: &Arena, teams
         check_target(source, &key(name), Some(t.span()), t.get_ref(), arena)?;
     }
     Ok(SelfPlay { steps, gate, successes, window, goal: raw.goal.into_inner(), safe_area: raw.safe_area.into_inner() })
+}
+
+fn validate_scale(source: &Source, raw: RawScale, run: &Run, learner: &Learner) -> Result<Scale, ScenarioError> {
+    let pipelines = raw.pipelines.as_ref().map_or(Ok(1), |v| in_range(source, "scale.pipelines", v, 1..=MAX_PIPELINES))?;
+    let span = raw.pipelines.as_ref().map(|v| v.span());
+    if pipelines > 1 && !learner.command.is_empty() {
+        return Err(source.error(
+            span,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+            "`[learner] command` speaks docs/learner-protocol.md, which has one pipeline's services".into(),
+        ));
+    }
+    if run.episodes < pipelines {
+        return Err(source.error(span, "scale.pipelines", ErrorKind::Inconsistent, format!("{pipelines} pipelines cannot share {} episodes", run.episodes)));
+    }
+    Ok(Scale { pipelines })
 }
 
 fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
@@ -1421,6 +1469,18 @@ mod tests {
         fails(&actors.replace("2.0", "-1.0"), 6, "team[0].action_penalty", ErrorKind::OutOfRange);
         let two = format!("{actors}[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n");
         fails(&two, 3, "team[2].action_penalty", ErrorKind::Inconsistent);
+    }
+
+    #[test]
+    fn pipelines_split_the_episode_budget_and_refuse_what_they_cannot_run() {
+        let s = parse(&format!("{MINIMAL}[arena]\ncount = 3\n[run]\nepisodes = 7\n[scale]\npipelines = 3\n")).unwrap();
+        assert_eq!(s.total_arenas(), 9);
+        assert_eq!((0..3).map(|p| s.pipeline_budget(p)).collect::<Vec<_>>(), [3, 2, 2]);
+        assert_eq!(parse(&s.to_toml()).unwrap(), s);
+        assert_eq!(parse(MINIMAL).unwrap().pipeline_budget(0), u64::from(parse(MINIMAL).unwrap().run.episodes));
+        fails(&format!("{MINIMAL}[scale]\npipelines = 0\n"), 7, "scale.pipelines", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[run]\nepisodes = 2\n[scale]\npipelines = 3\n"), 9, "scale.pipelines", ErrorKind::Inconsistent);
+        fails(&format!("{MINIMAL}[learner]\ncommand = [\"python3\"]\n[scale]\npipelines = 2\n"), 9, "scale.pipelines", ErrorKind::Inconsistent);
     }
 
     const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";

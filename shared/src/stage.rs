@@ -50,6 +50,9 @@ pub struct StageArgs {
     /// The run directory (recordings go there).
     #[arg(long)]
     pub run_dir: PathBuf,
+    /// The rollout pipeline this stage belongs to (`[scale] pipelines`; the learner serves all).
+    #[arg(long, default_value_t = 0)]
+    pub pipeline: u32,
 }
 
 /// What a stage knows about its run.
@@ -60,6 +63,9 @@ pub struct StageContext {
     /// [`fnv1a`] of the resolved scenario's text, carried as a service attribute.
     pub scenario_hash: u64,
     pub run_dir: PathBuf,
+    /// The rollout pipeline of this stage: its arenas are the scenario's global arenas
+    /// `pipeline × arena.count ..` (the seeds, episode table and resume point use those indices).
+    pub pipeline: u32,
 }
 
 impl StageContext {
@@ -71,7 +77,17 @@ impl StageContext {
             kind: crate::scenario::ErrorKind::Io,
             message: format!("cannot read the file: {e}"),
         })?;
-        Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)
+        let ctx = Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)?;
+        if args.pipeline >= ctx.scenario.scale.pipelines {
+            return Err(ScenarioError {
+                file: args.scenario.clone(),
+                line: 0,
+                key: "scale.pipelines".into(),
+                kind: crate::scenario::ErrorKind::Inconsistent,
+                message: format!("--pipeline {} of a run of {} pipelines", args.pipeline, ctx.scenario.scale.pipelines),
+            });
+        }
+        Ok(Self { pipeline: args.pipeline, ..ctx })
     }
 
     /// The context of a run whose resolved scenario is `text`.
@@ -81,15 +97,22 @@ impl StageContext {
             scenario: Scenario::parse(text, file)?,
             scenario_hash: fnv1a(text.as_bytes()),
             run_dir: run_dir.into(),
+            pipeline: 0,
         })
     }
 
     pub fn topology(&self) -> Topology {
-        Topology { agents: self.scenario.uavs_per_arena() as usize }
+        Topology { agents: self.scenario.uavs_per_arena() as usize, pipelines: self.scenario.scale.pipelines as usize }
+    }
+
+    /// The global index of this pipeline's first arena.
+    pub fn first_arena(&self) -> u32 {
+        self.pipeline * self.scenario.arena.count
     }
 
     pub fn join<S: Service>(&self, slot: ProcessSlot) -> Result<Bus<S>, BusError> {
-        Bus::join(&self.run_id, &slot.to_string(), self.topology(), self.scenario_hash)
+        let member = crate::messages::Member { pipeline: self.pipeline, slot };
+        Ok(Bus::join(&self.run_id, &member.to_string(), self.topology(), self.scenario_hash)?.in_pipeline(self.pipeline))
     }
 }
 
@@ -102,8 +125,9 @@ pub enum Ended {
     Terminated,
 }
 
-/// Most input listeners one stage waits on (the controller waits on every agent's).
-pub const MAX_INPUTS: usize = crate::scenario::MAX_UAVS_PER_ARENA as usize;
+/// Most input listeners one stage waits on: the controller waits on every agent's actions and the
+/// frame, the learner on every learning agent's transitions and the episodes of every pipeline.
+pub const MAX_INPUTS: usize = (crate::scenario::MAX_PIPELINES * (crate::scenario::MAX_UAVS_PER_ARENA + 1)) as usize;
 
 /// A stage's links to the orchestrator: control in, health out.
 pub struct StageLinks<S: Service> {
@@ -157,6 +181,9 @@ impl<S: Service> StageLinks<S> {
     where
         Listener<S>: SynchronousMultiplexing,
     {
+        if inputs.len() > MAX_INPUTS {
+            return Err(StageError::Failure(format!("{} inputs to wait on; at most {MAX_INPUTS}", inputs.len())));
+        }
         let waitset = bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
         let input_guards =
@@ -294,7 +321,8 @@ pub fn init_tracing() {
 /// guard, then `body`; exit status 0, 1 (run time) or 2 (bad input).
 pub fn stage_main(slot: ProcessSlot, args: &StageArgs, body: impl FnOnce(&StageContext) -> Result<Ended, StageError>) -> ExitCode {
     init_tracing();
-    let span = tracing::info_span!("stage", process = %slot, run = %args.run_id);
+    let member = crate::messages::Member { pipeline: args.pipeline, slot };
+    let span = tracing::info_span!("stage", process = %member, run = %args.run_id);
     let _entered = span.enter();
     orphan_guard();
     let result = StageContext::load(args).map_err(StageError::from).and_then(|ctx| body(&ctx));

@@ -7,7 +7,7 @@ use std::process::{Child, ChildStdout, Command, Output, Stdio};
 
 use boidspe_shared::bus::domain_prefix;
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
-use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
+use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, Member, ProcessSlot, UavState};
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::prelude::local;
@@ -103,8 +103,8 @@ fn hung_policy(ctx: &StageContext, agent: u32, release: std::sync::mpsc::Receive
     Ok(Ended::Stopped)
 }
 
-/// [`run_in_process`], with the stage in `hang` replaced by one that stops responding after it
-/// came up.
+/// [`run_in_process`], with the stage in `hang` (pipeline 0's) replaced by one that stops
+/// responding after it came up.
 pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<ProcessSlot>) -> Result<Vec<EpisodeEnd>, RunFailure> {
     let text = scenario.to_toml();
     let path = run_dir.join("scenario.toml");
@@ -117,11 +117,11 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
     let (release, released) = std::sync::mpsc::channel();
     let mut released = Some(released);
     let stages: Vec<_> = conductor
-        .slots()
+        .members()
         .iter()
-        .map(|&slot| {
-            let ctx = ctx.clone();
-            let hung = if Some(slot) == hang { released.take() } else { None };
+        .map(|&member| {
+            let (slot, ctx) = (member.slot, StageContext { pipeline: member.pipeline, ..ctx.clone() });
+            let hung = if Some(member) == hang.map(|slot| Member { pipeline: 0, slot }) { released.take() } else { None };
             std::thread::spawn(move || {
                 if let (Some(release), ProcessSlot::Policy(agent)) = (hung, slot) {
                     return hung_policy(&ctx, agent, release);

@@ -1,10 +1,15 @@
 //! The learner process: one algorithm and replay buffer per learning role, fed by the
 //! transitions of that role's agents, publishing the role's actor weights.
 //!
-//! Deterministic mode: transitions are taken tick by tick, agent by agent, only once every
-//! learning agent has delivered the tick; after tick k·M (M = `sync_ticks`) the learner runs
-//! N = `updates_per_sync` updates and publishes version k, which the policies wait for before
-//! acting on that tick. Arrival order never matters, so a seed gives one result.
+//! It serves every rollout pipeline (`[scale] pipelines`): one input per learning agent per
+//! pipeline, taken pipeline by pipeline, agent by agent, into the role's one replay buffer.
+//!
+//! Deterministic mode: transitions are taken tick by tick, input by input, only once every input
+//! has delivered the tick; after tick k·M (M = `sync_ticks`) the learner runs N =
+//! `updates_per_sync` updates and publishes version k, which the policies of every pipeline wait
+//! for before acting on that tick. A pipeline that has played its share of the episodes stops
+//! delivering: its last episode (the learner reads the episodes too) says after which tick, and
+//! the others go on without it. Arrival order never matters, so a seed gives one result.
 //! Throughput mode: transitions go in as they come, and the learner publishes a new version after
 //! every N updates, as fast as it can.
 //!
@@ -12,7 +17,8 @@
 //! algorithm and its replay buffer (`checkpoint/<role>/`) into the run directory, and
 //! `learning.csv` holds a line per publication. A resumed run (`boidspe_shared::resume`) starts
 //! from that checkpoint and appends to `learning.csv`; its weights versions count from 0 again
-//! with the segment's ticks, its update and transition counts go on.
+//! with the segment's ticks, its update and transition counts go on. `inputs.csv` counts, per
+//! segment, what each input delivered.
 
 use std::collections::VecDeque;
 use std::fs::File;
@@ -20,8 +26,8 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use boidspe_shared::actor::write_weights_file;
-use boidspe_shared::bus::{Bus, SliceInlet, SliceOutlet};
-use boidspe_shared::messages::{ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
+use boidspe_shared::bus::{Bus, Inlet, SliceInlet, SliceOutlet};
+use boidspe_shared::messages::{EPISODE, EpisodeEnd, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
 use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path, weights_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
@@ -32,6 +38,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::algorithm::{Algorithm, TrainStats, build};
 use crate::replay::{Batch, Replay, Restored, row_len};
+
+/// `inputs.csv`'s header: one row per input per segment.
+pub const INPUTS_HEADER: &str = "segment,pipeline,agent,role,ticks,transitions,missed,non_finite";
 
 /// `learning.csv`'s header.
 pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss";
@@ -137,8 +146,9 @@ fn restore(
     Ok((algorithm, replay, sampling))
 }
 
-/// One learning agent's transitions, staged until the learner takes them.
+/// One learning agent's transitions in one pipeline, staged until the learner takes them.
 struct AgentInput {
+    pipeline: u32,
     agent: u32,
     /// Index into the role learners.
     role: usize,
@@ -150,6 +160,19 @@ struct AgentInput {
     missed: u64,
     /// Transitions refused for a non-finite value.
     non_finite: u64,
+    /// The last tick the input delivers, once its pipeline has spent its share of the budget.
+    end: Option<u64>,
+    /// The last tick taken; ticks and transitions taken in all.
+    last_taken: u64,
+    taken_ticks: u64,
+    transitions: u64,
+}
+
+impl AgentInput {
+    /// Its pipeline is done and every tick it delivered is taken.
+    fn finished(&self) -> bool {
+        self.ticks.is_empty() && self.end.is_some_and(|end| self.last_taken >= end)
+    }
 }
 
 pub fn run<S: Service>(ctx: &StageContext, bus: &Bus<S>) -> Result<Ended, StageError>
@@ -162,11 +185,12 @@ where
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);
     let teams: Vec<_> = s.uav_teams().collect();
-    let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
+    let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(StageError::Failure)?;
     let mut roles: Vec<RoleLearner<S>> = Vec::new();
     let mut inputs: Vec<AgentInput> = Vec::new();
     let mut inlets: Vec<SliceInlet<S, TransitionHeader, f32>> = Vec::new();
-    for (agent, team) in teams.iter().enumerate().filter(|(_, t)| t.learn) {
+    let pipelines = s.scale.pipelines;
+    for (pipeline, (agent, team)) in (0..pipelines).flat_map(|p| teams.iter().enumerate().filter(|(_, t)| t.learn).map(move |at| (p, at))) {
         let role = match roles.iter().position(|r| r.role == team.role) {
             Some(i) => i,
             None => {
@@ -189,8 +213,9 @@ where
             }
         };
         let rows_per_tick = s.arena.count as usize * row;
-        inlets.push(bus.slice_inlet(TRANSITION.of(agent as u32))?);
+        inlets.push(bus.slice_inlet(TRANSITION.of(agent as u32).in_pipeline(pipeline))?);
         inputs.push(AgentInput {
+            pipeline,
             agent: agent as u32,
             role,
             ticks: VecDeque::with_capacity(l.sync_ticks as usize + 2),
@@ -198,8 +223,13 @@ where
             next_tick: 0,
             missed: 0,
             non_finite: 0,
+            end: resume.pipeline_spent(s, pipeline).then_some(0),
+            last_taken: 0,
+            taken_ticks: 0,
+            transitions: 0,
         });
     }
+    let episodes: Vec<Inlet<S, EpisodeEnd>> = (0..pipelines).map(|p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?;
     if roles.is_empty() {
         return Err(StageError::Failure("no team learns: a learner has nothing to do".into()));
     }
@@ -214,7 +244,7 @@ where
     let sync_ticks = u64::from(l.sync_ticks);
     let deterministic = l.mode == LearnMode::Deterministic;
     let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
-    let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).collect();
+    let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
     let mut progress = 0u64;
 
     let cell = std::cell::RefCell::new((roles, &mut log));
@@ -236,12 +266,23 @@ where
         &listeners,
         || {
             let (roles, log) = &mut *cell.borrow_mut();
+            for (pipeline, inlet) in episodes.iter().enumerate() {
+                while let Some(e) = inlet.receive()? {
+                    if e.last != 0 {
+                        // Its frame of the last tick is never published: the transitions end one before.
+                        for input in inputs.iter_mut().filter(|i| i.pipeline as usize == pipeline) {
+                            input.end = Some(e.end_tick.saturating_sub(1));
+                        }
+                    }
+                }
+            }
             for (input, inlet) in inputs.iter_mut().zip(&inlets) {
                 while let Some(sample) = inlet.receive()? {
                     let h = *sample.user_header();
                     if h.obs_dim as usize != obs_dim || h.action_dim as usize != action_dim || sample.payload().len() != h.count as usize * row {
                         return Err(StageError::Failure(format!(
-                            "agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
+                            "pipeline {} agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
+                            input.pipeline,
                             input.agent,
                             h.count,
                             h.obs_dim,
@@ -257,6 +298,9 @@ where
             }
             let take = |input: &mut AgentInput, roles: &mut Vec<RoleLearner<S>>| -> Option<u64> {
                 let (tick, count) = input.ticks.pop_front()?;
+                input.last_taken = tick;
+                input.taken_ticks += 1;
+                input.transitions += count as u64;
                 let replay = &mut roles[input.role].replay;
                 for _ in 0..count {
                     if !replay.push_if_finite(input.rows.range(..row).copied()) {
@@ -267,10 +311,10 @@ where
                 Some(tick)
             };
             if deterministic {
-                // Tick by tick, once every agent has delivered it.
-                while inputs.iter().all(|i| !i.ticks.is_empty()) {
+                // Tick by tick, once every input that still delivers has delivered it.
+                while inputs.iter().any(|i| !i.finished()) && inputs.iter().all(|i| i.finished() || !i.ticks.is_empty()) {
                     let mut tick = 0;
-                    for input in inputs.iter_mut() {
+                    for input in inputs.iter_mut().filter(|i| !i.finished()) {
                         tick = take(input, roles).expect("checked non-empty");
                     }
                     if tick > 0 && tick.is_multiple_of(sync_ticks) {
@@ -308,14 +352,26 @@ where
     )?;
     let (mut roles, log) = cell.into_inner();
     log.flush().map_err(write_error)?;
+    let counts_path = ctx.run_dir.join("inputs.csv");
+    let counts_error = |e: std::io::Error| StageError::Failure(format!("cannot write {}: {e}", counts_path.display()));
+    let (file, new) = resume.open_table(&counts_path).map_err(counts_error)?;
+    let mut counts = BufWriter::new(file);
+    if new {
+        writeln!(counts, "{INPUTS_HEADER}").map_err(counts_error)?;
+    }
     for input in &inputs {
-        if input.non_finite > 0 {
-            tracing::warn!(agent = input.agent, refused = input.non_finite, "transitions with a non-finite value refused");
+        let (pipeline, agent) = (input.pipeline, input.agent);
+        let role = roles[input.role].role.name();
+        let (ticks, transitions, missed, non_finite) = (input.taken_ticks, input.transitions, input.missed, input.non_finite);
+        writeln!(counts, "{},{pipeline},{agent},{role},{ticks},{transitions},{missed},{non_finite}", resume.segment).map_err(counts_error)?;
+        if non_finite > 0 {
+            tracing::warn!(pipeline, agent, refused = non_finite, "transitions with a non-finite value refused");
         }
-        if input.missed > 0 {
-            tracing::warn!(agent = input.agent, missed = input.missed, "ticks of transitions were overwritten before the learner took them");
+        if missed > 0 {
+            tracing::warn!(pipeline, agent, missed, "ticks of transitions were overwritten before the learner took them");
         }
     }
+    counts.flush().map_err(counts_error)?;
     for r in &mut roles {
         let name = r.role.name();
         let mut weights = Vec::new();

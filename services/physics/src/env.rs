@@ -129,22 +129,25 @@ pub struct Arenas {
     spawner: Spawner,
     /// Episodes started so far, per arena.
     episodes: Vec<u64>,
+    /// The global index of the first arena (its pipeline's first): what the seeds use.
+    first_arena: u64,
     scratch: Vec<InitialState>,
 }
 
 impl Arenas {
     /// `arena.count` arenas of the scenario, each at the initial state of its episode 0.
     pub fn new(s: &Scenario) -> Result<Self, ArenaError> {
-        Self::starting_at(s, &vec![0; s.arena.count as usize])
+        Self::starting_at(s, 0, &vec![0; s.arena.count as usize])
     }
 
-    /// The arenas with arena i at the initial state of its episode `first[i]` (a resumed run).
-    pub fn starting_at(s: &Scenario, first: &[u64]) -> Result<Self, ArenaError> {
+    /// A pipeline's arenas, global arenas `first_arena ..`, with its arena i at the initial state
+    /// of its episode `first[i]` (a resumed run).
+    pub fn starting_at(s: &Scenario, first_arena: u64, first: &[u64]) -> Result<Self, ArenaError> {
         let spec = Arc::new(arena_spec(s));
         let spawner = Spawner::new(s, &spec.vehicle);
         let arenas = (0..s.arena.count).map(|_| Arena::new(spec.clone())).collect::<Result<Vec<_>, _>>()?;
         debug_assert_eq!(first.len(), arenas.len());
-        let mut env = Self { episodes: first.to_vec(), arenas, spawner, scratch: Vec::new() };
+        let mut env = Self { episodes: first.to_vec(), first_arena, arenas, spawner, scratch: Vec::new() };
         for i in 0..env.arenas.len() {
             env.reset(i)?;
         }
@@ -165,7 +168,7 @@ impl Arenas {
 
     /// Starts arena `index`'s next episode from the seed.
     pub fn reset(&mut self, index: usize) -> Result<(), ArenaError> {
-        self.spawner.draw(index as u64, self.episodes[index], &mut self.scratch);
+        self.spawner.draw(self.first_arena + index as u64, self.episodes[index], &mut self.scratch);
         self.episodes[index] += 1;
         self.arenas[index].reset(&self.scratch)
     }

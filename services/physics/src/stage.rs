@@ -1,13 +1,14 @@
 //! The physics process: waits for the controller's commands of tick t, steps every arena, judges
-//! and resets finished episodes, and publishes frame t+1, until the run's episode budget is spent
-//! (a resumed run: from each arena's next episode, the budget counting the earlier segments).
+//! and resets finished episodes, and publishes frame t+1, until its pipeline's share of the run's
+//! episode budget is spent (a resumed run: from each arena's next episode, the budget counting the
+//! earlier segments).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use boidspe_shared::bus::{Bus, SliceOutlet};
 use boidspe_shared::messages::{COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
-use boidspe_shared::resume::ResumePoint;
+use boidspe_shared::resume::{ResumePoint, pipeline_file};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -17,8 +18,9 @@ use crate::env::Arenas;
 use crate::episode::{Judge, Rules};
 use crate::reward::Rewards;
 
-/// The trajectory recording's file name in the run directory.
+/// The trajectory recording's file name in the run directory (pipeline 0's; see [`recording_file`]).
 pub const RECORDING: &str = "trajectory.csv";
+
 /// Its header: one row per UAV per recorded state (see the README for the meaning of each).
 pub const RECORDING_HEADER: &str = "tick,arena,episode,episode_tick,uav,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
 
@@ -31,7 +33,7 @@ struct Recorder {
 impl Recorder {
     /// A new recording, or for a resumed run more rows for the one its first segment began.
     fn create(ctx: &StageContext, resume: &ResumePoint) -> Result<Self, StageError> {
-        let path = ctx.run_dir.join(RECORDING);
+        let path = ctx.run_dir.join(pipeline_file(RECORDING, ctx.pipeline));
         let (file, new) = resume.open_table(&path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", path.display())))?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
         if new {
@@ -107,6 +109,8 @@ struct Physics<S: Service> {
     frames: SliceOutlet<S, FrameHeader, UavState>,
     episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
     recorder: Option<Recorder>,
+    /// The global index of arena 0 (episode table and recording use global indices).
+    first_arena: usize,
     tick: u64,
     finished_episodes: u64,
     budget: u64,
@@ -136,7 +140,7 @@ impl<S: Service> Physics<S> {
         for a in 0..self.arenas.len() {
             let episode = self.arenas.episode(a) - 1;
             if let Some(r) = &mut self.recorder {
-                r.record(self.tick, a, episode, self.arenas.arena(a))?;
+                r.record(self.tick, self.first_arena + a, episode, self.arenas.arena(a))?;
             }
             let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
             self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
@@ -145,7 +149,7 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), a as u32, episode as u32, outcome, self.tick);
+            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), (self.first_arena + a) as u32, episode as u32, outcome, self.tick);
             [end.pursuer_return, end.evader_return] = self.rewards.returns(a);
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
@@ -153,11 +157,11 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {a}: {e}")))?;
+            self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", self.first_arena + a)))?;
             self.judges[a] = Judge::default();
             self.rewards.start(a, self.arenas.arena(a));
             if let Some(r) = &mut self.recorder {
-                r.record(self.tick, a, episode + 1, self.arenas.arena(a))?;
+                r.record(self.tick, self.first_arena + a, episode + 1, self.arenas.arena(a))?;
             }
         }
         Ok(())
@@ -229,8 +233,10 @@ where
     Listener<S>: SynchronousMultiplexing,
 {
     let scenario = &ctx.scenario;
-    let resume = ResumePoint::read(&ctx.run_dir, scenario.arena.count as usize).map_err(StageError::Failure)?;
-    let arenas = Arenas::starting_at(scenario, &resume.arena_episodes)
+    let resume = ResumePoint::read(&ctx.run_dir, scenario.total_arenas() as usize).map_err(StageError::Failure)?;
+    let first = ctx.first_arena() as usize;
+    let own_episodes = resume.pipeline_episodes(scenario, ctx.pipeline);
+    let arenas = Arenas::starting_at(scenario, first as u64, own_episodes)
         .map_err(|e| StageError::Failure(format!("cannot build the arenas: {e}")))?;
     let total = arenas.len() * arenas.uavs_per_arena();
     let command_in = bus.slice_inlet::<CommandHeader, [f32; 4]>(&COMMAND)?;
@@ -248,14 +254,15 @@ where
         frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
         episodes: bus.outlet(&EPISODE)?,
         recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
+        first_arena: first,
         tick: 0,
-        finished_episodes: resume.finished_episodes(),
-        budget: u64::from(scenario.run.episodes),
+        finished_episodes: own_episodes.iter().sum(),
+        budget: scenario.pipeline_budget(ctx.pipeline),
         arenas,
     };
     if let Some(r) = &mut physics.recorder {
         for a in 0..physics.arenas.len() {
-            r.record(0, a, physics.arenas.episode(a) - 1, physics.arenas.arena(a))?;
+            r.record(0, first + a, physics.arenas.episode(a) - 1, physics.arenas.arena(a))?;
         }
     }
     let links = StageLinks::new(bus, ProcessSlot::Physics, ctx.scenario.run.poll_spins)?;
@@ -291,13 +298,17 @@ where
             }
             Ok(physics.tick)
         },
-        || cell.borrow().publish_frame(),
+        || {
+            // A pipeline that played its share in the earlier segments sits a resumed one out.
+            let physics = cell.borrow();
+            if physics.done() { Ok(()) } else { physics.publish_frame() }
+        },
     )?;
     if let Some(r) = cell.into_inner().recorder {
         r.finish()?;
     }
     if let Some(t) = &timer {
-        let path = ctx.run_dir.join(TIMING);
+        let path = ctx.run_dir.join(pipeline_file(TIMING, ctx.pipeline));
         std::fs::write(&path, t.summary()).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
     }
     Ok(ended)

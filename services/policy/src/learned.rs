@@ -45,9 +45,10 @@ pub struct LearnedBrain {
 }
 
 impl LearnedBrain {
-    /// Agent `agent`'s actor in the run segment that `resume` starts (see
-    /// `boidspe_shared::resume`); loads the team's weights file when it names one.
-    pub fn new(s: &Scenario, agent: u32, resume: &ResumePoint) -> Result<Self, String> {
+    /// Agent `agent`'s actor in the arenas of a pipeline (global arenas `first_arena ..`) in the
+    /// run segment that `resume` starts (see `boidspe_shared::resume`); loads the team's weights
+    /// file when it names one.
+    pub fn new(s: &Scenario, agent: u32, first_arena: u32, resume: &ResumePoint) -> Result<Self, String> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
         let layout = s.actor_layout();
         let arenas = s.arena.count as usize;
@@ -68,11 +69,12 @@ impl LearnedBrain {
             exploration: l.exploration,
             sigma: l.exploration_sigma as f32,
             theta: l.ou_theta as f32,
-            // The warm-up counts the steps of the earlier segments too.
-            warmup_ticks: u64::from(l.warmup_steps).saturating_sub(resume.steps_done).div_ceil(arenas as u64),
+            // The warm-up counts the steps of the earlier segments too, and of every pipeline: all
+            // feed the one learner.
+            warmup_ticks: u64::from(l.warmup_steps).saturating_sub(resume.steps_done).div_ceil(u64::from(s.total_arenas())),
             // Each segment draws its own noise, not the first segment's again.
             noise: (0..arenas)
-                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, a as u32), u64::from(resume.segment)))
+                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, first_arena + a as u32), u64::from(resume.segment)))
                 .collect(),
             ou: vec![[0.0; 4]; arenas],
             current: vec![0.0; arenas * obs_dim],
@@ -167,7 +169,7 @@ mod tests {
 
     fn brain_at(resume: &ResumePoint) -> LearnedBrain {
         let text = "[learner]\nhidden = [8, 8]\nwarmup_steps = 100\nexploration_sigma = 0.01\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
-        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, resume).unwrap()
+        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, 0, resume).unwrap()
     }
 
     fn brain() -> LearnedBrain {

@@ -36,12 +36,12 @@ where
     let arenas = s.arena.count;
     let (n, me) = (uavs as usize, agent as usize);
     let view = ArenaView::new(s);
-    let scripted: Option<Vec<AgentBrain>> = (0..arenas).map(|a| AgentBrain::new(s, agent, a)).collect();
+    let scripted: Option<Vec<AgentBrain>> = (0..arenas).map(|a| AgentBrain::new(s, agent, ctx.first_arena() + a)).collect();
     let mut driver = match scripted {
         Some(brains) => Driver::Scripted(brains),
         None => {
-            let resume = ResumePoint::read(&ctx.run_dir, s.arena.count as usize).map_err(StageError::Failure)?;
-            Driver::Learned(Box::new(LearnedBrain::new(s, agent, &resume).map_err(StageError::Failure)?))
+            let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(StageError::Failure)?;
+            Driver::Learned(Box::new(LearnedBrain::new(s, agent, ctx.first_arena(), &resume).map_err(StageError::Failure)?))
         }
     };
     let learns = team.learn;
