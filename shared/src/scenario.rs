@@ -152,6 +152,25 @@ pub struct Arena {
     pub bounds_max: [f64; 3],
     pub boundary: Boundary,
     pub obstacles: Vec<Obstacle>,
+    /// The world axes along which UAVs move; the others are locked (the paper's one-dimensional
+    /// pursuit-evasion: `["x"]`).
+    pub axes: Vec<Axis>,
+}
+
+/// A world axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Arena {
+    /// Whether UAVs move along x, y, z.
+    pub fn free_axes(&self) -> [bool; 3] {
+        [Axis::X, Axis::Y, Axis::Z].map(|a| self.axes.contains(&a))
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -743,6 +762,7 @@ struct RawArena {
     bounds_max: Option<S<[f64; 3]>>,
     boundary: Option<S<Boundary>>,
     obstacles: Option<Vec<S<RawObstacle>>>,
+    axes: Option<S<Vec<Axis>>>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
@@ -1072,7 +1092,20 @@ fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, ScenarioError
             }
         });
     }
-    Ok(Arena { count, bounds_min, bounds_max, boundary: opt(&raw.boundary, Boundary::Colliders), obstacles })
+    let axes = match &raw.axes {
+        Some(a) => {
+            let mut axes = a.get_ref().clone();
+            axes.sort();
+            axes.dedup();
+            if axes.is_empty() || axes.len() != a.get_ref().len() {
+                let message = format!("{:?}: one to three different axes of \"x\", \"y\", \"z\"", a.get_ref());
+                return Err(source.error(Some(a.span()), "arena.axes", ErrorKind::OutOfRange, message));
+            }
+            axes
+        }
+        None => vec![Axis::X, Axis::Y, Axis::Z],
+    };
+    Ok(Arena { count, bounds_min, bounds_max, boundary: opt(&raw.boundary, Boundary::Colliders), obstacles, axes })
 }
 
 fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physics) -> Result<Episode, ScenarioError> {
@@ -1469,6 +1502,17 @@ mod tests {
         fails(&actors.replace("2.0", "-1.0"), 6, "team[0].action_penalty", ErrorKind::OutOfRange);
         let two = format!("{actors}[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n");
         fails(&two, 3, "team[2].action_penalty", ErrorKind::Inconsistent);
+    }
+
+    #[test]
+    fn an_arena_locks_the_axes_it_does_not_name() {
+        assert_eq!(parse(MINIMAL).unwrap().arena.free_axes(), [true; 3]);
+        let s = parse(&format!("{MINIMAL}[arena]\naxes = [\"x\"]\n")).unwrap();
+        assert_eq!(s.arena.free_axes(), [true, false, false]);
+        assert_eq!(parse(&s.to_toml()).unwrap(), s);
+        fails(&format!("{MINIMAL}[arena]\naxes = []\n"), 7, "arena.axes", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[arena]\naxes = [\"x\", \"x\"]\n"), 7, "arena.axes", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[arena]\naxes = [\"w\"]\n"), 7, "arena.axes", ErrorKind::OutOfRange);
     }
 
     #[test]

@@ -77,6 +77,9 @@ pub struct ArenaSpec {
     pub bounds_max: DVec3,
     pub boundary: Boundary,
     pub obstacles: Vec<Obstacle>,
+    /// Whether UAVs move along x, y, z: rapier locks the others, and a velocity action's
+    /// components along them are dropped before it becomes a target.
+    pub free_axes: [bool; 3],
     pub uavs: Vec<ControlMode>,
 }
 
@@ -94,6 +97,7 @@ impl ArenaSpec {
             bounds_max: DVec3::new(3.0, 3.0, 3.0),
             boundary: Boundary::Colliders,
             obstacles: Vec::new(),
+            free_axes: [true; 3],
             uavs,
         }
     }
@@ -302,8 +306,10 @@ impl Arena {
         let v = &spec.vehicle;
         let mut uavs = Vec::with_capacity(spec.uavs.len());
         for (index, mode) in spec.uavs.iter().enumerate() {
+            let [x, y, z] = spec.free_axes;
             let body = RigidBodyBuilder::dynamic()
                 .can_sleep(false)
+                .enabled_translations(x, y, z)
                 .additional_mass_properties(MassProperties::new(Vector::ZERO, v.mass as Real, to_f32(v.inertia)))
                 .build();
             let handle = world.bodies.insert(body);
@@ -382,9 +388,10 @@ impl Arena {
     /// world only ever integrates finite forces.
     pub fn step(&mut self, commands: &[[f32; 4]]) {
         debug_assert_eq!(commands.len(), self.uavs.len());
-        let modes = &self.uavs;
+        let (modes, free) = (&self.uavs, self.spec.free_axes);
+        let along_free_axes = |a: [f32; 4]| [0, 1, 2, 3].map(|i| if i == 3 || free[i] { a[i] } else { 0.0 });
         let setpoints = |index: usize| match modes[index].mode {
-            ControlMode::Velocity { max_speed, .. } => Setpoint::Velocity(velocity_target(commands[index], max_speed)),
+            ControlMode::Velocity { max_speed, .. } => Setpoint::Velocity(velocity_target(along_free_axes(commands[index]), max_speed)),
             ControlMode::RotorSpeed => Setpoint::Rpm(commands[index].map(|r| if r.is_finite() { r as f64 } else { 0.0 })),
         };
         let setpoints: [Setpoint; MAX_UAVS_PER_ARENA] = std::array::from_fn(|i| if i < modes.len() { setpoints(i) } else { Setpoint::Rpm([0.0; 4]) });

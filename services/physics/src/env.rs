@@ -58,6 +58,7 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
                 }
             })
             .collect(),
+        free_axes: s.arena.free_axes(),
         uavs: s
             .teams
             .iter()

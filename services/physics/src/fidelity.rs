@@ -225,6 +225,7 @@ pub fn reference_arena(drones: usize, options: &FlyOptions) -> Result<Arena, Are
         bounds_max: DVec3::splat(1e3),
         boundary: Boundary::FloorOnly,
         obstacles: Vec::new(),
+        free_axes: [true; 3],
         // The speed limit never binds: fly commands are velocities in m/s.
         uavs: vec![ControlMode::Velocity { max_speed: f64::INFINITY, attitude_rate: options.attitude_rate }; drones],
     };

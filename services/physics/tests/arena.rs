@@ -165,3 +165,18 @@ fn resets_draw_initial_states_inside_the_spawn_box_apart_from_each_other() {
     }
     assert_eq!(env.episode(0), 51);
 }
+
+#[test]
+fn a_one_dimensional_arena_moves_uavs_along_x_only_at_full_speed_along_it() {
+    let mut spec = spec(AeroEffects::PYB_GND_DRAG_DW, vec![VELOCITY]);
+    spec.free_axes = [true, false, false];
+    let mut line = arena(spec, &[at(0.0, 0.5, 1.5)]);
+    // A diagonal command, up and sideways too: only its x part is flown, as a unit direction.
+    for _ in 0..96 {
+        line.step(&[[1.0, 1.0, 1.0, 1.0]]);
+    }
+    let s = line.uav_state(0).body;
+    assert_eq!((s.position.y, s.position.z), (0.5, 1.5), "the locked axes do not move: {s:?}");
+    assert!(s.position.x > 0.7, "two seconds toward +x at 0.5 m/s: {s:?}");
+    assert!((s.linvel.x - 0.5).abs() < 0.05, "the full speed along x: {s:?}");
+}
