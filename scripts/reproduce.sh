@@ -3,9 +3,10 @@
 # self-play (scenarios/self-play-{1v1,4v1}.toml), the same pursuers without self-play (the same
 # scenario with a linear evader throughout, as many episodes) and without the bio-inspired module,
 # then evaluates them 5 trials × 20 episodes (1v1 against the linear, the random and the
-# self-play-trained evader) beside the scripted baselines; writes docs/reproduction.md (with the
+# self-play-trained evader) beside the scripted baselines; trains the 1-D self-play
+# (scenarios/self-play-1d.toml) for the paper's Figs. 7–8; writes docs/reproduction.md (with the
 # paper's published figures beside ours) and trajectory plots into docs/results/plots/.
-# About 30 minutes on 2 cores.
+# About 40 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
@@ -50,6 +51,11 @@ train() {
 }
 train 1v1
 train 4v1
+# The 1-D scenario: self-play only (its phase 2 is the paper's Fig. 7: a pursuer that learned to
+# capture an evader that reaches a fixed position).
+t0=$(now)
+dir[sp-1d]=$("$orch" up scenarios/self-play-1d.toml --runs-dir "$runs" | run_dir_of)
+secs[sp-1d]=$(took "$t0" "$(now)")
 
 # --- Evaluation -----------------------------------------------------------------------------
 # One protocol for every cell: capture within 0.2 m held 5 s, a 20 s limit (the paper's hold and
@@ -59,7 +65,8 @@ train 4v1
 # scenario_value SETTING KEY: KEY's value in the setting's self-play scenario (0.0 if absent).
 scenario_value() { awk -v k="$2" '$1 == k && $2 == "=" { v = $3 } END { print (v == "" ? "0.0" : v) }' "scenarios/self-play-$1.toml"; }
 # eval_scenario SETTING NAME PURSUER EVADER: PURSUER is pure-pursuit | module | boids-pe:<weights>
-# (through the scenario's module) | no-module:<weights>; EVADER is linear | random | self-play.
+# (through the scenario's module) | no-module:<weights>; EVADER is linear | random | self-play |
+# actor:<weights> (an actor with no target of its own).
 eval_scenario() {
     local setting=$1 name=$2 pursuer=$3 evader=$4 sp=scenarios/self-play-$1.toml
     local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false
@@ -79,8 +86,9 @@ eval_scenario() {
             # Its own goal stays: reaching the safe area ends the episode uncaptured.
             target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' "$sp")
             ;;
+        actor:*) ebrain=actor eweights="weights = \"${evader#actor:}\"" ;;
     esac
-    [[ $name == table6-*-self-play ]] && record=true
+    [[ $name == table6-*-self-play || $name == fig* ]] && record=true
     cat << EOF
 name = "$name"
 seed = 2024
@@ -91,6 +99,9 @@ hold_s = 5.0
 max_s = 20.0
 end_on_collision = ["floor"]
 $target
+
+[arena]
+$(sed -n '/^axes = /p' "$sp")
 
 [run]
 episodes = 20
@@ -145,6 +156,11 @@ for setting in 1v1 4v1; do
     cell[selfplay-$setting]=$(evaluate "$setting" "table6-$setting-self-play" "boids-pe:${dir[sp-$setting]}/pool/pursuer.weights" linear)
 done
 table6_s=$(took "$t0" "$(now)")
+t0=$(now)
+pool_1d=${dir[sp-1d]}/pool
+cell[fig7]=$(evaluate 1d fig7-1d-without-self-play "boids-pe:$pool_1d/2-pursuer-capture-pursuer.weights" "actor:$pool_1d/1-evader-to-goal-evader.weights")
+cell[fig8]=$(evaluate 1d fig8-1d-self-play "boids-pe:$pool_1d/pursuer.weights" self-play)
+fig_s=$(took "$t0" "$(now)")
 # phases_table SETTING: the self-play run's phases.csv as a markdown table.
 phases_table() {
     local csv=${dir[sp-$1]}/phases.csv
@@ -183,10 +199,13 @@ phases_table() {
     echo "  (1v1: ${secs[no-module-1v1]} s, 4v1: ${secs[no-module-4v1]} s)."
     echo "- **The self-play-trained evader** is the pool's last evader (\`pool/evader.weights\`); reaching its"
     echo "  safe area ends an episode uncaptured."
-    echo "- Not reproduced: the paper's 1-D scenario (Figs. 7–8; this simulator has no 1-D mode) and its four"
-    echo "  published baselines (PSO-M3DDPG, DualCL, RL-CombatA3C, batA3C: no code to rerun)."
+    echo "- **1-D** (\`scenarios/self-play-1d.toml\`, ${secs[sp-1d]} s, 5 × 10⁵ steps): both UAVs move along x only (rapier"
+    echo "  locks y and z), the pursuer at 0.8 m/s behind a 0.5 m/s evader; goal 1 m ahead, safe area at the far"
+    echo "  end. Same gate, module and rules as 1v1."
+    echo "- Not reproduced: the paper's four published baselines (PSO-M3DDPG, DualCL, RL-CombatA3C, batA3C: no"
+    echo "  code to rerun)."
     echo
-    for setting in 1v1 4v1; do
+    for setting in 1v1 4v1 1d; do
         echo "Self-play's phases, $setting (\`phases.csv\`):"
         echo
         phases_table "$setting"
@@ -229,6 +248,22 @@ phases_table() {
     echo "evader they face; its text extraction garbles the continued part: the 4v1 RL-CombatA3C and Boids-PE"
     echo "rows are read from it as printed above, and its batA3C rows are unreadable (its text gives averages"
     echo "of 13 captures in both settings)."
+    echo
+    echo "## The 1-D scenario (the paper's Figs. 7–8)"
+    echo
+    echo "Evaluation: $fig_s s, the protocol above on the 1-D line."
+    echo
+    echo "| figure | pursuer | evader | captures per trial of 20 (ours) |"
+    echo "|---|---|---|---|"
+    echo "| 7 | the pursuer of phase 2 (it learned against the evader that reaches a fixed position) | the evader of phase 1 (it learned to reach the goal), no target | ${cell[fig7]} |"
+    echo "| 8 | self-play's last pursuer | self-play's last evader, its safe area ending an episode | ${cell[fig8]} |"
+    echo
+    echo "The paper gives these as trajectories only. The first episode of each, x, y, z against time (y and"
+    echo "z stay put) and a top view:"
+    echo
+    for f in "$plots"/fig*-arena0-episode0*.png; do
+        if [ -e "$f" ]; then echo "![$(basename "$f" .png)](results/plots/$(basename "$f"))"; fi
+    done
     echo
     echo "## Trajectories"
     echo
