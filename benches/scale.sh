@@ -3,8 +3,8 @@
 # with 1, 2 and 4 rollout pipelines of 4 arenas each (so the work per pipeline stays the same),
 # in the learner's deterministic mode (the pipelines meet the learner every 48 ticks) and in its
 # throughput mode (they run free). Writes benches/results/scale.md and scale.json. `--quick`
-# runs each case briefly (CI uses it so that the script cannot rot; its figures are not for
-# quoting).
+# runs each case briefly and writes nothing under benches/results (CI uses it so that the script
+# cannot rot; its figures are not for quoting).
 #
 # Method: steps are the transitions the learner took from every input (`inputs.csv`: one per
 # arena per tick), updates its last count (`learning.csv`), both over the wall time from the
@@ -40,9 +40,11 @@ for mode in deterministic throughput; do
     done
 done
 
+results=benches/results
+[ $quick = 1 ] && results=$work
 machine="$(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -n 1), $(uname -sr)"
-mkdir -p benches/results
-cat > benches/results/scale.json <<EOF
+mkdir -p "$results"
+cat > "$results/scale.json" <<EOF
 {
   "commit": "$(git rev-parse --short HEAD)",
   "machine": "$machine",
@@ -51,7 +53,7 @@ cat > benches/results/scale.json <<EOF
   ]
 }
 EOF
-cat > benches/results/scale.md <<EOF
+cat > "$results/scale.md" <<EOF
 # Scale on one machine: rollout pipelines feeding one learner
 
 \`benches/scale.sh$([ $quick = 1 ] && echo " --quick")\` at commit $(git rev-parse --short HEAD), $(date -u +%Y-%m-%d), on $machine.
@@ -63,4 +65,4 @@ rates over the training's wall time (evaluation not counted).
 |---|---:|---:|---:|---:|---:|---:|---:|
 $rows
 EOF
-cat benches/results/scale.md
+cat "$results/scale.md"
