@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
+use iceoryx2_bb_posix::signal::SignalHandler;
 
 use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, Topology, fnv1a};
 use crate::messages::{CONTROL, Control, ControlCommand, HEALTH, Health, HealthKind, ProcessSlot};
@@ -189,15 +190,26 @@ impl<S: Service> StageLinks<S> {
         let input_guards =
             inputs.iter().map(|input| waitset.attach_notification(*input).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
         let control_guard = waitset.attach_notification(self.control.listener()).map_err(|e| attach(&e))?;
+        // Installs iceoryx2's SIGTERM/SIGINT handler now: a stage that never waits (its input always
+        // there within its polls) would otherwise die of the default action, its checkpoint unwritten.
+        let mut terminated = SignalHandler::termination_requested();
         self.report(HealthKind::Ready, 0)?;
         let mut last_tick = 0;
         let mut quiet_since: Option<Instant> = None;
         let mut unannounced = 0u64;
         let ended = loop {
+            terminated |= SignalHandler::termination_requested();
+            if terminated {
+                break Ended::Terminated;
+            }
             let (mut polled, mut stopped) = (false, None);
             for _ in 0..self.poll_spins {
-                // A tick that keeps flowing never leaves these polls: the stop must be seen here
-                // too (a self-play phase switch stops the run mid-tick).
+                // A tick that keeps flowing never leaves these polls: the stop and termination
+                // must be seen here too (a self-play phase switch stops the run mid-tick).
+                if SignalHandler::termination_requested() {
+                    stopped = Some(Ended::Terminated);
+                    break;
+                }
                 if let Some(ended) = self.handle_control(&mut on_start)? {
                     stopped = Some(ended);
                     break;

@@ -261,87 +261,88 @@ where
         }
         Ok(())
     };
+    let mut take_inputs = || {
+        let (roles, log) = &mut *cell.borrow_mut();
+        for (pipeline, inlet) in episodes.iter().enumerate() {
+            while let Some(e) = inlet.receive()? {
+                if e.last != 0 {
+                    // Its frame of the last tick is never published: the transitions end one before.
+                    for input in inputs.iter_mut().filter(|i| i.pipeline as usize == pipeline) {
+                        input.end = Some(e.end_tick.saturating_sub(1));
+                    }
+                }
+            }
+        }
+        for (input, inlet) in inputs.iter_mut().zip(&inlets) {
+            while let Some(sample) = inlet.receive()? {
+                let h = *sample.user_header();
+                if h.obs_dim as usize != obs_dim || h.action_dim as usize != action_dim || sample.payload().len() != h.count as usize * row {
+                    return Err(StageError::Failure(format!(
+                        "pipeline {} agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
+                        input.pipeline,
+                        input.agent,
+                        h.count,
+                        h.obs_dim,
+                        h.action_dim,
+                        sample.payload().len()
+                    )));
+                }
+                input.missed += h.tick.saturating_sub(input.next_tick);
+                input.next_tick = h.tick + 1;
+                input.ticks.push_back((h.tick, h.count as usize));
+                input.rows.extend(sample.payload().iter().copied());
+            }
+        }
+        let take = |input: &mut AgentInput, roles: &mut Vec<RoleLearner<S>>| -> Option<u64> {
+            let (tick, count) = input.ticks.pop_front()?;
+            input.last_taken = tick;
+            input.taken_ticks += 1;
+            input.transitions += count as u64;
+            let replay = &mut roles[input.role].replay;
+            for _ in 0..count {
+                if !replay.push_if_finite(input.rows.range(..row).copied()) {
+                    input.non_finite += 1;
+                }
+                input.rows.drain(..row);
+            }
+            Some(tick)
+        };
+        if deterministic {
+            // Tick by tick, once every input that still delivers has delivered it.
+            while inputs.iter().any(|i| !i.finished()) && inputs.iter().all(|i| i.finished() || !i.ticks.is_empty()) {
+                let mut tick = 0;
+                for input in inputs.iter_mut().filter(|i| !i.finished()) {
+                    tick = take(input, roles).expect("checked non-empty");
+                }
+                if tick > 0 && tick.is_multiple_of(sync_ticks) {
+                    for role in 0..roles.len() {
+                        if roles[role].ready(batch_size, warmup) {
+                            roles[role].train(l.updates_per_sync, batch_size);
+                        }
+                        publish(roles, log, role, tick / sync_ticks)?;
+                    }
+                }
+                progress = tick;
+            }
+        } else {
+            for input in inputs.iter_mut() {
+                while take(input, roles).is_some() {}
+            }
+            for role in 0..roles.len() {
+                if roles[role].ready(batch_size, warmup) {
+                    roles[role].train(l.updates_per_sync, batch_size);
+                    let next = roles[role].version + 1;
+                    publish(roles, log, role, next)?;
+                    progress += 1;
+                }
+            }
+        }
+        Ok(progress)
+    };
     let ended = links.serve(
         bus,
         &listeners,
-        || {
-            let (roles, log) = &mut *cell.borrow_mut();
-            for (pipeline, inlet) in episodes.iter().enumerate() {
-                while let Some(e) = inlet.receive()? {
-                    if e.last != 0 {
-                        // Its frame of the last tick is never published: the transitions end one before.
-                        for input in inputs.iter_mut().filter(|i| i.pipeline as usize == pipeline) {
-                            input.end = Some(e.end_tick.saturating_sub(1));
-                        }
-                    }
-                }
-            }
-            for (input, inlet) in inputs.iter_mut().zip(&inlets) {
-                while let Some(sample) = inlet.receive()? {
-                    let h = *sample.user_header();
-                    if h.obs_dim as usize != obs_dim || h.action_dim as usize != action_dim || sample.payload().len() != h.count as usize * row {
-                        return Err(StageError::Failure(format!(
-                            "pipeline {} agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
-                            input.pipeline,
-                            input.agent,
-                            h.count,
-                            h.obs_dim,
-                            h.action_dim,
-                            sample.payload().len()
-                        )));
-                    }
-                    input.missed += h.tick.saturating_sub(input.next_tick);
-                    input.next_tick = h.tick + 1;
-                    input.ticks.push_back((h.tick, h.count as usize));
-                    input.rows.extend(sample.payload().iter().copied());
-                }
-            }
-            let take = |input: &mut AgentInput, roles: &mut Vec<RoleLearner<S>>| -> Option<u64> {
-                let (tick, count) = input.ticks.pop_front()?;
-                input.last_taken = tick;
-                input.taken_ticks += 1;
-                input.transitions += count as u64;
-                let replay = &mut roles[input.role].replay;
-                for _ in 0..count {
-                    if !replay.push_if_finite(input.rows.range(..row).copied()) {
-                        input.non_finite += 1;
-                    }
-                    input.rows.drain(..row);
-                }
-                Some(tick)
-            };
-            if deterministic {
-                // Tick by tick, once every input that still delivers has delivered it.
-                while inputs.iter().any(|i| !i.finished()) && inputs.iter().all(|i| i.finished() || !i.ticks.is_empty()) {
-                    let mut tick = 0;
-                    for input in inputs.iter_mut().filter(|i| !i.finished()) {
-                        tick = take(input, roles).expect("checked non-empty");
-                    }
-                    if tick > 0 && tick.is_multiple_of(sync_ticks) {
-                        for role in 0..roles.len() {
-                            if roles[role].ready(batch_size, warmup) {
-                                roles[role].train(l.updates_per_sync, batch_size);
-                            }
-                            publish(roles, log, role, tick / sync_ticks)?;
-                        }
-                    }
-                    progress = tick;
-                }
-            } else {
-                for input in inputs.iter_mut() {
-                    while take(input, roles).is_some() {}
-                }
-                for role in 0..roles.len() {
-                    if roles[role].ready(batch_size, warmup) {
-                        roles[role].train(l.updates_per_sync, batch_size);
-                        let next = roles[role].version + 1;
-                        publish(roles, log, role, next)?;
-                        progress += 1;
-                    }
-                }
-            }
-            Ok(progress)
-        },
+        &mut take_inputs,
         || {
             let (roles, log) = &mut *cell.borrow_mut();
             for role in 0..roles.len() {
@@ -350,6 +351,9 @@ where
             Ok(())
         },
     )?;
+    // What arrived before the stop is taken too: a pipeline's transitions are published before its
+    // last episode, and the run is stopped after every pipeline's last one, so they all count.
+    take_inputs()?;
     let (mut roles, log) = cell.into_inner();
     log.flush().map_err(write_error)?;
     let counts_path = ctx.run_dir.join("inputs.csv");
