@@ -4,8 +4,8 @@
 # `benches/soak.sh [TICKS]` (default 10^7 ticks, minutes) writes benches/results/soak.md;
 # `--quick` runs 10^5 ticks (seconds; CI uses it so that the soak cannot rot) and writes nothing
 # under benches/results. The full run exits 1 if a stage grew by 1% or more; the quick one only
-# reports it (10^5 ticks are the allocator's warm-up: physics' RSS steps up once by 132 KiB early
-# in a run, 1.25% of its 10 MiB, the size of one glibc heap extension with its 128 KiB top pad).
+# reports it (10^5 ticks are within the allocator's warm-up: physics' resident memory settles over
+# the first thousand episodes, its resets cloning the pristine world).
 #
 # The scenario: the smoke scenario with both UAVs hovering apart, so that every episode lasts
 # exactly max_s (20 s = 960 ticks) and the tick count is the episode budget times 960.

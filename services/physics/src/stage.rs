@@ -111,6 +111,9 @@ struct Physics<S: Service> {
     recorder: Option<Recorder>,
     /// The global index of arena 0 (episode table and recording use global indices).
     first_arena: usize,
+    /// The tick of the last [`release_freed_heap`], and the ticks between two.
+    trimmed_at: u64,
+    trim_every: u64,
     tick: u64,
     finished_episodes: u64,
     budget: u64,
@@ -137,6 +140,7 @@ impl<S: Service> Physics<S> {
         self.arenas.step(&self.commands);
         self.tick += 1;
         let n = self.arenas.uavs_per_arena();
+        let mut reset = false;
         for a in 0..self.arenas.len() {
             let episode = self.arenas.episode(a) - 1;
             if let Some(r) = &mut self.recorder {
@@ -158,13 +162,31 @@ impl<S: Service> Physics<S> {
                 continue;
             }
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", self.first_arena + a)))?;
+            reset = true;
             self.judges[a] = Judge::default();
             self.rewards.start(a, self.arenas.arena(a));
             if let Some(r) = &mut self.recorder {
                 r.record(self.tick, self.first_arena + a, episode + 1, self.arenas.arena(a))?;
             }
         }
+        // At most once a simulated second: with many arenas, resets come every few ticks.
+        if reset && self.tick >= self.trimmed_at + self.trim_every {
+            release_freed_heap();
+            self.trimmed_at = self.tick;
+        }
         Ok(())
+    }
+}
+
+/// An episode's reset clones the pristine world (it allocates; the tick does not) and drops the
+/// old one: the heap's freed pages go back to the kernel, so that resident memory stays what is in
+/// use (without it a 10⁷-tick soak saw physics' RSS step up once by 132 KiB).
+fn release_freed_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free heap memory to the kernel; it touches no live allocation.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::malloc_trim(0);
     }
 }
 
@@ -255,6 +277,8 @@ where
         episodes: bus.outlet(&EPISODE)?,
         recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
         first_arena: first,
+        trimmed_at: 0,
+        trim_every: u64::from(scenario.physics.control_hz),
         tick: 0,
         finished_episodes: own_episodes.iter().sum(),
         budget: scenario.pipeline_budget(ctx.pipeline),
