@@ -73,7 +73,7 @@ impl ResumePoint {
     /// The next episode of each of pipeline `pipeline`'s arenas (`arena_episodes` indexes every
     /// pipeline's arenas together).
     pub fn pipeline_episodes(&self, s: &crate::scenario::Scenario, pipeline: u32) -> &[u64] {
-        let (first, count) = ((pipeline * s.arena.count) as usize, s.arena.count as usize);
+        let (first, count) = (s.first_arena(pipeline) as usize, s.arena.count as usize);
         &self.arena_episodes[first..first + count]
     }
 

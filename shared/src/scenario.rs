@@ -525,6 +525,11 @@ impl Scenario {
         self.scale.pipelines * self.arena.count
     }
 
+    /// The global index of pipeline `pipeline`'s first arena.
+    pub fn first_arena(&self, pipeline: u32) -> u32 {
+        pipeline * self.arena.count
+    }
+
     /// Pipeline `pipeline`'s share of `[run] episodes`: an even split, the first ones one more.
     pub fn pipeline_budget(&self, pipeline: u32) -> u64 {
         let (episodes, pipelines) = (u64::from(self.run.episodes), u64::from(self.scale.pipelines));

@@ -159,6 +159,11 @@ impl Arenas {
         self.arenas.len()
     }
 
+    /// The global index of arena 0 (its pipeline's first).
+    pub fn first_arena(&self) -> usize {
+        self.first_arena as usize
+    }
+
     pub fn is_empty(&self) -> bool {
         self.arenas.is_empty()
     }

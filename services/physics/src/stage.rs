@@ -18,9 +18,8 @@ use crate::env::Arenas;
 use crate::episode::{Judge, Rules};
 use crate::reward::Rewards;
 
-/// The trajectory recording's file name in the run directory (pipeline 0's; see [`recording_file`]).
+/// The trajectory recording's file name in the run directory (pipeline 0's; see [`pipeline_file`]).
 pub const RECORDING: &str = "trajectory.csv";
-
 /// Its header: one row per UAV per recorded state (see the README for the meaning of each).
 pub const RECORDING_HEADER: &str = "tick,arena,episode,episode_tick,uav,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
 
@@ -109,8 +108,6 @@ struct Physics<S: Service> {
     frames: SliceOutlet<S, FrameHeader, UavState>,
     episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
     recorder: Option<Recorder>,
-    /// The global index of arena 0 (episode table and recording use global indices).
-    first_arena: usize,
     /// The tick of the last [`release_freed_heap`], and the ticks between two.
     trimmed_at: u64,
     trim_every: u64,
@@ -139,12 +136,12 @@ impl<S: Service> Physics<S> {
     fn advance(&mut self) -> Result<(), StageError> {
         self.arenas.step(&self.commands);
         self.tick += 1;
-        let n = self.arenas.uavs_per_arena();
+        let (n, first) = (self.arenas.uavs_per_arena(), self.arenas.first_arena());
         let mut reset = false;
         for a in 0..self.arenas.len() {
             let episode = self.arenas.episode(a) - 1;
             if let Some(r) = &mut self.recorder {
-                r.record(self.tick, self.first_arena + a, episode, self.arenas.arena(a))?;
+                r.record(self.tick, first + a, episode, self.arenas.arena(a))?;
             }
             let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
             self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
@@ -153,7 +150,7 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), (self.first_arena + a) as u32, episode as u32, outcome, self.tick);
+            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), (first + a) as u32, episode as u32, outcome, self.tick);
             [end.pursuer_return, end.evader_return] = self.rewards.returns(a);
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
@@ -161,12 +158,12 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", self.first_arena + a)))?;
+            self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", first + a)))?;
             reset = true;
             self.judges[a] = Judge::default();
             self.rewards.start(a, self.arenas.arena(a));
             if let Some(r) = &mut self.recorder {
-                r.record(self.tick, self.first_arena + a, episode + 1, self.arenas.arena(a))?;
+                r.record(self.tick, first + a, episode + 1, self.arenas.arena(a))?;
             }
         }
         // At most once a simulated second: with many arenas, resets come every few ticks.
@@ -276,7 +273,6 @@ where
         frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
         episodes: bus.outlet(&EPISODE)?,
         recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
-        first_arena: first,
         trimmed_at: 0,
         trim_every: u64::from(scenario.physics.control_hz),
         tick: 0,
