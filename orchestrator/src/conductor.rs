@@ -1,6 +1,11 @@
 //! The orchestrator's side of a run's bus, independent of how the stages run (processes or, in
 //! tests, threads): it creates every topic of every rollout pipeline, waits until every stage is
 //! ready, starts the tick, collects finished episodes, watches for a stall, and stops the stages.
+//!
+//! A run split across hosts (`orchestrator up --role`) is conducted from the learner's host: its
+//! conductor hears the remote stages' health and episodes and sends them control through the link
+//! ([`CROSSES_HOSTS`](boidspe_shared::messages::CROSSES_HOSTS)). A rollout host's orchestrator is a
+//! [`Follower`]: it creates its pipelines' topics and watches its stages until the run's stop.
 
 use std::collections::HashMap;
 use std::ops::ControlFlow;
@@ -19,6 +24,12 @@ use iceoryx2::waitset::WaitSetRunResult;
 
 /// How long the stages may take to come up.
 pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long the learner's host waits for the stages of the other hosts: their orchestrators may be
+/// started after it, by hand.
+pub const REMOTE_STARTUP_TIMEOUT: Duration = Duration::from_secs(600);
+/// How long a rollout host's stages may go on after their pipelines' last episode before their
+/// orchestrator stops them itself (the stop message from the learner's host did not come).
+pub const FOLLOW_GRACE: Duration = Duration::from_secs(10);
 /// How often the conductor looks at its children when nothing arrives.
 const POLL: Duration = Duration::from_millis(20);
 
@@ -29,8 +40,8 @@ pub enum RunFailure {
     ProcessExited { name: String, how: String, slot: Member },
     #[error("no progress for {seconds:.1} s at tick {tick}: {culprits} stopped responding")]
     Hung { culprits: String, tick: u64, seconds: f64, slots: Vec<Member> },
-    #[error("{missing} did not come up within {} s", STARTUP_TIMEOUT.as_secs())]
-    StartTimeout { missing: String },
+    #[error("{missing} did not come up within {seconds} s")]
+    StartTimeout { missing: String, seconds: u64 },
     #[error("interrupted")]
     Interrupted,
     #[error(transparent)]
@@ -78,6 +89,142 @@ struct Topics<S: Service> {
     _weights: Vec<TopicOwner<S, [f32], WeightsHeader>>,
 }
 
+/// What of a run one host holds. The host with the learner conducts the run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Hosting {
+    /// The learner runs here.
+    pub learner: bool,
+    /// The rollout pipelines that run here.
+    pub pipelines: Vec<u32>,
+    /// The Zenoh endpoints of the link to the other hosts; none for a run on one host.
+    pub link: Option<Endpoints>,
+}
+
+/// Where a link listens and whom it connects to (Zenoh endpoints, e.g. `tcp/10.0.0.1:7447`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Endpoints {
+    pub listen: Vec<String>,
+    pub connect: Vec<String>,
+}
+
+/// Which part of a run this host plays (`orchestrator up --role`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Role {
+    /// The whole run on this host.
+    All,
+    /// The learner, and the conductor of the whole run; the rollout pipelines run on other hosts.
+    Learner,
+    /// Rollout pipelines (physics, controller, policies) of a run whose learner runs on another host.
+    Rollout,
+}
+
+impl Hosting {
+    /// What `role` holds of `scenario`, with the link's `endpoints` and, on a rollout host, the
+    /// pipelines it plays (all if none are given). Refuses what a split run cannot do, saying why.
+    pub fn for_role(s: &boidspe_shared::scenario::Scenario, role: Role, endpoints: Endpoints, pipelines: Vec<u32>) -> Result<Self, String> {
+        let split = endpoints != Endpoints::default() || !pipelines.is_empty();
+        if role == Role::All {
+            return match split {
+                true => Err("--listen, --connect and --pipelines split a run across hosts: give --role learner or --role rollout too".into()),
+                false => Ok(Self::whole(s)),
+            };
+        }
+        if endpoints == Endpoints::default() {
+            return Err("a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)".into());
+        }
+        if !s.learns() {
+            return Err(format!("scenario `{}` has no learning team: only a learner's run is split across hosts", s.name));
+        }
+        if s.self_play.is_some() {
+            return Err(format!("scenario `{}` plays self-play, whose phase switches restart every stage: not supported across hosts", s.name));
+        }
+        let restarting = [ProcessSlot::Physics, ProcessSlot::Controller, ProcessSlot::Policy(0), ProcessSlot::Learner]
+            .into_iter()
+            .find(|slot| s.restart.of(*slot) == boidspe_shared::scenario::RestartPolicy::OnFailure);
+        if let Some(slot) = restarting {
+            return Err(format!("scenario `{}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart", s.name));
+        }
+        match role {
+            Role::Learner if !pipelines.is_empty() => Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into()),
+            Role::Learner => Ok(Self { learner: true, pipelines: Vec::new(), link: Some(endpoints) }),
+            _ => {
+                let count = s.scale.pipelines;
+                if let Some(p) = pipelines.iter().find(|&&p| p >= count) {
+                    return Err(format!("--pipelines {p}: scenario `{}` has pipelines 0..{count} (`[scale] pipelines`)", s.name));
+                }
+                let mut sorted = pipelines.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                if sorted.len() != pipelines.len() {
+                    return Err("--pipelines names a pipeline twice".into());
+                }
+                let pipelines = if sorted.is_empty() { (0..count).collect() } else { sorted };
+                Ok(Self { learner: false, pipelines, link: Some(endpoints) })
+            }
+        }
+    }
+
+    /// The whole run on this host.
+    pub fn whole(scenario: &boidspe_shared::scenario::Scenario) -> Self {
+        Self { learner: true, pipelines: (0..scenario.scale.pipelines).collect(), link: None }
+    }
+
+    /// Whether `member` runs on this host.
+    pub fn runs(&self, member: &Member) -> bool {
+        match member.slot {
+            ProcessSlot::Learner => self.learner,
+            ProcessSlot::Link => self.link.is_some(),
+            _ => self.pipelines.contains(&member.pipeline),
+        }
+    }
+}
+
+impl<S: Service> Topics<S> {
+    /// Creates the topics of `pipelines` and the run's own (control, weights): every pipeline's on
+    /// the conducting host, a rollout host's own on it.
+    fn create(bus: &Bus<S>, s: &boidspe_shared::scenario::Scenario, pipelines: &[u32], members: &[Member]) -> Result<Self, BusError> {
+        let agents = s.uavs_per_arena();
+        let learning: Vec<(u32, u32)> =
+            s.uav_teams().enumerate().filter(|(_, t)| t.learn).map(|(agent, t)| (agent as u32, t.role.index())).collect();
+        let mut roles: Vec<u32> = learning.iter().map(|(_, role)| *role).collect();
+        roles.dedup();
+        Ok(Self {
+            _frame: pipelines.iter().map(|&p| bus.create_slice_topic(FRAME.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _actions: pipelines
+                .iter()
+                .flat_map(|&p| (0..agents).map(move |a| ACTION.of(a).in_pipeline(p)))
+                .map(|c| bus.create_slice_topic(c))
+                .collect::<Result<_, _>>()?,
+            _command: pipelines.iter().map(|&p| bus.create_slice_topic(COMMAND.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _episode: pipelines.iter().map(|&p| bus.create_topic(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _health: members.iter().map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
+            _control: bus.create_topic(&CONTROL)?,
+            _transitions: pipelines
+                .iter()
+                .flat_map(|&p| learning.iter().map(move |(agent, _)| TRANSITION.of(*agent).in_pipeline(p)))
+                .map(|c| bus.create_slice_topic(c))
+                .collect::<Result<_, _>>()?,
+            _weights: roles.iter().map(|role| bus.create_slice_topic(WEIGHTS.of(*role))).collect::<Result<_, _>>()?,
+        })
+    }
+}
+
+/// Every stage of pipelines `pipelines`, in slot order, then the learner if there is one.
+fn stages_of(s: &boidspe_shared::scenario::Scenario, pipelines: &[u32], learner: bool) -> Vec<Member> {
+    let agents = s.uavs_per_arena();
+    let learner = (learner && s.learns()).then_some(Member { pipeline: 0, slot: ProcessSlot::Learner });
+    pipelines
+        .iter()
+        .flat_map(|&pipeline| {
+            [ProcessSlot::Physics, ProcessSlot::Controller]
+                .into_iter()
+                .chain((0..agents).map(ProcessSlot::Policy))
+                .map(move |slot| Member { pipeline, slot })
+        })
+        .chain(learner)
+        .collect()
+}
+
 pub struct Conductor<S: Service> {
     bus: Bus<S>,
     // Dropped after the ports below (fields drop in order), which keeps the services alive to the end.
@@ -90,6 +237,7 @@ pub struct Conductor<S: Service> {
     /// The pipelines that play in this segment (a resumed run's others spent their share).
     playing: Vec<bool>,
     stall_timeout: Duration,
+    startup_timeout: Duration,
 }
 
 /// What the conductor knows of a stage while it waits for it.
@@ -105,55 +253,25 @@ impl<S: Service> Conductor<S>
 where
     Listener<S>: SynchronousMultiplexing,
 {
-    /// Creates every topic of the run (before any stage starts).
-    pub fn new(ctx: &StageContext) -> Result<Self, BusError> {
+    /// Creates every topic of the run (before any stage starts). `remote` says whether some
+    /// stages run on other hosts (they may come up later).
+    pub fn new(ctx: &StageContext, remote: bool) -> Result<Self, BusError> {
         let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
         let s = &ctx.scenario;
-        let agents = s.uavs_per_arena();
-        let pipelines = 0..s.scale.pipelines;
-        let learner = s.learns().then_some(Member { pipeline: 0, slot: ProcessSlot::Learner });
-        let members: Vec<Member> = pipelines
-            .clone()
-            .flat_map(|pipeline| {
-                [ProcessSlot::Physics, ProcessSlot::Controller]
-                    .into_iter()
-                    .chain((0..agents).map(ProcessSlot::Policy))
-                    .map(move |slot| Member { pipeline, slot })
-            })
-            .chain(learner)
-            .collect();
-        let learning: Vec<(u32, u32)> =
-            s.uav_teams().enumerate().filter(|(_, t)| t.learn).map(|(agent, t)| (agent as u32, t.role.index())).collect();
-        let mut roles: Vec<u32> = learning.iter().map(|(_, role)| *role).collect();
-        roles.dedup();
-        let topics = Topics {
-            _frame: pipelines.clone().map(|p| bus.create_slice_topic(FRAME.in_pipeline(p))).collect::<Result<_, _>>()?,
-            _actions: pipelines
-                .clone()
-                .flat_map(|p| (0..agents).map(move |a| ACTION.of(a).in_pipeline(p)))
-                .map(|c| bus.create_slice_topic(c))
-                .collect::<Result<_, _>>()?,
-            _command: pipelines.clone().map(|p| bus.create_slice_topic(COMMAND.in_pipeline(p))).collect::<Result<_, _>>()?,
-            _episode: pipelines.clone().map(|p| bus.create_topic(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
-            _health: members.iter().map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
-            _control: bus.create_topic(&CONTROL)?,
-            _transitions: pipelines
-                .clone()
-                .flat_map(|p| learning.iter().map(move |(agent, _)| TRANSITION.of(*agent).in_pipeline(p)))
-                .map(|c| bus.create_slice_topic(c))
-                .collect::<Result<_, _>>()?,
-            _weights: roles.iter().map(|role| bus.create_slice_topic(WEIGHTS.of(*role))).collect::<Result<_, _>>()?,
-        };
+        let pipelines: Vec<u32> = (0..s.scale.pipelines).collect();
+        let members = stages_of(s, &pipelines, true);
+        let topics = Topics::create(&bus, s, &pipelines, &members)?;
         let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(BusError::Node)?;
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
-            episodes: pipelines.clone().map(|p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
             health: members.iter().map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
             members,
-            playing: pipelines.map(|p| !resume.pipeline_spent(s, p)).collect(),
+            playing: pipelines.iter().map(|&p| !resume.pipeline_spent(s, p)).collect(),
             stall_timeout: Duration::from_secs_f64(ctx.scenario.run.stall_timeout_s),
+            startup_timeout: if remote { REMOTE_STARTUP_TIMEOUT } else { STARTUP_TIMEOUT },
         })
     }
 
@@ -208,7 +326,10 @@ where
                 let Some(stage) = seen.get_mut(&member) else { continue };
                 match h.kind {
                     k if k == HealthKind::Ready as u32 => stage.ready = true,
+                    // A stage reports idle only from its serving loop: it is ready too. Across
+                    // hosts its one ready report may come before the link bridges its health.
                     k if k == HealthKind::Idle as u32 => {
+                        stage.ready = true;
                         stage.last_idle = Some(now);
                         stage.tick = h.tick;
                     }
@@ -240,9 +361,9 @@ where
                     self.control.send(Control { command: ControlCommand::Start as u32 })?;
                     started = true;
                     last_progress = now;
-                } else if now.duration_since(began) > STARTUP_TIMEOUT {
+                } else if now.duration_since(began) > self.startup_timeout {
                     let missing = self.members.iter().filter(|m| !seen[m].ready).map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
-                    return Err(RunFailure::StartTimeout { missing });
+                    return Err(RunFailure::StartTimeout { missing, seconds: self.startup_timeout.as_secs() });
                 }
             } else if now.duration_since(last_progress) > self.stall_timeout {
                 // Every stage that waits for input reports idle; the silent ones hold the tick.
@@ -265,5 +386,115 @@ where
     /// Tells every stage to finish.
     pub fn stop(&self) -> Result<(), BusError> {
         self.control.send(Control { command: ControlCommand::Stop as u32 })
+    }
+}
+
+/// What a rollout host's [`Follower`] asks of its stages at every wake-up.
+pub trait Exits {
+    /// Fails when a stage ended badly; `true` once every stage has exited.
+    fn exited(&mut self) -> Result<bool, RunFailure>;
+}
+
+/// How a rollout host's part of a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Followed {
+    /// Every stage exited at the run's stop message.
+    Stopped,
+    /// The pipelines played their last episodes, but no stop came within [`FOLLOW_GRACE`].
+    NoStop,
+}
+
+/// A rollout host's orchestrator: the topics of its pipelines and of the run, created before its
+/// stages and its link start, and its pipelines' episodes and health, watched until the stop
+/// message from the conducting host ends its stages. It cannot tell the stages to stop (its stop
+/// would cross to every host); the stop ladder's signals do when the conducting host goes quiet.
+pub struct Follower<S: Service> {
+    bus: Bus<S>,
+    episodes: Vec<Inlet<S, EpisodeEnd>>,
+    health: Vec<Inlet<S, Health>>,
+    _topics: Topics<S>,
+    members: Vec<Member>,
+    stall_timeout: Duration,
+}
+
+impl<S: Service> Follower<S>
+where
+    Listener<S>: SynchronousMultiplexing,
+{
+    /// Creates the topics of `pipelines` (those this host runs) and of the run.
+    pub fn new(ctx: &StageContext, pipelines: &[u32]) -> Result<Self, BusError> {
+        let bus = Bus::<S>::join(&ctx.run_id, "orchestrator", ctx.topology(), ctx.scenario_hash)?;
+        let members = stages_of(&ctx.scenario, pipelines, false);
+        let topics = Topics::create(&bus, &ctx.scenario, pipelines, &members)?;
+        Ok(Self {
+            episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            health: members.iter().map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
+            _topics: topics,
+            bus,
+            members,
+            stall_timeout: Duration::from_secs_f64(ctx.scenario.run.stall_timeout_s),
+        })
+    }
+
+    /// The stages this host runs, pipeline by pipeline in slot order.
+    pub fn members(&self) -> &[Member] {
+        &self.members
+    }
+
+    /// Hands each of this host's finished episodes to `on_episode` until every stage has exited,
+    /// or until [`FOLLOW_GRACE`] after the last pipeline's last episode. Fails when the run does
+    /// not start within [`REMOTE_STARTUP_TIMEOUT`] or, once started, makes no progress for the
+    /// scenario's stall timeout (the conducting host or the link is gone).
+    pub fn follow(&self, stages: &mut dyn Exits, on_episode: &mut dyn FnMut(&EpisodeEnd)) -> Result<Followed, RunFailure> {
+        let waitset = self.bus.waitset()?;
+        let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
+        let _guards = self
+            .episodes
+            .iter()
+            .map(|e| e.listener())
+            .chain(self.health.iter().map(|h| h.listener()))
+            .map(|l| waitset.attach_notification(l).map_err(|e| attach(&e)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut playing = vec![true; self.episodes.len()];
+        let mut played_out: Option<Instant> = None;
+        let began = Instant::now();
+        let (mut started, mut last_progress, mut tick) = (false, began, 0u64);
+        loop {
+            match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, POLL) {
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Err(RunFailure::Interrupted),
+                Ok(_) => {}
+                Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
+            }
+            let now = Instant::now();
+            for inlet in &self.health {
+                inlet.drain_notifications()?;
+                while let Some(h) = inlet.receive()? {
+                    if h.kind == HealthKind::Progress as u32 {
+                        (started, last_progress, tick) = (true, now, tick.max(h.tick));
+                    }
+                }
+            }
+            for (inlet, playing) in self.episodes.iter().zip(&mut playing) {
+                inlet.drain_notifications()?;
+                while let Some(end) = inlet.receive()? {
+                    (started, last_progress, tick) = (true, now, tick.max(end.end_tick));
+                    on_episode(&end);
+                    *playing &= end.last == 0;
+                }
+            }
+            if stages.exited()? {
+                return Ok(Followed::Stopped);
+            }
+            if !playing.contains(&true) {
+                if played_out.get_or_insert(now).elapsed() > FOLLOW_GRACE {
+                    return Ok(Followed::NoStop);
+                }
+            } else if !started && now.duration_since(began) > REMOTE_STARTUP_TIMEOUT {
+                return Err(RunFailure::StartTimeout { missing: "the learner's host (its start)".into(), seconds: REMOTE_STARTUP_TIMEOUT.as_secs() });
+            } else if started && now.duration_since(last_progress) > self.stall_timeout {
+                let culprits = "the learner's host or the link (this host's stages wait)".into();
+                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64(), slots: Vec::new() });
+            }
+        }
     }
 }

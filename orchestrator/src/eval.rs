@@ -10,6 +10,7 @@ use boidspe_shared::rng::derive_seed;
 use boidspe_shared::scenario::{Brain, Role, Scenario};
 
 use crate::conductor::RunFailure;
+use crate::conductor::Hosting;
 use crate::run::run;
 
 /// One trial's result.
@@ -162,7 +163,7 @@ pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes
     let mut results = Vec::new();
     for trial in 0..trials {
         let scenario = trial_scenario(base, trial, episodes);
-        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None)?;
+        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None, &Hosting::whole(&scenario))?;
         let t = Trial::from_episodes(&report.episodes);
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);

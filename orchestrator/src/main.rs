@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boidspe_orchestrator::cleanup::clean_stale;
-use boidspe_orchestrator::conductor::RunFailure;
+use boidspe_orchestrator::conductor::{Endpoints, Hosting, Role, RunFailure};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
-use boidspe_orchestrator::run::{new_run_id, read_earlier, run};
+use boidspe_orchestrator::run::{new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
@@ -40,6 +40,19 @@ enum Command {
         /// every process's peak resident memory (memory.json).
         #[arg(long)]
         timing: bool,
+        /// The part of a run split across hosts that this host plays: `learner` (the learner, and
+        /// the conductor of the run) or `rollout` (rollout pipelines); `all` on one host.
+        #[arg(long, value_enum, default_value = "all")]
+        role: Role,
+        /// Zenoh endpoint this host's link listens on, e.g. tcp/0.0.0.0:7447 (repeatable).
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// Zenoh endpoint of another host's link to connect to, e.g. tcp/10.0.0.1:7447 (repeatable).
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// The pipelines a rollout host plays (`[scale] pipelines`), e.g. 0,1; all if left out.
+        #[arg(long, value_delimiter = ',')]
+        pipelines: Vec<u32>,
     },
     /// Check a scenario file and exit (0 valid, 2 invalid).
     Validate { scenario: PathBuf },
@@ -175,7 +188,11 @@ fn main() -> ExitCode {
             clean_stale_runs(min_age_s);
             ExitCode::SUCCESS
         }
-        Command::Up { scenario, runs_dir, resume, timing } => {
+        Command::Up { scenario, runs_dir, resume, timing, role, listen, connect, pipelines } => {
+            if resume.is_some() && role != Role::All {
+                eprintln!("error: --resume goes on with a run on one host; a run split across hosts does not resume");
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
             let (scenario, resume) = match (scenario, resume) {
                 (_, Some(dir)) if !dir.join("scenario.toml").is_file() => {
                     eprintln!("error: cannot resume: {} is not a run directory (it has no scenario.toml)", dir.display());
@@ -203,10 +220,30 @@ fn main() -> ExitCode {
                 },
                 None => None,
             };
+            let hosting = match Hosting::for_role(&s, role, Endpoints { listen, connect }, pipelines) {
+                Ok(h) => h,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(EXIT_BAD_INPUT);
+                }
+            };
             clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&s.name);
             let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
-            match run(&s, &dir, &run_id, false, timing, earlier) {
+            if role == Role::Rollout {
+                return match run_rollout(&s, &dir, &run_id, timing, &hosting) {
+                    Ok(report) => {
+                        println!("{} episodes played in pipelines {:?}; the learner's host holds the run's tables", report.episodes, hosting.pipelines);
+                        if s.run.record {
+                            plot_after_run(&report.dir);
+                        }
+                        println!("run: {}", report.dir.display());
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => failed(&e, &dir),
+                };
+            }
+            match run(&s, &dir, &run_id, false, timing, earlier, &hosting) {
                 Ok(report) => {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());
@@ -218,7 +255,8 @@ fn main() -> ExitCode {
                             }
                         }
                     }
-                    if s.run.record {
+                    // A split run's recordings are on its rollout hosts, which plot them.
+                    if s.run.record && role == Role::All {
                         plot_after_run(&report.dir);
                     }
                     if s.learns()

@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use boidspe_shared::messages::{EpisodeEnd, Outcome};
+use boidspe_shared::messages::{EpisodeEnd, Member, Outcome, ProcessSlot};
 use boidspe_shared::resume::{ResumePoint, replay_path};
 use boidspe_shared::scenario::{RestartPolicy, Scenario};
 use boidspe_shared::stage::StageContext;
@@ -15,7 +15,7 @@ use iceoryx2::prelude::ipc;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cleanup::{clean_run, restrict_to_owner};
-use crate::conductor::{Conductor, RunFailure};
+use crate::conductor::{Conductor, Followed, Follower, Hosting, RunFailure};
 use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario, snapshot_pool};
 use crate::supervisor::{Launch, Rung, Stages, stage_binaries};
 
@@ -177,7 +177,17 @@ pub struct RunReport {
 /// segment of the run in `dir`: the scenario there stays, the tables grow, and the report holds
 /// every segment's episodes. A process that fails under an `on-failure` restart policy (within
 /// `restart.limit`) restarts the pipeline as the next segment, from the episodes done so far.
-pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: bool, earlier: Option<Earlier>) -> Result<RunReport, RunFailure> {
+/// `hosting` says which stages run here: all of them, or on the learner's host of a run split
+/// across hosts the learner and the link (the rollout hosts run [`run_rollout`]).
+pub fn run(
+    scenario: &Scenario,
+    dir: &Path,
+    run_id: &str,
+    quiet: bool,
+    timing: bool,
+    earlier: Option<Earlier>,
+    hosting: &Hosting,
+) -> Result<RunReport, RunFailure> {
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
     let scenario_path = dir.join("scenario.toml");
@@ -190,7 +200,7 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             text
         }
     };
-    let bin_dir = stage_binaries()?;
+    let bin_dir = stage_binaries(hosting.link.is_some())?;
 
     let arenas = scenario.total_arenas() as usize;
     let mut point = earlier.as_ref().map_or_else(|| ResumePoint::fresh(arenas), |e| e.point.clone());
@@ -237,12 +247,20 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
             }
         };
         let ctx = StageContext::from_text(run_id, &segment_text, &segment_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
-        let launch = Launch { bin_dir: &bin_dir, run_id, scenario: &segment_path, run_dir: dir, timing, resolved: segment_scenario };
+        let launch = Launch {
+            bin_dir: &bin_dir,
+            run_id,
+            scenario: &segment_path,
+            run_dir: dir,
+            timing,
+            resolved: segment_scenario,
+            link: hosting.link.as_ref(),
+        };
         if !point.is_fresh() {
             point.write(dir).map_err(RunFailure::Io)?;
         }
         let phases_before = machine.as_ref().map_or(0, |m| m.history().len());
-        let (result, stage_failures) = run_segment(&ctx, &launch, dir, timing, &mut |e| {
+        let (result, stage_failures) = run_segment(&ctx, &launch, dir, timing, hosting, &mut |e| {
             episodes.push(*e);
             let t = offset_s + began.elapsed().as_secs_f64();
             wall_s.push(t);
@@ -327,6 +345,68 @@ pub fn run(scenario: &Scenario, dir: &Path, run_id: &str, quiet: bool, timing: b
     Ok(RunReport { dir: dir.to_path_buf(), episodes, wall_s, restarts: restarts.len() as u32 })
 }
 
+/// The link of a split run, started before the stages so that it bridges their first reports.
+fn link_member(hosting: &Hosting) -> Option<Member> {
+    hosting.link.as_ref().map(|_| Member { pipeline: 0, slot: ProcessSlot::Link })
+}
+
+/// What a rollout host played of a run split across hosts.
+#[derive(Debug)]
+pub struct RolloutReport {
+    pub dir: PathBuf,
+    /// Episodes its pipelines played (the learner's host tabulates them).
+    pub episodes: usize,
+}
+
+/// A rollout host's part of a run split across hosts: writes the resolved scenario to `dir`,
+/// creates the topics of `hosting.pipelines`, starts the link and the stages, prints the episodes
+/// they play, and ends when the conducting host's stop message ends them (or, if it does not
+/// come, [`FOLLOW_GRACE`](crate::conductor::FOLLOW_GRACE) after their last episode, with the
+/// stop ladder). Recordings and physics' timing stay in `dir`; the learner's host writes the
+/// episode table and the learner's files.
+pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, hosting: &Hosting) -> Result<RolloutReport, RunFailure> {
+    let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
+    std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
+    let scenario_path = dir.join("scenario.toml");
+    let text = scenario.to_toml();
+    std::fs::write(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
+    let bin_dir = stage_binaries(true)?;
+    let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
+    let follower = Follower::<ipc::Service>::new(&ctx, &hosting.pipelines)?;
+    restrict_to_owner(run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
+    let launch =
+        Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, resolved: scenario, link: hosting.link.as_ref() };
+    let here: Vec<Member> = link_member(hosting).into_iter().chain(follower.members().iter().copied()).collect();
+    let mut stages = Stages::spawn(&launch, &here, &dir.join("stages.log"))?;
+    let total: u64 = hosting.pipelines.iter().map(|&p| scenario.pipeline_budget(p)).sum();
+    let mut played = 0usize;
+    let followed = follower.follow(&mut stages, &mut |e| {
+        played += 1;
+        println!("{}", episode_line(played, total as u32, e));
+    });
+    if followed.as_ref().is_ok_and(|f| *f == Followed::NoStop) {
+        eprintln!("warning: no stop message came from the learner's host; stopping this host's stages");
+    }
+    let (rung, stragglers) = stages.stop();
+    if rung != Rung::Message {
+        let names: Vec<String> = stragglers.iter().map(|s| format!("`{s}`")).collect();
+        eprintln!("warning: {} still ran: stopped with {}", names.join(", "), if rung == Rung::Terminate { "SIGTERM" } else { "SIGKILL" });
+    }
+    let failures = stages.failures();
+    drop(stages);
+    drop(follower);
+    let stray = clean_run(run_id);
+    if !stray.is_empty() {
+        let paths: Vec<String> = stray.iter().map(|p| p.display().to_string()).collect();
+        tracing::warn!("removed files the run left behind: {}", paths.join(", "));
+    }
+    followed?;
+    if !failures.is_empty() {
+        return Err(RunFailure::Io(format!("stages failed while stopping: {}", failures.join(", "))));
+    }
+    Ok(RolloutReport { dir: dir.to_path_buf(), episodes: played })
+}
+
 /// The scenario of the current self-play phase, as the stages of its segment read it.
 pub const PHASE_SCENARIO_FILE: &str = "phase.toml";
 
@@ -344,19 +424,21 @@ fn restartable(failure: &RunFailure, scenario: &Scenario, done: usize) -> bool {
     done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|m| scenario.restart.of(m.slot) == RestartPolicy::OnFailure)
 }
 
-/// One segment of a run: starts every stage, runs the tick until the budget is spent or a
-/// failure, stops and reaps the stages and removes the segment's shared memory. Returns how the
-/// segment ended and the stages that ended badly while stopping.
+/// One segment of a run: starts every stage of this host, runs the tick until the budget is spent
+/// or a failure, stops and reaps the stages and removes the segment's shared memory. Returns how
+/// the segment ended and the stages that ended badly while stopping.
 fn run_segment(
     ctx: &StageContext,
     launch: &Launch,
     dir: &Path,
     timing: bool,
+    hosting: &Hosting,
     on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<ControlFlow<()>, RunFailure>,
 ) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
-    let conductor = Conductor::<ipc::Service>::new(ctx)?;
+    let conductor = Conductor::<ipc::Service>::new(ctx, hosting.link.is_some())?;
     restrict_to_owner(&ctx.run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
-    let mut stages = Stages::spawn(launch, conductor.members(), &dir.join("stages.log"))?;
+    let here = link_member(hosting).into_iter().chain(conductor.members().iter().copied().filter(|m| hosting.runs(m))).collect::<Vec<_>>();
+    let mut stages = Stages::spawn(launch, &here, &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);
     if timing {
         // Read while the stages still run: the kernel forgets a process's peak once it is reaped.

@@ -10,14 +10,14 @@ use std::time::{Duration, Instant};
 use boidspe_shared::messages::{Member, ProcessSlot};
 use boidspe_shared::scenario::Scenario;
 
-use crate::conductor::{RunFailure, Watch};
+use crate::conductor::{Endpoints, Exits, RunFailure, Watch};
 
 /// How long each rung of the stop ladder waits for the processes to exit.
 pub const LADDER_STEP: Duration = Duration::from_secs(2);
 
 /// Where a run's stage binaries are: beside the orchestrator's own executable, where cargo builds
-/// every binary of the workspace.
-pub fn stage_binaries() -> Result<PathBuf, RunFailure> {
+/// every binary of the workspace. `link`: the run is split across hosts and needs the link too.
+pub fn stage_binaries(link: bool) -> Result<PathBuf, RunFailure> {
     let exe = std::env::current_exe().map_err(|e| RunFailure::Io(format!("cannot locate the orchestrator binary: {e}")))?;
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
     for name in ["physics", "policy", "controller", "learner"] {
@@ -27,6 +27,13 @@ pub fn stage_binaries() -> Result<PathBuf, RunFailure> {
                 dir.display()
             )));
         }
+    }
+    if link && !dir.join("link").is_file() {
+        return Err(RunFailure::Io(format!(
+            "a run split across hosts needs the `link` binary beside the orchestrator in {}; build it (Zenoh: ~20 minutes on 2 cores): \
+             cargo build --release -p boidspe-link --features zenoh",
+            dir.display()
+        )));
     }
     Ok(dir)
 }
@@ -39,10 +46,11 @@ pub struct Launch<'a> {
     pub run_dir: &'a Path,
     /// Ask physics to time every tick (`timing.json`).
     pub timing: bool,
-    /// `[learner] command`: empty for the workspace's `learner`.
     /// The resolved scenario: which programs replace the built-in stages (`[learner] command`,
     /// `[[team]] command`).
     pub resolved: &'a Scenario,
+    /// Where the link of a run split across hosts listens and connects.
+    pub link: Option<&'a Endpoints>,
 }
 
 struct Stage {
@@ -76,9 +84,14 @@ impl Stages {
                     (program, args)
                 }
                 ProcessSlot::Learner => replacement(&launch.resolved.learner.command).unwrap_or_else(|| (bin("learner"), vec![])),
+                ProcessSlot::Link => {
+                    let endpoints = launch.link.cloned().unwrap_or_default();
+                    let listen = endpoints.listen.into_iter().flat_map(|e| ["--listen".into(), e]);
+                    (bin("link"), listen.chain(endpoints.connect.into_iter().flat_map(|e| ["--connect".into(), e])).collect())
+                }
             };
-            // The learner serves every pipeline.
-            if member.slot != ProcessSlot::Learner {
+            // The learner and the link serve every pipeline.
+            if !matches!(member.slot, ProcessSlot::Learner | ProcessSlot::Link) {
                 extra.extend(["--pipeline".into(), member.pipeline.to_string()]);
             }
             let stderr = std::fs::OpenOptions::new()
@@ -241,6 +254,17 @@ impl Watch for Stages {
             }
             None => Ok(()),
         }
+    }
+}
+
+impl Exits for Stages {
+    fn exited(&mut self) -> Result<bool, RunFailure> {
+        self.poll();
+        if let Some(s) = self.stages.iter().find(|s| s.status.is_some_and(|st| !st.success())) {
+            let how = describe(s.status.expect("found with a status"));
+            return Err(RunFailure::ProcessExited { name: s.slot.to_string(), how, slot: s.slot });
+        }
+        Ok(self.stages.iter().all(|s| s.status.is_some()))
     }
 }
 

@@ -79,21 +79,28 @@ impl Topology {
     /// and the controller of its pipeline, episodes the orchestrator and the learner, control
     /// every stage (the learner included), a role's weights each of its policies in every
     /// pipeline.
+    ///
+    /// A topic that crosses hosts has room for the link's ports as well: its bridge's publisher
+    /// and subscriber (and on control the link's own subscriber, which tells it the run ends).
     fn ports(&self, channel: &Channel) -> (usize, usize) {
         let (n, p) = (self.agents, self.pipelines);
-        match channel.topic.name {
+        let (publishers, subscribers) = match channel.topic.name {
             t if t == crate::messages::FRAME.name => (1, n + 1),
             t if t == crate::messages::EPISODE.name => (1, 2),
             t if t == crate::messages::CONTROL.name => (1, p * (n + 2) + 1),
             t if t == crate::messages::WEIGHTS.name => (1, p * n),
             _ => (1, 1),
+        };
+        match crate::messages::CROSSES_HOSTS.iter().any(|t| t.name == channel.topic.name) {
+            true => (publishers + 1, subscribers + 2),
+            false => (publishers, subscribers),
         }
     }
 
-    /// The orchestrator, the learner, and physics, the controller and the policies of each
-    /// pipeline.
+    /// The orchestrator, the learner, physics, the controller and the policies of each pipeline,
+    /// and the link of a run split across hosts.
     fn nodes(&self) -> usize {
-        self.pipelines * (self.agents + 2) + 2
+        self.pipelines * (self.agents + 2) + 3
     }
 }
 

@@ -146,13 +146,16 @@ pub enum HealthKind {
 }
 
 /// Which process a [`Health`] report comes from: physics 0, controller 1, policy of agent i at
-/// 2 + i, the learner after every possible policy.
+/// 2 + i, the learner after every possible policy. The link (a run split across hosts) reports
+/// none; its index follows the learner's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ProcessSlot {
     Physics,
     Controller,
     Policy(u32),
     Learner,
+    /// The bridge of [`CROSSES_HOSTS`] to the other hosts of the run (`orchestrator up --role`).
+    Link,
 }
 
 impl ProcessSlot {
@@ -162,6 +165,7 @@ impl ProcessSlot {
             Self::Controller => 1,
             Self::Policy(agent) => 2 + agent,
             Self::Learner => 2 + crate::scenario::MAX_UAVS_PER_ARENA,
+            Self::Link => 3 + crate::scenario::MAX_UAVS_PER_ARENA,
         }
     }
 }
@@ -173,6 +177,7 @@ impl std::fmt::Display for ProcessSlot {
             Self::Controller => write!(f, "controller"),
             Self::Policy(agent) => write!(f, "policy-{agent}"),
             Self::Learner => write!(f, "learner"),
+            Self::Link => write!(f, "link"),
         }
     }
 }
@@ -357,6 +362,27 @@ pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, 
 /// policy that connects late still gets the latest.
 pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run };
 
+/// The topics that cross hosts when a run is split (`orchestrator up --role learner|rollout`):
+/// transitions, finished episodes and health up to the learner's host, whose orchestrator conducts
+/// the run; weights and control down to the rollout pipelines. Frames, actions and commands (the
+/// tick itself) stay in each host's shared memory. The benchmark's two directions cross too, for
+/// the bridge's latency benchmark.
+pub const CROSSES_HOSTS: [&Topic; 7] = [&TRANSITION, &EPISODE, &HEALTH, &WEIGHTS, &CONTROL, &BENCH_PING, &BENCH_PONG];
+
+/// Whether the service named `name` (a [`Channel`]'s name) is of a topic that crosses hosts.
+pub fn crosses_hosts(name: &str) -> bool {
+    let Some(rest) = name.strip_prefix("boidspe/") else { return false };
+    // `p<k>/` of a pipeline past the first, then the topic, then `/<instance>`.
+    let rest = match rest.split_once('/') {
+        Some((p, tail)) if p.len() > 1 && p.starts_with('p') && p[1..].bytes().all(|b| b.is_ascii_digit()) => tail,
+        _ => rest,
+    };
+    let topic = match rest.rsplit_once('/') {
+        Some((topic, instance)) if !instance.is_empty() && instance.bytes().all(|b| b.is_ascii_digit()) => topic,
+        _ => rest,
+    };
+    CROSSES_HOSTS.iter().any(|t| t.name.strip_prefix("boidspe/") == Some(topic))
+}
 
 /// Benchmarks only: the two directions of the hop benchmark (`benches/benches/hop.rs`).
 pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0, scope: Scope::Run };
@@ -365,3 +391,27 @@ pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, his
 /// Service attribute keys.
 pub const ATTR_PROTOCOL: &str = "boidspe.protocol";
 pub const ATTR_SCENARIO: &str = "boidspe.scenario";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_topics_that_cross_hosts_are_known_by_their_service_names_in_every_pipeline() {
+        for crossing in [TRANSITION.of(3), Channel::from(&EPISODE), HEALTH.of(1), WEIGHTS.of(0), Channel::from(&CONTROL)] {
+            for pipeline in [0, 1, 12] {
+                let name = crossing.resolved(pipeline).to_string();
+                assert!(crosses_hosts(&name), "{name} crosses hosts");
+            }
+        }
+        for local in [Channel::from(&FRAME), ACTION.of(0), Channel::from(&COMMAND)] {
+            for pipeline in [0, 1, 12] {
+                let name = local.resolved(pipeline).to_string();
+                assert!(!crosses_hosts(&name), "{name} stays on its host");
+            }
+        }
+        for odd in ["boidspe/episodes", "other/episode", "boidspe/px/frame", "boidspe/transition/", "boidspe/frame/episode", "link/wake/1"] {
+            assert!(!crosses_hosts(odd), "{odd}");
+        }
+    }
+}

@@ -333,6 +333,8 @@ impl Restart {
             ProcessSlot::Controller => self.controller,
             ProcessSlot::Policy(_) => self.policy,
             ProcessSlot::Learner => self.learner,
+            // A run split across hosts does not restart (`orchestrator up --role`).
+            ProcessSlot::Link => RestartPolicy::Never,
         }
     }
 }

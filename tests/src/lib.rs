@@ -113,7 +113,7 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
     let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let run_id = format!("inproc-{}-{}-{n}", scenario.name, std::process::id());
     let ctx = StageContext::from_text(&run_id, &text, &path, run_dir).expect("a valid scenario");
-    let conductor = Conductor::<local::Service>::new(&ctx)?;
+    let conductor = Conductor::<local::Service>::new(&ctx, false)?;
     let (release, released) = std::sync::mpsc::channel();
     let mut released = Some(released);
     let stages: Vec<_> = conductor
@@ -132,6 +132,7 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
                     ProcessSlot::Controller => boidspe_controller::stage::run(&ctx, &bus),
                     ProcessSlot::Policy(agent) => boidspe_policy::stage::run(&ctx, &bus, agent),
                     ProcessSlot::Learner => boidspe_learner::stage::run(&ctx, &bus),
+                    ProcessSlot::Link => unreachable!("a run of threads on one host has no link"),
                 }
             })
         })
