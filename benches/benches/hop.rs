@@ -13,26 +13,14 @@
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
+use boidspe_benches::pingpong::{self, DONE, WARM_UP, fill, summary};
 use boidspe_shared::bus::{Bus, Topology};
 use boidspe_shared::messages::{BENCH_PING, BENCH_PONG};
 use iceoryx2::prelude::ipc;
 
 const SIZES: [usize; 5] = [64, 1024, 16 * 1024, 256 * 1024, 1024 * 1024];
-const WARM_UP: usize = 200;
-/// Header value that tells the echo side to finish.
-const DONE: u64 = u64::MAX;
-
-fn fill(seq: u64, i: usize) -> u8 {
-    (seq as usize).wrapping_add(i) as u8
-}
-
-fn summary(transport: &str, size: usize, mut rtt_ns: Vec<u64>) -> String {
-    rtt_ns.sort_unstable();
-    let oneway = |p: f64| rtt_ns[((rtt_ns.len() - 1) as f64 * p).round() as usize] as f64 / 2e3;
-    format!("{transport},{size},{:.2},{:.2},{:.2},{:.2}", oneway(0.5), oneway(0.99), oneway(0.999), oneway(1.0))
-}
 
 fn rounds_for(size: usize, rounds: usize) -> usize {
     if size >= 1024 * 1024 { (rounds / 10).max(20) } else { rounds }
@@ -41,20 +29,7 @@ fn rounds_for(size: usize, rounds: usize) -> usize {
 // ---- iceoryx2 -------------------------------------------------------------------------------
 
 fn iceoryx2_echo(run_id: &str, size: usize) {
-    let bus = Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1, pipelines: 1 }, 0).expect("join");
-    let ping = bus.slice_inlet::<u64, u8>(&BENCH_PING).expect("ping inlet");
-    let pong = bus.slice_outlet::<u64, u8>(&BENCH_PONG, size).expect("pong outlet");
-    loop {
-        ping.listener().blocking_wait(|_| {}).expect("wait");
-        while let Some(sample) = ping.receive().expect("receive") {
-            let seq = *sample.user_header();
-            drop(sample);
-            if seq == DONE {
-                return;
-            }
-            pong.publish(seq, size, |i| fill(seq, i)).expect("pong");
-        }
-    }
+    pingpong::echo(&Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1, pipelines: 1 }, 0).expect("join"), size);
 }
 
 fn iceoryx2_ping(size: usize, rounds: usize) -> Vec<u64> {
@@ -76,36 +51,7 @@ fn iceoryx2_rounds(run_id: &str, size: usize, rounds: usize) -> Vec<u64> {
         .stdin(Stdio::null())
         .spawn()
         .expect("echo process");
-    // Until the echo side is connected, pings are lost: repeat the first one until answered.
-    let mut seq = 0u64;
-    'connect: loop {
-        // Fails with "no subscriber" until the echo side has its port.
-        let _ = ping.publish(seq, size, |i| fill(seq, i));
-        let deadline = Instant::now() + Duration::from_millis(20);
-        while Instant::now() < deadline {
-            if pong.receive().expect("receive").is_some() {
-                break 'connect;
-            }
-            std::thread::sleep(Duration::from_micros(200));
-        }
-    }
-    let mut rtt = Vec::with_capacity(rounds);
-    for round in 0..WARM_UP + rounds {
-        seq += 1;
-        let start = Instant::now();
-        ping.publish(seq, size, |i| fill(seq, i)).expect("ping");
-        loop {
-            pong.listener().blocking_wait(|_| {}).expect("wait");
-            if let Some(sample) = pong.receive().expect("receive") {
-                assert_eq!(*sample.user_header(), seq);
-                break;
-            }
-        }
-        if round >= WARM_UP {
-            rtt.push(start.elapsed().as_nanos() as u64);
-        }
-    }
-    ping.publish(DONE, 1, |_| 0).expect("done");
+    let rtt = pingpong::rounds(&ping, &pong, size, rounds);
     echo.wait().expect("echo exits");
     rtt
 }

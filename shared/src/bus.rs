@@ -401,6 +401,11 @@ impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inlet<S, T> {
 /// How long a stage waits for input before it reports itself idle.
 pub const IDLE_REPORT: Duration = Duration::from_millis(250);
 
+/// How soon a stage looks again after a notification that brought no new input. Across hosts
+/// the link may deliver a notification before its sample (benches/benches/bridge.rs: about one
+/// sample in a hundred); without the second look the sample would wait out [`IDLE_REPORT`].
+pub const RECHECK: Duration = Duration::from_millis(2);
+
 #[cfg(test)]
 mod tests {
     use iceoryx2::prelude::*;

@@ -10,7 +10,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2_bb_posix::signal::SignalHandler;
 
-use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, Topology, fnv1a};
+use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, RECHECK, Topology, fnv1a};
 use crate::messages::{CONTROL, Control, ControlCommand, HEALTH, Health, HealthKind, ProcessSlot};
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -199,6 +199,7 @@ impl<S: Service> StageLinks<S> {
         let mut last_tick = 0;
         let mut quiet_since: Option<Instant> = None;
         let mut unannounced = 0u64;
+        let mut timeout = IDLE_REPORT;
         let ended = loop {
             let (mut polled, mut stopped) = (false, None);
             for _ in 0..self.poll_spins {
@@ -244,7 +245,7 @@ impl<S: Service> StageLinks<S> {
                     control_fired |= id.has_event_from(&control_guard);
                     CallbackProgression::Continue
                 },
-                IDLE_REPORT,
+                timeout,
             );
             match result {
                 Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break Ended::Terminated,
@@ -265,6 +266,8 @@ impl<S: Service> StageLinks<S> {
                 Ok(tick) => tick,
                 Err(e) => return self.unless_stopped(e),
             };
+            // A notification that brought nothing new may have come before its sample.
+            timeout = if tick == last_tick && input_fired { RECHECK } else { IDLE_REPORT };
             if tick != last_tick {
                 unannounced += u64::from(!input_fired);
                 last_tick = tick;
