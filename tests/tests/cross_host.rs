@@ -109,25 +109,34 @@ fn a_run_split_across_two_domains_over_the_zenoh_link_trains_exactly_as_on_one_h
     let _ = std::fs::remove_dir_all(&runs);
 }
 
-#[test]
-fn a_rollout_host_whose_learners_host_dies_stops_its_stages_and_leaves_nothing_behind() {
-    let runs = scratch("cross-host-dies");
-    // Long enough to be killed in the middle; deterministic, so the rollout waits for weights.
-    let scenario = two_pipelines(&runs, "").to_str().unwrap().to_string();
+/// A long deterministic split run (the rollout waits for weights at every meeting), started on
+/// both hosts; returns them once the rollout host has played its first episode.
+fn split_under_way(runs: &Path) -> (Child, Child, std::io::BufReader<std::process::ChildStdout>) {
+    let scenario = two_pipelines(runs, "");
     let text = std::fs::read_to_string(&scenario).unwrap().replace("episodes = 6", "episodes = 400").replace("[run]", "[run]\nstall_timeout_s = 2.0");
     std::fs::write(&scenario, text).unwrap();
-    let scenario = PathBuf::from(scenario);
     let endpoint = loopback_endpoint();
-    let mut learner = host(&scenario, &runs.join("learner"), &["--role", "learner", "--listen", &endpoint]);
+    let learner = host(&scenario, &runs.join("learner"), &["--role", "learner", "--listen", &endpoint]);
     let mut rollout = host(&scenario, &runs.join("rollout"), &["--role", "rollout", "--connect", &endpoint]);
-    // Once the rollout host has played an episode, the run is under way: kill the learner's host.
-    let mut seen = String::new();
     let mut stdout = std::io::BufReader::new(rollout.stdout.take().unwrap());
+    let mut seen = String::new();
     while !seen.contains("episode 1/") {
         let mut line = String::new();
         assert!(std::io::BufRead::read_line(&mut stdout, &mut line).unwrap() > 0, "the rollout host ended early: {seen}");
         seen.push_str(&line);
     }
+    (learner, rollout, stdout)
+}
+
+/// The run directory a killed host's orchestrator made under `runs`.
+fn only_run_dir(runs: &Path) -> PathBuf {
+    std::fs::read_dir(runs).unwrap().next().unwrap().unwrap().path()
+}
+
+#[test]
+fn a_rollout_host_whose_learners_host_dies_stops_its_stages_and_leaves_nothing_behind() {
+    let runs = scratch("cross-host-learner-dies");
+    let (mut learner, mut rollout, mut stdout) = split_under_way(&runs);
     signal(learner.id(), libc::SIGKILL);
     learner.wait().unwrap();
     // Keep its output flowing (a full pipe would block it) while it notices.
@@ -142,12 +151,26 @@ fn a_rollout_host_whose_learners_host_dies_stops_its_stages_and_leaves_nothing_b
     rollout.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("no progress") && err.contains("the learner's host or the link"), "{err}");
-    let rollout_dir = run_dir_of(&rest);
-    assert_clean(&rollout_dir);
+    assert_clean(&run_dir_of(&rest));
     // The learner's host was killed: its stages went with it; `clean` removes its memory.
-    let learner_dir = std::fs::read_dir(runs.join("learner")).unwrap().next().unwrap().unwrap().path();
     let _ = orchestrator(&["clean", "--min-age-s", "0"]);
-    assert_clean(&learner_dir);
+    assert_clean(&only_run_dir(&runs.join("learner")));
+    let _ = std::fs::remove_dir_all(&runs);
+}
+
+#[test]
+fn the_learners_host_whose_rollout_host_dies_fails_the_run_naming_the_silent_stages() {
+    let runs = scratch("cross-host-rollout-dies");
+    let (learner, mut rollout, _stdout) = split_under_way(&runs);
+    signal(rollout.id(), libc::SIGKILL);
+    rollout.wait().unwrap();
+    let (status, out, err) = finish(learner, WITHIN);
+    assert_eq!(status.code(), Some(1), "{out}\n{err}");
+    // Every remote stage fell silent at once.
+    assert!(err.contains("no progress") && err.contains("`physics`") && err.contains("`p1/physics`"), "{err}");
+    assert_clean(&run_dir_of(&out));
+    let _ = orchestrator(&["clean", "--min-age-s", "0"]);
+    assert_clean(&only_run_dir(&runs.join("rollout")));
     let _ = std::fs::remove_dir_all(&runs);
 }
 
