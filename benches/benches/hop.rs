@@ -1,6 +1,7 @@
 //! Hop latency: ping-pong between two processes over the project's bus (iceoryx2 publish-subscribe
-//! plus an event, the receiver blocking on its listener), against a Unix socket carrying
-//! serde/bincode messages, and against crossbeam channels between two threads.
+//! plus an event, the receiver blocking on its listener with a stage's timeouts:
+//! [`boidspe_benches::pingpong`]), against a Unix socket carrying serde/bincode messages, and
+//! against crossbeam channels between two threads.
 //!
 //! Method: the sender writes the payload (every byte) into its buffer or loaned sample, sends it,
 //! and the echo side answers with a payload of the same size written the same way; the round trip
