@@ -20,7 +20,7 @@ use std::process::{Child, Command, Stdio};
 
 use boidspe_benches::pingpong::{self, summary};
 use boidspe_orchestrator::cleanup::clean_run;
-use boidspe_shared::bus::Bus;
+use boidspe_shared::bus::{Bus, TopicOwner};
 use boidspe_shared::messages::{BENCH_PING, BENCH_PONG, CONTROL, Control, ControlCommand};
 use boidspe_shared::stage::StageContext;
 use iceoryx2::prelude::ipc;
@@ -33,12 +33,11 @@ const SIZES: [usize; 3] = [58 * 4, 16 * 58 * 4, 73_732 * 4];
 struct Domain {
     ctx: StageContext,
     bus: Bus<ipc::Service>,
-    _topics: (
-        boidspe_shared::bus::TopicOwner<ipc::Service, [u8], u64>,
-        boidspe_shared::bus::TopicOwner<ipc::Service, [u8], u64>,
-        boidspe_shared::bus::TopicOwner<ipc::Service, Control, ()>,
-    ),
+    _topics: (PingPongTopic, PingPongTopic, TopicOwner<ipc::Service, Control, ()>),
 }
+
+/// A direction of the ping-pong: a slice of bytes after a sequence number.
+type PingPongTopic = TopicOwner<ipc::Service, [u8], u64>;
 
 fn domain(run_id: &str, dir: &std::path::Path) -> Domain {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -73,8 +72,8 @@ fn link(domain: &Domain, side: &str, endpoint: &str) -> Child {
 }
 
 /// Round trips from domain `from` to an echo thread in domain `to` (the same one: no bridge).
-fn rounds(from: &Domain, to_run: &str, to_ctx: &StageContext, size: usize, n: usize) -> Vec<u64> {
-    let (run, topology, hash) = (to_run.to_string(), to_ctx.topology(), to_ctx.scenario_hash);
+fn rounds(from: &Domain, to: &StageContext, size: usize, n: usize) -> Vec<u64> {
+    let (run, topology, hash) = (to.run_id.clone(), to.topology(), to.scenario_hash);
     let echo = std::thread::spawn(move || pingpong::echo(&Bus::<ipc::Service>::join(&run, "echo", topology, hash).expect("join"), size));
     let ping = from.bus.slice_outlet::<u64, u8>(&BENCH_PING, size).expect("ping outlet");
     let pong = from.bus.slice_inlet::<u64, u8>(&BENCH_PONG).expect("pong inlet");
@@ -96,7 +95,7 @@ fn main() {
     {
         let local = domain(&ids[0], &dir);
         for size in SIZES {
-            println!("{}", summary("one-domain", size, rounds(&local, &ids[0], &local.ctx, size, rounds_of(size))));
+            println!("{}", summary("one-domain", size, rounds(&local, &local.ctx, size, rounds_of(size))));
         }
     }
     clean_run(&ids[0]);
@@ -106,7 +105,7 @@ fn main() {
         let endpoint = format!("tcp/127.0.0.1:{port}");
         let mut links = [link(&a, "--listen", &endpoint), link(&b, "--connect", &endpoint)];
         for size in SIZES {
-            println!("{}", summary("zenoh-bridge", size, rounds(&a, &ids[2], &b.ctx, size, rounds_of(size))));
+            println!("{}", summary("zenoh-bridge", size, rounds(&a, &b.ctx, size, rounds_of(size))));
         }
         // The stop, as a run's orchestrator sends it: each link lingers, then exits. The outlets
         // stay until then: a subscriber loses the samples of a publisher that is gone.

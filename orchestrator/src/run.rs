@@ -395,11 +395,7 @@ pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, 
     let failures = stages.failures();
     drop(stages);
     drop(follower);
-    let stray = clean_run(run_id);
-    if !stray.is_empty() {
-        let paths: Vec<String> = stray.iter().map(|p| p.display().to_string()).collect();
-        tracing::warn!("removed files the run left behind: {}", paths.join(", "));
-    }
+    clean_domain(run_id);
     followed?;
     if !failures.is_empty() {
         return Err(RunFailure::Io(format!("stages failed while stopping: {}", failures.join(", "))));
@@ -464,12 +460,17 @@ fn run_segment(
     let stage_failures = stages.failures();
     drop(stages);
     drop(conductor);
-    let stray = clean_run(&ctx.run_id);
+    clean_domain(&ctx.run_id);
+    Ok((result, stage_failures))
+}
+
+/// Removes what run `run_id` left of its domain once its processes are gone, saying what.
+fn clean_domain(run_id: &str) {
+    let stray = clean_run(run_id);
     if !stray.is_empty() {
         let paths: Vec<String> = stray.iter().map(|p| p.display().to_string()).collect();
         tracing::warn!("removed files the run left behind: {}", paths.join(", "));
     }
-    Ok((result, stage_failures))
 }
 
 #[cfg(test)]

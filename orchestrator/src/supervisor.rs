@@ -30,7 +30,7 @@ pub fn stage_binaries(link: bool) -> Result<PathBuf, RunFailure> {
     }
     if link && !dir.join("link").is_file() {
         return Err(RunFailure::Io(format!(
-            "a run split across hosts needs the `link` binary beside the orchestrator in {}; build it (Zenoh: ~20 minutes on 2 cores): \
+            "a run split across hosts needs the `link` binary beside the orchestrator in {}; build it (Zenoh: ~7 minutes on 2 cores): \
              cargo build --release -p boidspe-link --features zenoh",
             dir.display()
         )));

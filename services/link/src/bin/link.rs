@@ -25,13 +25,13 @@ use boidspe_shared::bus::domain_config;
 use boidspe_shared::messages::{CONTROL, Control, ControlCommand, ProcessSlot, crosses_hosts};
 use boidspe_shared::stage::{Ended, StageArgs, StageContext, StageError, stage_main};
 use clap::Parser;
+use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory;
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
+use iceoryx2_bb_posix::file_descriptor::FileDescriptorBased;
 use iceoryx2_bb_posix::signal::SignalHandler;
 use iceoryx2_integrations_zenoh_link_carrier::ZenohCarrier;
-use iceoryx2::port::listener::Listener;
-use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
-use iceoryx2::service::port_factory::event::PortFactory;
-use iceoryx2_bb_posix::file_descriptor::FileDescriptorBased;
 use iceoryx2_link::Link;
 use iceoryx2_link_tunnel::Tunnel;
 
