@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# A one-at-a-time sweep of the `[controller]` values of a Boids + Apollonius scenario: each case
+# below replaces one value of the scenario (its own or the default) and `orchestrator eval`
+# (5 trials x 20 episodes, learning and exploration off) counts the outcomes of every episode.
+# The runs are deterministic, so the same commit gives the same table.
+#
+#   scripts/controller-sweep.sh [scenario.toml] [trials]
+#
+# writes docs/results/controller-sweep-<name>.md (default: scenarios/4v1-fast-evader-boids.toml).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scenario=${1:-scenarios/4v1-fast-evader-boids.toml}
+trials=${2:-5}
+name=$(basename "$scenario" .toml)
+cases=("" "ring_radius = 0.4" "ring_radius = 1.0" "strike_ring_radius = 0.15" "strike_ring_radius = 0.5"
+       "corner_inset = 0.3" "corner_inset = 0.7" "escape_distance = 1.0" "escape_distance = 3.0"
+       "approach_radius = 0.15" "approach_radius = 0.5" "strike_coverage = 0.7" "strike_coverage = 0.95"
+       "strike_distance = 0.1" "strike_distance = 0.15" "k1_separation = 0.0" "k1_separation = 1.0")
+grep -q '^\[controller\]' "$scenario" || { echo "$scenario has no [controller] section to vary" >&2; exit 2; }
+cargo build --release --workspace --bins
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+out=docs/results/controller-sweep-$name.md
+{
+    echo "# Controller sweep: $name"
+    echo
+    echo "Written by \`scripts/controller-sweep.sh $scenario $trials\` at commit $(git rev-parse --short HEAD)."
+    echo "Each row changes one \`[controller]\` value of \`$scenario\` and runs"
+    echo "\`orchestrator eval\` ($trials trials × 20 episodes); the counts are episodes of all trials."
+    echo
+    echo "| change | captures | timeouts | crashes | out of bounds | mean capture time (s) |"
+    echo "|---|---:|---:|---:|---:|---:|"
+} > "$work/table.md"
+for change in "${cases[@]}"; do
+    variant="$work/$name.toml"
+    if [ -n "$change" ]; then
+        key=${change%% =*}
+        # The changed key replaces the scenario's own line, right under [controller].
+        sed -e "/^$key = /d" -e "s/^\[controller\]/[controller]\n$change/" "$scenario" > "$variant"
+    else
+        cp "$scenario" "$variant"
+    fi
+    log=$(./target/release/orchestrator eval "$variant" --trials "$trials" --episodes 20 --runs-dir "$work/runs")
+    dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
+    row=$(awk -F, 'FNR > 1 { n[$3]++; if ($3 == "capture") { t += $5 } }
+                   END { printf "%d | %d | %d | %d | %s", n["capture"], n["timeout"], n["crash"], n["out_of_bounds"],
+                         n["capture"] ? sprintf("%.2f", t / n["capture"]) : "–" }' "$dir"/trial-*/episodes.csv)
+    echo "| ${change:-(as written)} | $row |" >> "$work/table.md"
+    rm -rf "$work/runs"
+done
+mkdir -p docs/results
+cp "$work/table.md" "$out"
+echo "wrote $out"
