@@ -27,9 +27,11 @@
 //! What this gives in the real physics (rapier, the DSLPID cascade, `scripts/controller-results.sh`
 //! → `docs/results/controller.md`): against a linear evader the striker shadows it and holds the
 //! paper's 5 s capture (84 of 100 episodes against 5 for pure pursuit); against the 1.3× faster
-//! potential-field evader it captures 15 of 100 (pure pursuit 0): the evader does get herded into
-//! corners and the striker within 0.2 m of it, but an evader held there at full commanded speed
-//! chatters at up to twice that speed and mostly breaks away, or hits a face, before 0.5 s.
+//! potential-field evader it captures 15 of 100 (pure pursuit 0): the striker gets within 0.2 m of
+//! it, but mostly alone, because the evader keeps low, well under the ceiling corner the gates
+//! stand on; an evader held against the faces at full commanded speed chatters at up to twice that
+//! speed and mostly breaks away, or hits a face, before 0.5 s. No single `[controller]` value does
+//! much better (`scripts/controller-sweep.sh`).
 //! Nothing here allocates after construction.
 
 use glam::DVec3;
