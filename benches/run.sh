@@ -163,7 +163,7 @@ the world copy at each episode reset. The tick's own code adds none
 ## Hop latency
 
 One-way latency (round trip / 2) of a ping-pong between two processes (iceoryx2: the project's
-bus, the receiver blocking on its listener; a Unix socket carrying serde/bincode messages) and
+bus, the receiver blocking on its listener with a stage's timeouts; a Unix socket carrying serde/bincode messages) and
 between two threads (crossbeam channels). The sender writes every byte of the payload each hop.
 Method in \`benches/benches/hop.rs\`.
 
