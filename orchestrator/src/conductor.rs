@@ -132,6 +132,9 @@ impl Hosting {
         if endpoints == Endpoints::default() {
             return Err("a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)".into());
         }
+        for (flag, endpoint) in endpoints.listen.iter().map(|e| ("--listen", e)).chain(endpoints.connect.iter().map(|e| ("--connect", e))) {
+            boidspe_shared::endpoint::check(endpoint).map_err(|e| format!("{flag} {e}"))?;
+        }
         if !s.learns() {
             return Err(format!("scenario `{}` has no learning team: only a learner's run is split across hosts", s.name));
         }

@@ -188,6 +188,8 @@ fn a_split_run_that_cannot_work_is_refused_with_the_reason() {
         (vec!["up", s, "--role", "learner", "--listen", "tcp/127.0.0.1:7447", "--pipelines", "0"], "give it with --role rollout"),
         (vec!["up", smoke.to_str().unwrap(), "--role", "learner", "--listen", "tcp/127.0.0.1:7447"], "has no learning team"),
         (vec!["up", "--resume", runs.to_str().unwrap(), "--role", "learner"], "does not resume"),
+        (vec!["up", s, "--role", "learner", "--listen", "foo"], "--listen `foo` is not a Zenoh endpoint"),
+        (vec!["up", s, "--role", "rollout", "--connect", "tcp/learner-host"], "--connect `tcp/learner-host`: the address `learner-host` is not `host:port`"),
     ] {
         let out = orchestrator(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);

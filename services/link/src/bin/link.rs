@@ -74,7 +74,7 @@ fn zenoh_config(cli: &Cli) -> anyhow::Result<zenoh::Config> {
     Ok(config)
 }
 
-/// `["a","b"]`, each endpoint quoted (endpoints hold no quotes or backslashes: checked).
+/// `["a","b"]`, each endpoint quoted (endpoints hold no quotes or backslashes: `endpoint::check`).
 fn json_list(items: &[String]) -> String {
     let quoted: Vec<String> = items.iter().map(|i| format!("\"{i}\"")).collect();
     format!("[{}]", quoted.join(","))
@@ -142,8 +142,8 @@ fn fd_of(listener: &impl FileDescriptorBased) -> libc::pollfd {
 }
 
 fn serve(ctx: &StageContext, cli: &Cli) -> anyhow::Result<Ended> {
-    if let Some(bad) = cli.listen.iter().chain(&cli.connect).find(|e| e.contains(['"', '\\']) || !e.contains('/')) {
-        anyhow::bail!("`{bad}` is not a Zenoh endpoint (e.g. tcp/10.0.0.1:7447)");
+    for endpoint in cli.listen.iter().chain(&cli.connect) {
+        boidspe_shared::endpoint::check(endpoint).map_err(anyhow::Error::msg)?;
     }
     if cli.listen.is_empty() && cli.connect.is_empty() {
         anyhow::bail!("a link needs --listen or --connect");
