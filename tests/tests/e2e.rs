@@ -44,6 +44,7 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
         }
     }
     assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
@@ -53,6 +54,7 @@ fn plotting_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("scenario.toml"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&empty);
 }
 
 #[test]
@@ -74,6 +76,8 @@ fn the_bio_inspired_controller_runs_the_same_as_processes_and_in_one_process() {
     assert_eq!(csv.lines().skip(1).collect::<Vec<_>>(), rows);
     assert!(std::fs::read(inproc.join("trajectory.csv")).unwrap() == std::fs::read(dir.join("trajectory.csv")).unwrap());
     assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
+    let _ = std::fs::remove_dir_all(&inproc);
 }
 
 #[test]
@@ -96,6 +100,8 @@ fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
     assert_eq!(csv.lines().skip(1).collect::<Vec<_>>(), rows);
     let inproc_recording = std::fs::read(inproc.join("trajectory.csv")).unwrap();
     assert!(inproc_recording == std::fs::read(da.join("trajectory.csv")).unwrap(), "in-process recording differs");
+    let _ = std::fs::remove_dir_all(&runs);
+    let _ = std::fs::remove_dir_all(&inproc);
 }
 
 #[test]
@@ -110,6 +116,7 @@ fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
         assert_eq!(std::fs::read_to_string(dir.join("episodes.csv")).unwrap(), golden);
         assert_clean(&dir);
     }
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 /// Starts `orchestrator up` on a long version of the smoke scenario; returns it and its physics
@@ -142,6 +149,7 @@ fn ctrl_c_stops_every_stage_and_leaves_nothing_behind() {
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
     assert_clean(&run_dir(&out));
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
@@ -155,6 +163,7 @@ fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memor
     assert!(stderr.contains("`physics`") && stderr.contains("signal 9"), "{stderr}");
     let dir = run_dir(&out);
     assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 /// The directory of the one run under `runs` (a run killed before it printed its `run:` line).
@@ -195,6 +204,8 @@ fn clean_removes_the_shared_memory_of_a_killed_orchestrator_and_leaves_a_live_ru
     let out = live.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
     assert_clean(&run_dir(&out));
+    let _ = std::fs::remove_dir_all(&dead_runs);
+    let _ = std::fs::remove_dir_all(&live_runs);
 }
 
 #[test]
@@ -227,6 +238,7 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
         }
     }
     assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "a refused scenario must not create a run directory");
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
@@ -252,6 +264,7 @@ fn eval_writes_the_papers_table_and_a_csv_per_trial() {
     for trial in [1, 2] {
         assert_clean_run(&format!("{eval_id}-t{trial}"), &dir.join(format!("trial-{trial}")));
     }
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
@@ -284,4 +297,5 @@ fn another_user_cannot_open_the_shared_memory_of_a_run() {
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(130));
     assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
 }
