@@ -57,12 +57,26 @@ pub fn spawn_up(scenario: &str, runs: &Path, extra: &[&str]) -> Child {
 /// the rest of its stdout, and what it printed so far.
 pub fn up_until(scenario: &Path, runs: &Path, line: &str) -> (Child, BufReader<ChildStdout>, String) {
     let mut child = spawn_up(scenario.to_str().unwrap(), runs, &[]);
+    let (stdout, seen) = read_until(&mut child, line);
+    (child, stdout, seen)
+}
+
+/// Reads a spawned orchestrator's stdout until a line containing `line`: the reader of the rest,
+/// and what it printed so far.
+pub fn read_until(child: &mut Child, line: &str) -> (BufReader<ChildStdout>, String) {
     let mut stdout = BufReader::new(child.stdout.take().expect("stdout is piped"));
     let mut seen = String::new();
     while !seen.contains(line) {
         assert!(stdout.read_line(&mut seen).unwrap() > 0, "the run ended before `{line}`:\n{seen}");
     }
-    (child, stdout, seen)
+    (stdout, seen)
+}
+
+/// The directory of the one run under `runs` (a run killed before it printed its `run:` line).
+pub fn only_run_dir(runs: &Path) -> PathBuf {
+    let dirs: Vec<_> = std::fs::read_dir(runs).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    assert_eq!(dirs.len(), 1, "{dirs:?}");
+    dirs[0].clone()
 }
 
 /// Sends `signal` to process `pid`.

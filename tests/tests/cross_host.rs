@@ -6,10 +6,12 @@
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
-use boidspe_tests::{assert_clean, assert_every_episode_once, binary, orchestrator, repo, run_dir, run_dir_of, scratch, signal};
+use boidspe_tests::{
+    assert_clean, assert_every_episode_once, binary, only_run_dir, orchestrator, read_until, repo, run_dir, run_dir_of, scratch, signal, spawn_up,
+};
 
 /// The tiny training scenario as two pipelines of one arena each, recorded.
 fn two_pipelines(runs: &Path, extra: &str) -> PathBuf {
@@ -31,14 +33,7 @@ fn loopback_endpoint() -> String {
 /// `orchestrator up` of one host's part, its output piped.
 fn host(scenario: &Path, runs: &Path, args: &[&str]) -> Child {
     binary("link");
-    Command::new(binary("orchestrator"))
-        .args(["up", scenario.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()])
-        .args(args)
-        .current_dir(repo())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+    spawn_up(scenario.to_str().unwrap(), runs, args)
 }
 
 /// Waits for `child`, killed past `within`.
@@ -118,19 +113,8 @@ fn split_under_way(runs: &Path) -> (Child, Child, std::io::BufReader<std::proces
     let endpoint = loopback_endpoint();
     let learner = host(&scenario, &runs.join("learner"), &["--role", "learner", "--listen", &endpoint]);
     let mut rollout = host(&scenario, &runs.join("rollout"), &["--role", "rollout", "--connect", &endpoint]);
-    let mut stdout = std::io::BufReader::new(rollout.stdout.take().unwrap());
-    let mut seen = String::new();
-    while !seen.contains("episode 1/") {
-        let mut line = String::new();
-        assert!(std::io::BufRead::read_line(&mut stdout, &mut line).unwrap() > 0, "the rollout host ended early: {seen}");
-        seen.push_str(&line);
-    }
+    let (stdout, _) = read_until(&mut rollout, "episode 1/");
     (learner, rollout, stdout)
-}
-
-/// The run directory a killed host's orchestrator made under `runs`.
-fn only_run_dir(runs: &Path) -> PathBuf {
-    std::fs::read_dir(runs).unwrap().next().unwrap().unwrap().path()
 }
 
 #[test]

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{
-    assert_clean, assert_clean_run, child_named, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, shm_leftovers, signal,
-    spawn_up,
+    assert_clean, assert_clean_run, child_named, only_run_dir, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, shm_leftovers,
+    signal, spawn_up,
 };
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
@@ -164,13 +164,6 @@ fn killing_physics_mid_run_exits_1_naming_it_with_no_orphans_and_no_shared_memor
     let dir = run_dir(&out);
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
-}
-
-/// The directory of the one run under `runs` (a run killed before it printed its `run:` line).
-fn only_run_dir(runs: &Path) -> std::path::PathBuf {
-    let dirs: Vec<_> = std::fs::read_dir(runs).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
-    assert_eq!(dirs.len(), 1, "{dirs:?}");
-    dirs[0].clone()
 }
 
 #[test]
