@@ -38,7 +38,7 @@ use glam::DVec3;
 
 use crate::apollonius::{interception, ray_to_boundary};
 use crate::boids::Boid;
-use crate::scenario::Controller;
+use crate::scenario::{Controller, Herding};
 
 /// Escape directions sampled on the sphere for the coverage test.
 pub const ESCAPE_DIRECTIONS: usize = 256;
@@ -186,9 +186,7 @@ impl Encirclement {
         let n = pursuers.len();
         let p = self.params;
         let e = evader.position;
-        let corner = self.herding_corner(e);
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
-        let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
@@ -196,11 +194,27 @@ impl Encirclement {
         let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
         let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
 
-        // The gates stand on rays from the corner, farther out than the evader, so that it is
-        // always between them and the corner; as it is squeezed in, they close.
-        let reach = corner.distance(e) + if striker.is_some() { p.strike_ring_radius } else { p.ring_radius };
         self.gates.clear();
-        self.gates.extend((0..n).map(|m| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64)));
+        match p.herding {
+            Herding::Corner => {
+                // The gates stand on rays from the corner, farther out than the evader, so that it
+                // is always between them and the corner; as it is squeezed in, they close.
+                let corner = self.herding_corner(e);
+                let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
+                let reach = corner.distance(e) + if striker.is_some() { p.strike_ring_radius } else { p.ring_radius };
+                self.gates.extend((0..n).map(|m| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64)));
+            }
+            Herding::Floor => {
+                // A level ring around the evader and a little above it, evenly spaced from the
+                // arena centre's side: it presses the evader down and in.
+                let toward_centre = (centre - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X);
+                let phase = toward_centre.y.atan2(toward_centre.x);
+                self.gates.extend((0..n).map(|m| {
+                    let t = phase + std::f64::consts::TAU * m as f64 / n as f64;
+                    e + DVec3::new(t.cos() * p.ring_radius, t.sin() * p.ring_radius, p.ring_height)
+                }));
+            }
+        }
 
         // Each pursuer takes the free slot nearest it, nearest pairs first.
         self.slot_of.clear();
@@ -227,16 +241,21 @@ impl Encirclement {
             let striking = Some(i) == striker;
             let target = if striking {
                 // Far off, head for where the evader's present course meets this pursuer's
-                // Apollonius circle, when it does; near, stay beside the evader at its height (out
-                // of each other's wake), on the striker's own side.
+                // Apollonius circle, when it does. Near: herding to a corner, stay beside the evader
+                // at its height (out of each other's wake), on the striker's own side; herding to
+                // the floor, straight above it, so that its field points mostly up and down and
+                // leaves it less speed along the floor than the striker has.
                 match interception(at, e, evader.velocity, ratio(i)) {
                     Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
-                    _ => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
+                    _ => match p.herding {
+                        Herding::Corner => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
+                        Herding::Floor => e + DVec3::Z * p.strike_distance,
+                    },
                 }
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face; gates no nearer a face than the corner is.
+            // No target inside a face; gates no nearer a face than `corner_inset`.
             let inset = if striking { TARGET_INSET } else { p.corner_inset.max(TARGET_INSET) };
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
@@ -259,8 +278,10 @@ mod tests {
         k3_alignment: 0.0,
         separation_radius: 0.3,
         neighbour_radius: 1.5,
+        herding: Herding::Corner,
         ring_radius: 0.5,
         strike_ring_radius: 0.5,
+        ring_height: 0.25,
         corner_inset: 0.4,
         escape_distance: 1.0,
         approach_radius: 0.3,
@@ -383,6 +404,31 @@ mod tests {
         assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
     }
 
+    #[test]
+    fn floor_herding_rings_the_evader_from_above_and_strikes_from_straight_above() {
+        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, ring_height: 0.25, ..PARAMS };
+        let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        // The evader low on the −x side: the first gate lies toward the arena centre (+x).
+        let evader = Boid { position: DVec3::new(-1.5, 0.0, 0.5), velocity: DVec3::ZERO };
+        let gates = [DVec3::X, DVec3::Y, -DVec3::X, -DVec3::Y].map(|u| evader.position + u + DVec3::Z * 0.25);
+        let pursuers = [2, 0, 3, 1].map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
+        let mut out = [DVec3::ZERO; 4];
+        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.striker.is_none(), "{plan:?}");
+        for (i, g) in [2, 0, 3, 1].into_iter().enumerate() {
+            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
+        }
+        // Near, off to one side and below: the striker's target is straight above the evader.
+        let mut striking = Encirclement::new(Controller { strike_coverage: 0.0, ..floor }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut near = pursuers;
+        near[1].position = evader.position + DVec3::new(0.1, 0.1, -0.05);
+        let plan = striking.steer(evader, 0.65, &near, &[0.5; 4], &mut out);
+        assert_eq!(plan.striker, Some(1), "{plan:?}");
+        let target = near[1].position + out[1] * PARAMS.approach_radius;
+        assert!(target.distance(evader.position + DVec3::Z * PARAMS.strike_distance) < 1e-9, "{target}");
+    }
+
     proptest! {
         #[test]
         fn steering_is_finite_on_degenerate_inputs(
@@ -391,8 +437,9 @@ mod tests {
             spread in prop::sample::select(vec![0.0, 1e-12, 0.2]),
             speed in prop::sample::select(vec![0.0, 0.5]),
             evader_speed in prop::sample::select(vec![0.0, 0.3, 0.65]),
+            herding in prop::sample::select(vec![Herding::Corner, Herding::Floor]),
         ) {
-            let mut a = arena();
+            let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
             let e = DVec3::from_array(spot);
             let evader = Boid { position: e, velocity: DVec3::ZERO };
             let pursuers: Vec<Boid> = (0..n).map(|i| Boid { position: e + DVec3::X * spread * i as f64, velocity: DVec3::ZERO }).collect();

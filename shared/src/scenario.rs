@@ -115,6 +115,18 @@ pub enum Downwash {
     Wake,
 }
 
+/// Where the encirclement drives the evader (`[controller] herding`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Herding {
+    /// Into the nearest ceiling corner: gates on its edges and diagonal, the striker beside the
+    /// evader.
+    Corner,
+    /// Down to the floor: a ring of gates around the evader and above it, the striker straight
+    /// above it, pinning it against the floor.
+    Floor,
+}
+
 /// What the arena's bounds are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -356,10 +368,15 @@ pub struct Controller {
     pub separation_radius: f64,
     /// m: pursuers within this count for cohesion and alignment.
     pub neighbour_radius: f64,
-    /// m: how much farther from the herding corner than the evader the gates stand…
+    /// Where the evader is driven: a ceiling corner or the floor.
+    pub herding: Herding,
+    /// m: corner herding: how much farther from the herding corner than the evader the gates
+    /// stand…; floor herding: the ring's horizontal radius around the evader.
     pub ring_radius: f64,
-    /// m: …and while a pursuer strikes.
+    /// m: …and while a pursuer strikes (corner herding).
     pub strike_ring_radius: f64,
+    /// m: floor herding: how far above the evader the ring flies.
+    pub ring_height: f64,
     /// m: the herding corner's distance from each face (and the gates' least).
     pub corner_inset: f64,
     /// m: an escape direction is open if the evader can run this far along it unmet.
@@ -368,7 +385,8 @@ pub struct Controller {
     pub approach_radius: f64,
     /// Fraction of escape directions blocked at which the nearest pursuer strikes.
     pub strike_coverage: f64,
-    /// m: how close the striker flies to the evader; the default is 3/4 of the capture radius.
+    /// m: how close the striker flies to the evader (beside it when herding to a corner, above it
+    /// when herding to the floor); the default is 3/4 of the capture radius.
     pub strike_distance: f64,
 }
 
@@ -701,8 +719,10 @@ struct RawController {
     k3_alignment: Option<S<f64>>,
     separation_radius: Option<S<f64>>,
     neighbour_radius: Option<S<f64>>,
+    herding: Option<S<Herding>>,
     ring_radius: Option<S<f64>>,
     strike_ring_radius: Option<S<f64>>,
+    ring_height: Option<S<f64>>,
     corner_inset: Option<S<f64>>,
     escape_distance: Option<S<f64>>,
     approach_radius: Option<S<f64>>,
@@ -1249,8 +1269,10 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -
         k3_alignment: weight(&raw.k3_alignment, "k3_alignment", 0.1)?,
         separation_radius: length(&raw.separation_radius, "separation_radius", 0.3)?,
         neighbour_radius: length(&raw.neighbour_radius, "neighbour_radius", 1.5)?,
+        herding: opt(&raw.herding, Herding::Corner),
         ring_radius: length(&raw.ring_radius, "ring_radius", 0.7)?,
         strike_ring_radius: length(&raw.strike_ring_radius, "strike_ring_radius", 0.3)?,
+        ring_height: number(&raw.ring_height, "ring_height", 0.25, 0.0..=100.0)?,
         corner_inset: number(&raw.corner_inset, "corner_inset", 0.5, 0.0..=100.0)?,
         escape_distance: length(&raw.escape_distance, "escape_distance", 2.0)?,
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
@@ -1486,6 +1508,7 @@ mod tests {
         fails(&format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"), 6, "team[1].spawn_min", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"), 7, "arena.bounds_max", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[arena]\nboundary = \"rubber\"\n"), 7, "arena.boundary", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}[controller]\nherding = \"ceiling\"\n"), 7, "controller.herding", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles[0].shape", ErrorKind::OutOfRange);
         fails(
             &format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nradius = 1.0\n"),
