@@ -12,11 +12,18 @@ cd "$(dirname "$0")/.."
 scenario=${1:-scenarios/4v1-fast-evader-boids.toml}
 trials=${2:-5}
 name=$(basename "$scenario" .toml)
-cases=("" "ring_radius = 0.4" "ring_radius = 1.0" "strike_ring_radius = 0.15" "strike_ring_radius = 0.5"
-       "corner_inset = 0.3" "corner_inset = 0.7" "escape_distance = 1.0" "escape_distance = 3.0"
-       "approach_radius = 0.15" "approach_radius = 0.5" "strike_coverage = 0.7" "strike_coverage = 0.95"
-       "strike_distance = 0.1" "strike_distance = 0.15" "k1_separation = 0.0" "k1_separation = 1.0")
 grep -q '^\[controller\]' "$scenario" || { echo "$scenario has no [controller] section to vary" >&2; exit 2; }
+# The values each herding layout reads, around their defaults; the first row is the other layout.
+if grep -q '^herding = "floor"' "$scenario"; then
+    cases=("" 'herding = "corner"' "ring_radius = 1.0" "ring_radius = 1.6" "ring_height = 0.1" "ring_height = 0.4"
+           "corner_inset = 0.7" "corner_inset = 1.3")
+else
+    cases=("" 'herding = "floor"' "ring_radius = 0.4" "ring_radius = 1.0" "strike_ring_radius = 0.15"
+           "strike_ring_radius = 0.5" "corner_inset = 0.3" "corner_inset = 0.7")
+fi
+cases+=("escape_distance = 1.0" "escape_distance = 3.0" "approach_radius = 0.15" "approach_radius = 0.5"
+        "strike_coverage = 0.7" "strike_coverage = 0.95" "strike_distance = 0.1" "strike_distance = 0.2"
+        "k1_separation = 0.0" "k1_separation = 1.0")
 cargo build --release --workspace --bins
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

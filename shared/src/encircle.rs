@@ -255,8 +255,14 @@ impl Encirclement {
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face; gates no nearer a face than `corner_inset`.
-            let inset = if striking { TARGET_INSET } else { p.corner_inset.max(TARGET_INSET) };
+            // No target inside a face. Gates no nearer a face than `corner_inset`; herding to the
+            // floor, only the walls keep them that far, so that the ring can come down.
+            let gate_inset = p.corner_inset.max(TARGET_INSET);
+            let inset = match (striking, p.herding) {
+                (true, _) => DVec3::splat(TARGET_INSET),
+                (false, Herding::Corner) => DVec3::splat(gate_inset),
+                (false, Herding::Floor) => DVec3::new(gate_inset, gate_inset, TARGET_INSET),
+            };
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
         }
