@@ -11,7 +11,7 @@ runs=$(mktemp -d)
 trap 'rm -rf "$runs"' EXIT
 mkdir -p "$out/plots"
 scenarios=(paper-4v1-linear paper-4v1-linear-boids paper-4v1-random paper-4v1-random-boids
-           4v1-fast-evader 4v1-fast-evader-boids paper-1v1-linear paper-1v1-random)
+           4v1-fast-evader 4v1-fast-evader-boids 4v1-fast-evader-corner paper-1v1-linear paper-1v1-random)
 {
     echo "# Controller evaluation"
     echo

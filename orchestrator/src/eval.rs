@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::rng::derive_seed;
-use boidspe_shared::scenario::{Brain, Role, Scenario};
+use boidspe_shared::scenario::{Brain, Herding, Role, Scenario};
 
 use crate::conductor::RunFailure;
 use crate::conductor::Hosting;
@@ -74,8 +74,13 @@ pub fn matchup(s: &Scenario) -> String {
     };
     let c = &s.controller;
     let module = if c.uses_states() {
+        let herding = match (c.apollonius_weight > 0.0, c.herding) {
+            (false, _) => "",
+            (true, Herding::Corner) => "; herding to a ceiling corner",
+            (true, Herding::Floor) => "; herding to the floor",
+        };
         format!(
-            ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {})",
+            ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {}{herding})",
             c.policy_weight, c.boids_weight, c.apollonius_weight
         )
     } else {
@@ -172,4 +177,23 @@ pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes
     std::fs::write(dir.join("eval.csv"), eval_csv(&results)).map_err(io)?;
     std::fs::write(dir.join("eval.md"), eval_markdown(base, &results, command)).map_err(io)?;
     Ok((dir.to_path_buf(), results))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn the_matchup_names_the_module_weights_and_the_herding_layout() {
+        let teams = "[[team]]\nrole = \"pursuer\"\ncount = 4\nbrain = \"hover\"\n[[team]]\nrole = \"evader\"\nbrain = \"potential-field\"\n";
+        let parse = |controller: &str| Scenario::parse(&format!("[controller]\n{controller}\n{teams}"), Path::new("m.toml")).unwrap();
+        let floor = matchup(&parse("policy_weight = 0.0\napollonius_weight = 1.0\nherding = \"floor\""));
+        assert!(floor.ends_with("(weights: policy 0, Boids 0, Apollonius 1; herding to the floor)"), "{floor}");
+        let corner = matchup(&parse("apollonius_weight = 1.0"));
+        assert!(corner.ends_with("Apollonius 1; herding to a ceiling corner)"), "{corner}");
+        let boids_only = matchup(&parse("boids_weight = 1.0\nherding = \"floor\""));
+        assert!(boids_only.ends_with("(weights: policy 1, Boids 1, Apollonius 0)"), "{boids_only}");
+        assert_eq!(matchup(&parse("")), "4 × hover (0.5 m/s) vs 1 × potential field (0.5 m/s)");
+    }
 }

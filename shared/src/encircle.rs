@@ -3,35 +3,48 @@
 //!
 //! Seen from the evader, a pursuer of a faster evader (k = v_E/v_P > 1) blocks only a cone of
 //! half-angle asin(1/k) (50.3° at k = 1.3): four such cones cannot close a sphere in free space,
-//! but near a corner of the arena three faces block the rest. In a kinematic model of
-//! `scenarios/4v1-fast-evader.toml` (the controller issue) a free-space ring or tetrahedron of four
-//! pursuers captured 0%, herding the evader into a corner 92–100%. The plan:
+//! so the arena's faces must block the rest. Two layouts (`[controller] herding`):
 //!
-//! 1. the herding corner is the ceiling corner nearest the evader, inset by `corner_inset`, kept
-//!    until another is clearly nearer (ceiling only: at a floor corner the pursuers above would
-//!    press the evader into the floor with their downwash);
-//! 2. from that corner four rays lead out: its three edges and its diagonal. The pursuers hold
-//!    gates on them, `ring_radius` farther from the corner than the evader, so that the evader is
-//!    always between the gates and the corner and the gates close as it is squeezed in (to
-//!    `strike_ring_radius` while a pursuer strikes); each
-//!    pursuer takes the free gate nearest it (more pursuers take the rays between two edges);
-//! 3. [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
+//! - **corner** (the default). The herding corner is the ceiling corner nearest the evader, inset
+//!   by `corner_inset`, kept until another is clearly nearer (ceiling only: at a floor corner the
+//!   pursuers above would press the evader into the floor with their downwash). Four rays lead out
+//!   of it: its three edges and its diagonal. The pursuers hold gates on them, `ring_radius`
+//!   farther from the corner than the evader, so that the evader is always between the gates and
+//!   the corner and the gates close as it is squeezed in (to `strike_ring_radius` while a pursuer
+//!   strikes); more pursuers take the rays between two edges. Near the evader the striker flies
+//!   level beside it, on its own side, out of each other's wake. (The controller issue reports,
+//!   for a kinematic model of `scenarios/4v1-fast-evader.toml`, 0% for a free-space ring or
+//!   tetrahedron of four pursuers and 92–100% for herding the evader into a corner.)
+//! - **floor**. The gates are a level ring of radius `ring_radius` around the evader,
+//!   `ring_height` above it, evenly spaced from the arena centre's side, kept `corner_inset` off
+//!   the walls (not off the floor): it presses the evader down and in, and near a wall it holds
+//!   it from the open side without pressing it into the wall. Near the evader the striker flies
+//!   straight above it at `strike_distance`. Pinned between the striker and the floor, the
+//!   evader's escape is mostly up and down, which leaves it less speed along the floor than the
+//!   striker has: this is how most of the corner layout's few captures of the faster evader
+//!   happened (with the evader at the floor, not in a corner), made the plan.
+//!
+//! Then, in both:
+//!
+//! 1. each pursuer takes the free gate nearest it, nearest pairs first;
+//! 2. [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
 //!    `escape_distance`, or by a pursuer whose Apollonius circle the evader would meet sooner.
 //!    Once it reaches `strike_coverage`, or whenever the nearest pursuer is not slower than the
 //!    evader, that pursuer strikes: from afar toward its interception point on the evader's
-//!    present course (where that course meets its Apollonius circle), near it level beside the
-//!    evader at `strike_distance`, on its own side;
-//! 4. every pursuer flies at the evader's velocity plus a correction toward its target that
+//!    present course (where that course meets its Apollonius circle), near it as the layout says;
+//! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`.
 //!
 //! What this gives in the real physics (rapier, the DSLPID cascade, `scripts/controller-results.sh`
-//! → `docs/results/controller.md`): against a linear evader the striker shadows it and holds the
-//! paper's 5 s capture (84 of 100 episodes against 5 for pure pursuit); against the 1.3× faster
-//! potential-field evader it captures 15 of 100 (pure pursuit 0): the striker gets within 0.2 m of
-//! it, but mostly alone, because the evader keeps low, well under the ceiling corner the gates
-//! stand on; an evader held against the faces at full commanded speed chatters at up to twice that
-//! speed and mostly breaks away, or hits a face, before 0.5 s. No single `[controller]` value does
-//! much better (`scripts/controller-sweep.sh`).
+//! → `docs/results/controller.md`): against a linear evader the corner layout's striker shadows it
+//! and holds the paper's 5 s capture (84 of 100 episodes against 5 for pure pursuit). Against the
+//! 1.3× faster potential-field evader the corner layout captures 15 of 100
+//! (`4v1-fast-evader-corner.toml`): the evader keeps low, well under the ceiling corner the gates
+//! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
+//! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
+//! captures 49 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
+//! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
+//! it there (`scripts/controller-sweep.sh` varies each value the layout reads).
 //! Nothing here allocates after construction.
 
 use glam::DVec3;
