@@ -992,7 +992,7 @@ impl RawScenario {
         let episode = validate_episode(source, raw_episode, &physics)?;
         let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
         let controller_span = self.controller.as_ref().map(|c| c.span());
-        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode)?;
+        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode, &arena)?;
         if controller.uses_states() && teams.iter().any(|t| t.role == Role::Pursuer && t.control == Control::RotorSpeed) {
             return Err(source.error(
                 controller_span,
@@ -1253,7 +1253,7 @@ fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
     })
 }
 
-fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -> Result<Controller, ScenarioError> {
+fn validate_controller(source: &Source, raw: RawController, episode: &Episode, arena: &Arena) -> Result<Controller, ScenarioError> {
     let key = |k: &str| format!("controller.{k}");
     let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
         value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
@@ -1282,6 +1282,22 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode) -
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());
         return Err(source.error(span, "controller.policy_weight", ErrorKind::Inconsistent, "the three weights are all zero: no command would move a pursuer".into()));
+    }
+    // The gates keep corner_inset off the faces (only the walls when herding to the floor): from
+    // half the arena's extent on, there is no room left between the faces for them.
+    let axes = match c.herding {
+        Herding::Corner => 0..3,
+        Herding::Floor => 0..2,
+    };
+    let room = axes.map(|a| arena.bounds_max[a] - arena.bounds_min[a]).fold(f64::INFINITY, f64::min);
+    if c.apollonius_weight > 0.0 && 2.0 * c.corner_inset >= room {
+        let span = raw.corner_inset.as_ref().map(|v| v.span());
+        return Err(source.error(
+            span,
+            "controller.corner_inset",
+            ErrorKind::Inconsistent,
+            format!("{} m leaves no room for the gates: it must be less than half the arena's narrowest extent the layout uses ({room} m)", c.corner_inset),
+        ));
     }
     Ok(c)
 }
@@ -1470,6 +1486,18 @@ mod tests {
     const MINIMAL: &str = "seed = 3\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n";
 
     #[test]
+    fn every_ready_scenario_is_valid() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+        assert!(files.len() > 10, "{files:?}");
+        for file in files {
+            if let Err(e) = Scenario::load(&file) {
+                panic!("{e}");
+            }
+        }
+    }
+
+    #[test]
     fn a_minimal_file_gets_the_documented_defaults() {
         let s = parse(MINIMAL).unwrap();
         assert_eq!(s.name, "s");
@@ -1509,6 +1537,10 @@ mod tests {
         fails(&format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"), 7, "arena.bounds_max", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[arena]\nboundary = \"rubber\"\n"), 7, "arena.boundary", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}[controller]\nherding = \"ceiling\"\n"), 7, "controller.herding", ErrorKind::OutOfRange);
+        // The default arena is 3 m high: an inset of 1.5 m leaves the corner layout no room, but
+        // the floor layout keeps it off the 6 m wide walls only.
+        fails(&format!("{MINIMAL}[controller]\napollonius_weight = 1.0\ncorner_inset = 1.5\n"), 8, "controller.corner_inset", ErrorKind::Inconsistent);
+        assert!(parse(&format!("{MINIMAL}[controller]\napollonius_weight = 1.0\nherding = \"floor\"\ncorner_inset = 1.5\n")).is_ok());
         fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles[0].shape", ErrorKind::OutOfRange);
         fails(
             &format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nradius = 1.0\n"),
