@@ -268,14 +268,12 @@ impl Encirclement {
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face. Gates no nearer a face than `corner_inset`; herding to the
-            // floor, only the walls keep them that far, so that the ring can come down.
+            // No target inside a face; gates no nearer than `corner_inset` to the faces of the
+            // layout's axes.
             let gate_inset = p.corner_inset.max(TARGET_INSET);
-            let inset = match (striking, p.herding) {
-                (true, _) => DVec3::splat(TARGET_INSET),
-                (false, Herding::Corner) => DVec3::splat(gate_inset),
-                (false, Herding::Floor) => DVec3::new(gate_inset, gate_inset, TARGET_INSET),
-            };
+            let inset = DVec3::from_array(std::array::from_fn(|a| {
+                if !striking && p.herding.inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
+            }));
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
         }
@@ -320,6 +318,20 @@ mod tests {
     fn tetrahedron(r: f64) -> [DVec3; 4] {
         [DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, -1.0, -1.0), DVec3::new(-1.0, 1.0, -1.0), DVec3::new(-1.0, -1.0, 1.0)]
             .map(|v| v.normalize() * r)
+    }
+
+    /// Four pursuers each a little off a different gate, `order[i]` being pursuer i's: each must
+    /// steer straight for its own gate, with no striker. Returns the pursuers.
+    fn each_holds_its_gate(a: &mut Encirclement, evader: Boid, gates: [DVec3; 4], order: [usize; 4]) -> [Boid; 4] {
+        let pursuers = order.map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
+        let mut out = [DVec3::ZERO; 4];
+        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.striker.is_none(), "{plan:?}");
+        for (i, g) in order.into_iter().enumerate() {
+            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
+        }
+        pursuers
     }
 
     #[test]
@@ -380,15 +392,8 @@ mod tests {
         let reach = evader.position.distance(corner) + PARAMS.ring_radius;
         let ways = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, -1.0), DVec3::new(-1.0, 1.0, -1.0).normalize()];
         let gates = ways.map(|w| corner + w * reach);
-        // Each pursuer a little off a different gate, in shuffled order.
-        let pursuers = [3, 1, 0, 2].map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
+        let pursuers = each_holds_its_gate(&mut a, evader, gates, [3, 1, 0, 2]);
         let mut out = [DVec3::ZERO; 4];
-        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
-        assert!(plan.striker.is_none(), "{plan:?}");
-        for (i, g) in [3, 1, 0, 2].into_iter().enumerate() {
-            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
-            assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
-        }
         // The evader is between the gates and the corner: every gate is farther from the corner.
         assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
         // While one strikes, the others close to the strike ring.
@@ -430,14 +435,8 @@ mod tests {
         // The evader low on the −x side: the first gate lies toward the arena centre (+x).
         let evader = Boid { position: DVec3::new(-1.5, 0.0, 0.5), velocity: DVec3::ZERO };
         let gates = [DVec3::X, DVec3::Y, -DVec3::X, -DVec3::Y].map(|u| evader.position + u + DVec3::Z * 0.25);
-        let pursuers = [2, 0, 3, 1].map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
+        let pursuers = each_holds_its_gate(&mut a, evader, gates, [2, 0, 3, 1]);
         let mut out = [DVec3::ZERO; 4];
-        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
-        assert!(plan.striker.is_none(), "{plan:?}");
-        for (i, g) in [2, 0, 3, 1].into_iter().enumerate() {
-            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
-            assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
-        }
         // Near, off to one side and below: the striker's target is straight above the evader.
         let mut striking = Encirclement::new(Controller { strike_coverage: 0.0, ..floor }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut near = pursuers;

@@ -127,6 +127,17 @@ pub enum Herding {
     Floor,
 }
 
+impl Herding {
+    /// The axes on which the gates keep `corner_inset` off the faces: all three for a corner, only
+    /// the walls' for the floor, so that the ring can come down.
+    pub fn inset_axes(self) -> std::ops::Range<usize> {
+        match self {
+            Herding::Corner => 0..3,
+            Herding::Floor => 0..2,
+        }
+    }
+}
+
 /// What the arena's bounds are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -377,7 +388,8 @@ pub struct Controller {
     pub strike_ring_radius: f64,
     /// m: floor herding: how far above the evader the ring flies.
     pub ring_height: f64,
-    /// m: the herding corner's distance from each face (and the gates' least).
+    /// m: corner herding: the herding corner's distance from each face; the gates' least distance
+    /// from the faces on the layout's `Herding::inset_axes`.
     pub corner_inset: f64,
     /// m: an escape direction is open if the evader can run this far along it unmet.
     pub escape_distance: f64,
@@ -1283,13 +1295,9 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode, a
         let span = raw.policy_weight.as_ref().map(|v| v.span());
         return Err(source.error(span, "controller.policy_weight", ErrorKind::Inconsistent, "the three weights are all zero: no command would move a pursuer".into()));
     }
-    // The gates keep corner_inset off the faces (only the walls when herding to the floor): from
-    // half the arena's extent on, there is no room left between the faces for them.
-    let axes = match c.herding {
-        Herding::Corner => 0..3,
-        Herding::Floor => 0..2,
-    };
-    let room = axes.map(|a| arena.bounds_max[a] - arena.bounds_min[a]).fold(f64::INFINITY, f64::min);
+    // The gates keep corner_inset off the faces of the layout's axes: from half the arena's extent
+    // on, there is no room left between the faces for them.
+    let room = c.herding.inset_axes().map(|a| arena.bounds_max[a] - arena.bounds_min[a]).fold(f64::INFINITY, f64::min);
     if c.apollonius_weight > 0.0 && 2.0 * c.corner_inset >= room {
         let span = raw.corner_inset.as_ref().map(|v| v.span());
         return Err(source.error(
