@@ -40,14 +40,19 @@ json_field() { # file key
   sed -n "s/.*\"$2\": \([0-9.]*\).*/\1/p" "$1"
 }
 
-# Process tick: prints "p50 p99 ticks_per_s"; keeps the run's memory.json as $work/$1.memory.json.
-# A second argument runs the whole run under that command prefix (e.g. "taskset -c 0").
+# Process tick: prints "p50 p99 ticks_per_s step_p50 switches_per_tick" (physics' own part of the
+# tick, and the context switches of every process of the run per tick); keeps the run's
+# memory.json as $work/$1.memory.json. A second argument runs the whole run under that command
+# prefix (e.g. "taskset -c 0").
 process_tick() {
-  local out dir
+  local out dir switches
   out=$(${2:-} ./target/release/orchestrator up "$work/$1.toml" --runs-dir "$work/runs" --timing)
   dir=$(printf '%s\n' "$out" | sed -n 's/^run: //p' | tail -n 1)
   cp "$dir/memory.json" "$work/$1.memory.json"
-  echo "$(json_field "$dir/timing.json" p50_us) $(json_field "$dir/timing.json" p99_us) $(json_field "$dir/timing.json" ticks_per_s)"
+  switches=$(sed 's/"[^"]*"://g' "$dir/switches.json" | tr -c '0-9\n' ' ' |
+    awk -v t="$(json_field "$dir/timing.json" ticks)" '{ for (i = 1; i <= NF; i++) s += $i } END { printf "%.1f", (t > 0 ? s / t : 0) }')
+  echo "$(json_field "$dir/timing.json" p50_us) $(json_field "$dir/timing.json" p99_us) $(json_field "$dir/timing.json" ticks_per_s)" \
+    "$(json_field "$dir/timing.json" step_p50_us) $switches"
 }
 
 # In-process tick: prints "p50 p99 ticks_per_s allocs_per_tick".
@@ -60,16 +65,16 @@ inprocess_tick() {
   echo
 }
 
-read -r p1_50 p1_99 p1_rate <<<"$(process_tick 1v1)"
+read -r p1_50 p1_99 p1_rate p1_step p1_switches <<<"$(process_tick 1v1)"
 read -r i1_50 i1_99 i1_rate i1_allocs <<<"$(inprocess_tick 1v1 "$ticks")"
 # Every process of the run on one core: sched_yield then hands the core straight to the next stage.
-read -r pin_50 pin_99 pin_rate <<<"$(process_tick 1v1 "taskset -c 0")"
-read -r p4_50 p4_99 p4_rate <<<"$(process_tick 4v1)"
+read -r pin_50 pin_99 pin_rate pin_step pin_switches <<<"$(process_tick 1v1 "taskset -c 0")"
+read -r p4_50 p4_99 p4_rate p4_step p4_switches <<<"$(process_tick 4v1)"
 read -r i4_50 i4_99 i4_rate _ <<<"$(inprocess_tick 4v1 "$ticks")"
-read -r p16_50 p16_99 p16_rate <<<"$(process_tick 4v1x16)"
+read -r p16_50 p16_99 p16_rate p16_step p16_switches <<<"$(process_tick 4v1x16)"
 read -r i16_50 i16_99 i16_rate _ <<<"$(inprocess_tick 4v1x16 $((ticks / 10)))"
-read -r _ _ t16_rate <<<"$(process_tick 1v1x16)"
-read -r _ _ t64_rate <<<"$(process_tick 1v1x64)"
+read -r _ _ t16_rate _ <<<"$(process_tick 1v1x16)"
+read -r _ _ t64_rate _ <<<"$(process_tick 1v1x64)"
 physics_table=$(cargo bench -q -p boidspe-benches --bench physics -- $bench_flag 2>/dev/null | grep '^|')
 learner_line=$(cargo bench -q -p boidspe-benches --bench learner -- $bench_flag 2>/dev/null | tail -n 1)
 learner_field() { printf '%s\n' "$learner_line" | sed -n "s/.*$1=\([0-9.]*\).*/\1/p"; }
@@ -84,6 +89,7 @@ hop_table=$(printf '%s\n' "$hop_csv" | awk -F, '{ printf "| %s | %s | %s | %s | 
 hop_json=$(printf '%s\n' "$hop_csv" | awk -F, 'BEGIN { sep = "" } { printf "%s\n    {\"transport\": \"%s\", \"payload_bytes\": %s, \"p50_us\": %s, \"p99_us\": %s, \"p999_us\": %s, \"max_us\": %s}", sep, $1, $2, $3, $4, $5, $6; sep = "," }')
 
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.2f", a / b; else print "nan" }'; }
+minus() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", a - b }'; }
 simrate() { awk -v r="$1" -v n="$2" 'BEGIN { printf "%.0f", r * n / 48 }'; }
 
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
@@ -111,6 +117,14 @@ cat > benches/results/latest.json <<EOF
   "tick_4v1_16arenas_p50_us": $p16_50,
   "tick_4v1_16arenas_p99_us": $p16_99,
   "tick_4v1_16arenas_inprocess_p50_us": $i16_50,
+  "tick_1v1_step_p50_us": $p1_step,
+  "tick_1v1_switches_per_tick": $p1_switches,
+  "tick_1v1_one_core_step_p50_us": $pin_step,
+  "tick_1v1_one_core_switches_per_tick": $pin_switches,
+  "tick_4v1_step_p50_us": $p4_step,
+  "tick_4v1_switches_per_tick": $p4_switches,
+  "tick_4v1_16arenas_step_p50_us": $p16_step,
+  "tick_4v1_16arenas_switches_per_tick": $p16_switches,
   "ticks_per_s_1arena": $p1_rate,
   "ticks_per_s_16arenas": $t16_rate,
   "ticks_per_s_64arenas": $t64_rate,
@@ -144,6 +158,20 @@ reference calls the same stages in one loop of one thread.
 | 1v1, every process on core 0 (\`taskset -c 0\`) | $pin_50 / $pin_99 | $i1_50 / $i1_99 | $(ratio "$pin_50" "$i1_50")× |
 | 4v1, 1 arena | $p4_50 / $p4_99 | $i4_50 / $i4_99 | $(ratio "$p4_50" "$i4_50")× |
 | 4v1, 16 arenas | $p16_50 / $p16_99 | $i16_50 / $i16_99 | $(ratio "$p16_50" "$i16_50")× |
+
+## Where the tick goes
+
+Physics' step: from the commands' arrival to the next frame's publication (stepping, judging,
+rewards, writing the frame). The rest of the tick is the frame's way through the policies and the
+controller back to physics: three hops and the work of those stages. Context switches: those of
+every process of the run (\`/proc/<pid>/status\`, voluntary and not) over the run, per tick.
+
+| case | tick p50 (µs) | physics' step p50 (µs) | the rest, p50 − step p50 (µs) | in process p50 (µs) | context switches per tick |
+|---|---:|---:|---:|---:|---:|
+| 1v1, 1 arena | $p1_50 | $p1_step | $(minus "$p1_50" "$p1_step") | $i1_50 | $p1_switches |
+| 1v1, every process on core 0 | $pin_50 | $pin_step | $(minus "$pin_50" "$pin_step") | $i1_50 | $pin_switches |
+| 4v1, 1 arena | $p4_50 | $p4_step | $(minus "$p4_50" "$p4_step") | $i4_50 | $p4_switches |
+| 4v1, 16 arenas | $p16_50 | $p16_step | $(minus "$p16_50" "$p16_step") | $i16_50 | $p16_switches |
 
 ## Pipeline throughput (1v1, processes)
 

@@ -1,6 +1,6 @@
 //! The in-process reference of the pipeline tick: the same stages (frame building, every agent's
-//! brain, the controller's limits, physics with episode judging and resets) called in one loop of
-//! one thread, no bus. Also counts heap allocations per tick.
+//! brain, the controller's limits, physics with episode judging, rewards and resets) called in one
+//! loop of one thread, no bus. Also counts heap allocations per tick.
 //!
 //! `cargo bench -p boidspe-benches --bench inprocess -- <scenario.toml> <ticks>` prints
 //! `p50_us=… p99_us=… ticks_per_s=… allocs_per_tick=…` for `ticks` ticks after 48 of warm-up.
@@ -10,6 +10,7 @@ use std::time::Instant;
 use boidspe_controller::limit::limit;
 use boidspe_physics::env::Arenas;
 use boidspe_physics::episode::{Judge, Rules};
+use boidspe_physics::reward::Rewards;
 use boidspe_physics::stage::frame_entry;
 use boidspe_policy::brains::{AgentBrain, ArenaView};
 use boidspe_shared::alloc_count::CountingAllocator;
@@ -23,6 +24,8 @@ struct Loop {
     arenas: Arenas,
     rules: Rules,
     judges: Vec<Judge>,
+    rewards: Rewards,
+    uav_rewards: Vec<f32>,
     view: ArenaView,
     brains: Vec<Vec<AgentBrain>>,
     controls: Vec<Control>,
@@ -35,9 +38,15 @@ impl Loop {
         let arenas = Arenas::new(s).expect("a valid scenario");
         let n = arenas.uavs_per_arena();
         let total = arenas.len() * n;
+        let mut rewards = Rewards::new(s);
+        for a in 0..arenas.len() {
+            rewards.start(a, arenas.arena(a));
+        }
         Self {
             rules: Rules::new(s),
             judges: vec![Judge::default(); arenas.len()],
+            rewards,
+            uav_rewards: vec![0.0; total],
             view: ArenaView::new(s),
             brains: (0..n as u32).map(|agent| (0..arenas.len() as u32).map(|a| AgentBrain::new(s, agent, a).expect("the benchmark scenarios are scripted")).collect()).collect(),
             controls: s.uav_teams().map(|t| t.control).collect(),
@@ -50,7 +59,7 @@ impl Loop {
     fn tick(&mut self) {
         let n = self.arenas.uavs_per_arena();
         for (i, entry) in self.frame.iter_mut().enumerate() {
-            *entry = frame_entry(&self.arenas, i);
+            *entry = UavState { reward: self.uav_rewards[i], ..frame_entry(&self.arenas, i) };
         }
         for (agent, brains) in self.brains.iter_mut().enumerate() {
             for (a, brain) in brains.iter_mut().enumerate() {
@@ -61,9 +70,12 @@ impl Loop {
         }
         self.arenas.step(&self.commands);
         for a in 0..self.arenas.len() {
-            if self.judges[a].observe(&self.rules, self.arenas.arena(a)).is_some() {
+            let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
+            self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
+            if outcome.is_some() {
                 self.arenas.reset(a).expect("reset");
                 self.judges[a] = Judge::default();
+                self.rewards.start(a, self.arenas.arena(a));
             }
         }
     }

@@ -8,7 +8,7 @@ use boidspe_orchestrator::conductor::{Endpoints, Hosting, Role, RunFailure};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
-use boidspe_orchestrator::run::{new_run_id, read_earlier, run, run_rollout};
+use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::Scenario;
@@ -36,8 +36,9 @@ enum Command {
         /// checkpoint and replay buffer, each arena's next episode, the rest of the budget.
         #[arg(long, value_name = "RUN_DIR", conflicts_with = "scenario")]
         resume: Option<PathBuf>,
-        /// Time every tick in physics (wall clock) and report the distribution (timing.json), and
-        /// every process's peak resident memory (memory.json).
+        /// Time every tick in physics (wall clock) and report the distribution and physics' own
+        /// part of it (timing.json), every process's peak resident memory (memory.json) and its
+        /// context switches (switches.json).
         #[arg(long)]
         timing: bool,
         /// The part of a run split across hosts that this host plays: `learner` (the learner, and
@@ -248,7 +249,7 @@ fn main() -> ExitCode {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());
                     if timing {
-                        for (label, file) in [("tick timing", "timing.json"), ("peak RSS (KiB)", "memory.json")] {
+                        for (label, file) in [("tick timing", "timing.json"), ("peak RSS (KiB)", run::MEMORY), ("context switches", run::SWITCHES)] {
                             match std::fs::read_to_string(report.dir.join(file)) {
                                 Ok(t) => print!("{label}: {t}"),
                                 Err(e) => eprintln!("warning: no {file}: {e}"),

@@ -17,7 +17,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::cleanup::{clean_run, restrict_to_owner};
 use crate::conductor::{Conductor, Followed, Follower, Hosting, RunFailure};
 use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario, snapshot_pool};
-use crate::supervisor::{Launch, Rung, Stages, stage_binaries};
+use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
 pub const EPISODES_HEADER: &str =
@@ -170,10 +170,17 @@ pub struct RunReport {
     pub restarts: u32,
 }
 
+/// With `--timing`: every process's peak resident memory (VmHWM, KiB), read just before the stop.
+pub const MEMORY: &str = "memory.json";
+/// With `--timing`: every process's context switches (voluntary and not) over the run, read just
+/// before the stop.
+pub const SWITCHES: &str = "switches.json";
+
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
 /// stages, prints and tabulates the episodes, stops and reaps the stages, and removes the run's
 /// shared memory. `quiet` hides the per-episode lines (evaluation prints its own); `timing` has
-/// physics time every tick into `timing.json`. With `earlier` ([`read_earlier`]) it is the next
+/// physics time every tick into `timing.json` and writes [`MEMORY`] and [`SWITCHES`]. With
+/// `earlier` ([`read_earlier`]) it is the next
 /// segment of the run in `dir`: the scenario there stays, the tables grow, and the report holds
 /// every segment's episodes. A process that fails under an `on-failure` restart policy (within
 /// `restart.limit`) restarts the pipeline as the next segment, from the episodes done so far.
@@ -437,17 +444,13 @@ fn run_segment(
     let mut stages = Stages::spawn(launch, &here, &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);
     if timing {
-        // Read while the stages still run: the kernel forgets a process's peak once it is reaped.
-        let mut own = String::new();
-        if let Ok(status) = std::fs::read_to_string("/proc/self/status")
-            && let Some(line) = status.lines().find(|l| l.starts_with("VmHWM:"))
-        {
-            own = line.split_whitespace().nth(1).unwrap_or("0").to_string();
-        }
-        let mut fields: Vec<String> = stages.peak_rss_kib().iter().map(|(slot, kib)| format!("\"{slot}\": {kib}")).collect();
-        fields.push(format!("\"orchestrator\": {}", if own.is_empty() { "0" } else { &own }));
-        if let Err(e) = std::fs::write(dir.join("memory.json"), format!("{{{}}}\n", fields.join(", "))) {
-            tracing::warn!("cannot write memory.json: {e}");
+        // Read while the stages still run: the kernel forgets a process once it is reaped.
+        for (file, keys) in [(MEMORY, &["VmHWM"][..]), (SWITCHES, &["voluntary_ctxt_switches", "nonvoluntary_ctxt_switches"][..])] {
+            let mut fields: Vec<String> = stages.status_fields(keys).iter().map(|(slot, n)| format!("\"{slot}\": {n}")).collect();
+            fields.push(format!("\"orchestrator\": {}", proc_status("self", keys).unwrap_or(0)));
+            if let Err(e) = std::fs::write(dir.join(file), format!("{{{}}}\n", fields.join(", "))) {
+                tracing::warn!("cannot write {file}: {e}");
+            }
         }
     }
     let _ = conductor.stop();

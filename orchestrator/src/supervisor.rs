@@ -12,6 +12,18 @@ use boidspe_shared::scenario::Scenario;
 
 use crate::conductor::{Endpoints, Exits, RunFailure, Watch};
 
+/// The sum of numeric fields `keys` of `/proc/<pid>/status` (`pid` "self": this process); `None`
+/// when the process is gone or a field is missing.
+pub fn proc_status(pid: &str, keys: &[&str]) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    keys.iter()
+        .map(|key| {
+            let line = status.lines().find(|l| l.strip_prefix(key).is_some_and(|rest| rest.starts_with(':')))?;
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        })
+        .sum()
+}
+
 /// How long each rung of the stop ladder waits for the processes to exit.
 pub const LADDER_STEP: Duration = Duration::from_secs(2);
 
@@ -127,17 +139,10 @@ impl Stages {
         Ok(stages)
     }
 
-    /// Peak resident memory (VmHWM, KiB) of every stage still running, from `/proc`.
-    pub fn peak_rss_kib(&self) -> Vec<(Member, u64)> {
-        self.stages
-            .iter()
-            .filter_map(|s| {
-                let status = std::fs::read_to_string(format!("/proc/{}/status", s.child.id())).ok()?;
-                let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-                let kib = line.split_whitespace().nth(1)?.parse().ok()?;
-                Some((s.slot, kib))
-            })
-            .collect()
+    /// The sum of numeric fields `keys` of `/proc/<pid>/status` (e.g. `VmHWM`, KiB) of every
+    /// stage still running.
+    pub fn status_fields(&self, keys: &[&str]) -> Vec<(Member, u64)> {
+        self.stages.iter().filter_map(|s| Some((s.slot, proc_status(&s.child.id().to_string(), keys)?))).collect()
     }
 
     fn poll(&mut self) {

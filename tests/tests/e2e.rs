@@ -47,6 +47,37 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     let _ = std::fs::remove_dir_all(&runs);
 }
 
+/// A flat JSON object of numbers (what `--timing` writes), as (key, value) pairs in order.
+fn numbers(json: &str) -> Vec<(String, f64)> {
+    json.trim().trim_start_matches('{').trim_end_matches('}').split(',').map(|pair| {
+        let (key, value) = pair.split_once(':').unwrap_or_else(|| panic!("not a key and value: {pair}"));
+        (key.trim().trim_matches('"').to_string(), value.trim().parse().unwrap_or_else(|e| panic!("{pair}: {e}")))
+    }).collect()
+}
+
+#[test]
+fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_process() {
+    let runs = scratch("e2e-timing");
+    let out = orchestrator(&["up", "scenarios/smoke.toml", "--runs-dir", runs.to_str().unwrap(), "--timing"]);
+    assert!(out.status.success(), "exit {:?}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    let dir = run_dir(&out);
+    let timing: std::collections::HashMap<_, _> = numbers(&std::fs::read_to_string(dir.join("timing.json")).unwrap()).into_iter().collect();
+    // A period between two ticks' commands for every tick but the first (3 episodes, 1359 ticks).
+    assert_eq!(timing["ticks"], 1358.0, "{timing:?}");
+    // Each step (commands in, next frame out) lies inside the period that ends with the next
+    // commands, so each quantile of the steps is below the periods' own.
+    assert!(timing["step_p50_us"] > 0.0 && timing["step_p50_us"] < timing["p50_us"], "{timing:?}");
+    assert!(timing["step_p99_us"] < timing["p99_us"], "{timing:?}");
+    let processes = ["physics", "controller", "policy-0", "policy-1", "orchestrator"];
+    for file in ["memory.json", "switches.json"] {
+        let fields = numbers(&std::fs::read_to_string(dir.join(file)).unwrap());
+        assert_eq!(fields.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>(), processes, "{file}");
+        // Every process has some memory and has given up its core at least once.
+        assert!(fields.iter().all(|(_, n)| *n >= 1.0), "{file}: {fields:?}");
+    }
+    assert_clean(&dir);
+}
+
 #[test]
 fn plotting_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
     let empty = scratch("e2e-plot-empty");

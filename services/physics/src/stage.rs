@@ -187,11 +187,14 @@ fn release_freed_heap() {
     }
 }
 
-/// Wall-clock time between consecutive commands, for benchmarks: it reads the clock once per
-/// tick, so runs only measure it when asked (`orchestrator up --timing`).
+/// Wall-clock time between consecutive commands, and the part of it physics spends stepping
+/// (from the commands' arrival to the next frame's publication; the rest is the frame's way
+/// through the policies and the controller), for benchmarks: it reads the clock twice per tick,
+/// so runs only measure it when asked (`orchestrator up --timing`).
 pub struct TickTimer {
     last: Option<std::time::Instant>,
     periods_ns: Vec<u64>,
+    steps_ns: Vec<u64>,
     started: Option<std::time::Instant>,
 }
 
@@ -203,7 +206,7 @@ pub const TIMING: &str = "timing.json";
 
 impl TickTimer {
     pub fn new() -> Self {
-        Self { last: None, periods_ns: Vec::with_capacity(TIMED_TICKS), started: None }
+        Self { last: None, periods_ns: Vec::with_capacity(TIMED_TICKS), steps_ns: Vec::with_capacity(TIMED_TICKS), started: None }
     }
 
     fn tick(&mut self) {
@@ -217,24 +220,40 @@ impl TickTimer {
         self.last = Some(now);
     }
 
-    /// `{"ticks": …, "p50_us": …, "p99_us": …, "p999_us": …, "max_us": …, "ticks_per_s": …}`.
+    /// The frame of the tick whose commands came last is out.
+    fn stepped(&mut self) {
+        if let Some(last) = self.last
+            && self.steps_ns.len() < TIMED_TICKS
+        {
+            self.steps_ns.push(last.elapsed().as_nanos() as u64);
+        }
+    }
+
+    /// `{"ticks": …, "p50_us": …, "p99_us": …, "p999_us": …, "max_us": …, "ticks_per_s": …,
+    /// "step_p50_us": …, "step_p99_us": …}`.
     pub fn summary(&self) -> String {
-        let mut sorted = self.periods_ns.clone();
-        sorted.sort_unstable();
-        let pct = |p: f64| sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).map_or(0.0, |ns| *ns as f64 / 1e3);
+        let sorted = |ns: &[u64]| {
+            let mut v = ns.to_vec();
+            v.sort_unstable();
+            v
+        };
+        let (periods, steps) = (sorted(&self.periods_ns), sorted(&self.steps_ns));
+        let pct = |v: &[u64], p: f64| v.get(((v.len() as f64 - 1.0) * p).round() as usize).map_or(0.0, |ns| *ns as f64 / 1e3);
         let elapsed = match (self.started, self.last) {
             (Some(a), Some(b)) => b.duration_since(a).as_secs_f64(),
             _ => 0.0,
         };
-        let rate = if elapsed > 0.0 { sorted.len() as f64 / elapsed } else { 0.0 };
+        let rate = if elapsed > 0.0 { periods.len() as f64 / elapsed } else { 0.0 };
         format!(
-            "{{\"ticks\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"ticks_per_s\": {:.0}}}\n",
-            sorted.len(),
-            pct(0.5),
-            pct(0.99),
-            pct(0.999),
-            pct(1.0),
-            rate
+            "{{\"ticks\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"ticks_per_s\": {:.0}, \"step_p50_us\": {:.1}, \"step_p99_us\": {:.1}}}\n",
+            periods.len(),
+            pct(&periods, 0.5),
+            pct(&periods, 0.99),
+            pct(&periods, 0.999),
+            pct(&periods, 1.0),
+            rate,
+            pct(&steps, 0.5),
+            pct(&steps, 0.99),
         )
     }
 }
@@ -314,6 +333,9 @@ where
                 if !physics.done() {
                     physics.publish_frame()?;
                     tracing::trace!(tick = physics.tick, "frame published");
+                    if let Some(t) = &mut timer {
+                        t.stepped();
+                    }
                 }
             }
             Ok(physics.tick)
