@@ -3,8 +3,9 @@
 # same stages in one process, pipeline throughput at 1, 16 and 64 arenas, allocations per tick,
 # peak memory per process, hop latency per payload size against two other transports, learner
 # updates/s and actor inference latency.
-# Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly (CI uses it
-# so that the suite cannot rot; its figures are not for quoting).
+# Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly and writes
+# nothing under benches/results (CI uses it so that the suite cannot rot; its figures are not for
+# quoting).
 #
 # Method: the process tick is the wall time between consecutive commands arriving at physics
 # (`orchestrator up --timing`), i.e. one full physics → policies → controller → physics round,
@@ -98,9 +99,11 @@ kernel=$(uname -r)
 load=$(cut -d' ' -f1-3 /proc/loadavg)
 cores=$(nproc)
 mode=$([ $quick = 1 ] && echo quick || echo full)
-mkdir -p benches/results
+results=benches/results
+[ $quick = 1 ] && results=$work/results
+mkdir -p "$results"
 
-cat > benches/results/latest.json <<EOF
+cat > "$results/latest.json" <<EOF
 {
   "mode": "$mode",
   "commit": "$commit",
@@ -141,7 +144,7 @@ cat > benches/results/latest.json <<EOF
 }
 EOF
 
-cat > benches/results/latest.md <<EOF
+cat > "$results/latest.md" <<EOF
 # Benchmarks ($mode)
 
 Commit $commit · $cpu · $cores cores · Linux $kernel · load $load at the end.
@@ -225,4 +228,6 @@ One observation through the actor (warm caches), µs:
 | flat f32 (the policy process's) | $flat_50 | $flat_99 |
 | burn Flex | $burn_50 | $burn_99 |
 EOF
-cat benches/results/latest.md
+# An empty figure (a case that printed nothing) would leave the JSON broken: fail instead.
+python3 -c 'import json, sys; json.load(open(sys.argv[1]))' "$results/latest.json" || { echo "benches/run.sh: $results/latest.json is not valid JSON" >&2; exit 1; }
+cat "$results/latest.md"

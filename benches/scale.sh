@@ -108,4 +108,5 @@ difference of the p50s.
 |---:|---:|---:|---:|
 $bridge_table
 EOF
+python3 -c 'import json, sys; json.load(open(sys.argv[1]))' "$results/scale.json" || { echo "benches/scale.sh: $results/scale.json is not valid JSON" >&2; exit 1; }
 cat "$results/scale.md"
