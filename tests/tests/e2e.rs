@@ -76,6 +76,7 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
         assert!(fields.iter().all(|(_, n)| *n >= 1.0), "{file}: {fields:?}");
     }
     assert_clean(&dir);
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
