@@ -177,9 +177,9 @@ impl<S: Service> StageLinks<S> {
     /// stages take turns on two cores with 17.5 context switches a tick (4.1 when pinned to one
     /// core, where each yield hands the core to the next stage in line), and the frame's way from
     /// physics through both policies and the controller back takes 5.1 µs of the 17.0 µs tick;
-    /// physics' own step is the other 11.9 µs (5c0b24e). A stage that blocks puts a wake-up on the critical
-    /// path (the table above); one that spins without yielding starves whichever stage shares its
-    /// core, so every poll yields.
+    /// physics' own step is the other 11.9 µs (5c0b24e). A stage that blocks puts a wake-up on
+    /// the critical path (the table above); one that spins without yielding starves whichever
+    /// stage shares its core, so every poll yields.
     pub fn serve(
         &self,
         bus: &Bus<S>,

@@ -61,7 +61,7 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
     let out = orchestrator(&["up", "scenarios/smoke.toml", "--runs-dir", runs.to_str().unwrap(), "--timing"]);
     assert!(out.status.success(), "exit {:?}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
-    let timing: std::collections::HashMap<_, _> = numbers(&std::fs::read_to_string(dir.join("timing.json")).unwrap()).into_iter().collect();
+    let timing: std::collections::HashMap<_, _> = numbers(&std::fs::read_to_string(dir.join(boidspe_physics::stage::TIMING)).unwrap()).into_iter().collect();
     // A period between two ticks' commands for every tick but the first (3 episodes, 1359 ticks).
     assert_eq!(timing["ticks"], 1358.0, "{timing:?}");
     // Each step (commands in, next frame out) lies inside the period that ends with the next
@@ -69,7 +69,7 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
     assert!(timing["step_p50_us"] > 0.0 && timing["step_p50_us"] < timing["p50_us"], "{timing:?}");
     assert!(timing["step_p99_us"] < timing["p99_us"], "{timing:?}");
     let processes = ["physics", "controller", "policy-0", "policy-1", "orchestrator"];
-    for file in ["memory.json", "switches.json"] {
+    for file in [boidspe_orchestrator::run::MEMORY, boidspe_orchestrator::run::SWITCHES] {
         let fields = numbers(&std::fs::read_to_string(dir.join(file)).unwrap());
         assert_eq!(fields.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>(), processes, "{file}");
         // Every process has some memory and has given up its core at least once.
