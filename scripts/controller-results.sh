@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The controller's evaluation: `orchestrator eval` (5 trials x 20 episodes) of every 4v1 scenario
-# with pure-pursuit pursuers and of its Boids + Apollonius twin, and the 1v1 paper presets, into
+# with pure-pursuit pursuers and of its Boids + Apollonius twins, and the 1v1 paper presets, into
 # docs/results/controller.md, with one trajectory plot per scenario (the first captured episode
-# of trial 1, else its first episode) in docs/results/plots/.
+# of trial 1, else its first episode) in docs/results/plots/. Each scenario is also flown
+# kinematically (`--flight kinematic`: every UAV at its commanded velocity), which separates what
+# a strategy does from what the airframes let it do; its captures are the summary's last column.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
@@ -11,24 +13,30 @@ runs=$(mktemp -d)
 trap 'rm -rf "$runs"' EXIT
 mkdir -p "$out/plots"
 scenarios=(paper-4v1-linear paper-4v1-linear-boids paper-4v1-random paper-4v1-random-boids
-           4v1-fast-evader 4v1-fast-evader-boids 4v1-fast-evader-corner paper-1v1-linear paper-1v1-random)
+           4v1-fast-evader 4v1-fast-evader-boids 4v1-fast-evader-corner 4v1-fast-evader-cap paper-1v1-linear
+           paper-1v1-random)
 {
     echo "# Controller evaluation"
     echo
     echo "Written by \`scripts/controller-results.sh\` at commit $(git rev-parse --short HEAD) on"
     echo "$(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')). Every table is"
     echo "\`orchestrator eval scenarios/<name>.toml\` (5 trials × 20 episodes, seeds derived from the"
-    echo "scenario's); the runs are deterministic, so the same commit gives the same tables."
+    echo "scenario's); the runs are deterministic, so the same commit gives the same tables. The last"
+    echo "column is the same evaluation with \`--flight kinematic\`: every UAV at its commanded velocity,"
+    echo "no rotors or aerodynamics (tables of those runs are not kept here)."
     echo
-    echo "| scenario | captures of 100 |"
-    echo "|---|---:|"
+    echo "| scenario | captures of 100 | flown kinematically |"
+    echo "|---|---:|---:|"
 } > "$out/controller.md.head"
 : > "$out/controller.md.body"
 for name in "${scenarios[@]}"; do
     log=$(./target/release/orchestrator eval "scenarios/$name.toml" --runs-dir "$runs")
     dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
     captures=$(awk -F, 'NR > 1 { s += $3 } END { print s }' "$dir/eval.csv")
-    echo "| \`$name\` | $captures |" >> "$out/controller.md.head"
+    kinematic_log=$(./target/release/orchestrator eval "scenarios/$name.toml" --flight kinematic --runs-dir "$runs")
+    kinematic_dir=$(echo "$kinematic_log" | sed -n 's/^run: //p' | tail -1)
+    kinematic=$(awk -F, 'NR > 1 { s += $3 } END { print s }' "$kinematic_dir/eval.csv")
+    echo "| \`$name\` | $captures | $kinematic |" >> "$out/controller.md.head"
     episode=$(awk -F, 'NR > 1 && $3 == "capture" { print $2; exit }' "$dir/trial-1/episodes.csv")
     episode=${episode:-0}
     cp "$dir/trial-1/plots/arena0-episode$episode.png" "$out/plots/$name.png"

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::rng::derive_seed;
-use boidspe_shared::scenario::{Brain, Herding, Role, Scenario};
+use boidspe_shared::scenario::{Brain, Flight, Herding, Role, Scenario};
 
 use crate::conductor::RunFailure;
 use crate::conductor::Hosting;
@@ -78,6 +78,7 @@ pub fn matchup(s: &Scenario) -> String {
             (false, _) => "",
             (true, Herding::Corner) => "; herding to a ceiling corner",
             (true, Herding::Floor) => "; herding to the floor",
+            (true, Herding::Cap) => "; herding to the nearest corner from the far side",
         };
         format!(
             ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {}{herding})",
@@ -145,15 +146,20 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
         classes.join(", "),
         e.end_on_out_of_bounds
     );
-    let _ = writeln!(
-        out,
-        "- Physics: cf2x on rapier3d, {} Hz physics / {} Hz control, drag {}, ground effect {}, downwash {:?}.",
-        s.physics.physics_hz,
-        s.physics.control_hz,
-        s.physics.drag,
-        s.physics.ground_effect,
-        s.physics.downwash
-    );
+    let p = &s.physics;
+    let _ = match p.flight {
+        Flight::Quadrotor => writeln!(
+            out,
+            "- Physics: cf2x on rapier3d, {} Hz physics / {} Hz control, drag {}, ground effect {}, downwash {:?}.",
+            p.physics_hz, p.control_hz, p.drag, p.ground_effect, p.downwash
+        ),
+        Flight::Kinematic => writeln!(
+            out,
+            "- Physics: kinematic flight (each UAV at its commanded velocity from the tick's start, no rotors or aerodynamics), \
+             cf2x collision shapes on rapier3d, {} Hz physics / {} Hz control.",
+            p.physics_hz, p.control_hz
+        ),
+    };
     let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off.", s.seed);
     for t in s.teams.iter().filter(|t| t.brain == Brain::Actor) {
         let weights = t.weights.as_ref().map_or("zero weights (none loaded)".to_string(), |w| format!("weights `{}`", w.display()));

@@ -11,9 +11,9 @@ use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_shared::messages::Outcome;
-use boidspe_shared::scenario::Scenario;
+use boidspe_shared::scenario::{Flight, Scenario};
 use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
 #[command(name = "orchestrator", about = "Runs boids-pe pursuit-evasion scenarios as a multi-process pipeline")]
@@ -66,6 +66,10 @@ enum Command {
         episodes: u32,
         #[arg(long, default_value = "runs")]
         runs_dir: PathBuf,
+        /// Fly the scenario this way instead of as its `[physics] flight` says: `kinematic` moves
+        /// every UAV at its commanded velocity, which separates a strategy from the airframes.
+        #[arg(long, value_enum)]
+        flight: Option<Flight>,
     },
     /// Remove the shared memory of runs whose processes are all gone (an orchestrator killed with
     /// SIGKILL leaves it); runs in progress are left alone. `up` does this at its start too.
@@ -283,14 +287,22 @@ fn main() -> ExitCode {
                 ExitCode::from(if matches!(e, PlotError::Input { .. }) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
             }
         },
-        Command::Eval { scenario, trials, episodes, runs_dir } => {
+        Command::Eval { scenario, trials, episodes, runs_dir, flight } => {
             let s = match load(&scenario) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
+            let s = match flight.map_or(Ok(s.clone()), |f| s.flown(f)) {
+                Ok(s) => s,
+                Err(message) => {
+                    eprintln!("error: {}: --flight: {message}", scenario.display());
+                    return ExitCode::from(EXIT_BAD_INPUT);
+                }
+            };
             let run_id = new_run_id(&format!("{}-eval", s.name));
             let dir = runs_dir.join(&run_id);
-            let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}", scenario.display());
+            let flown = flight.map_or(String::new(), |f| format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name()));
+            let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
             match evaluate(&s, &dir, &run_id, trials, episodes, &command) {
                 Ok((dir, _)) => {
                     show_evaluation(&dir, s.run.record);

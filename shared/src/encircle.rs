@@ -3,7 +3,7 @@
 //!
 //! Seen from the evader, a pursuer of a faster evader (k = v_E/v_P > 1) blocks only a cone of
 //! half-angle asin(1/k) (50.3° at k = 1.3): four such cones cannot close a sphere in free space,
-//! so the arena's faces must block the rest. Two layouts (`[controller] herding`):
+//! so the arena's faces must block the rest. Three layouts (`[controller] herding`):
 //!
 //! - **corner** (the default). The herding corner is the ceiling corner nearest the evader, inset
 //!   by `corner_inset`, kept until another is clearly nearer (ceiling only: at a floor corner the
@@ -23,11 +23,18 @@
 //!   evader's escape is mostly up and down, which leaves it less speed along the floor than the
 //!   striker has: this is how most of the corner layout's few captures of the faster evader
 //!   happened (with the evader at the floor, not in a corner), made the plan.
+//! - **cap**. The herding corner is the nearest of all eight, inset by `corner_inset`. The gates
+//!   stand on a cap `ring_radius` out from the evader on the side away from the corner, each
+//!   [`CAP_HALF_ANGLE`] off that direction: nearly closed, it presses the evader straight in,
+//!   where the corner's three faces act as extra pursuers. Once the evader is within
+//!   `strike_corner_distance` of the corner the nearest strikes straight at it, to its own side
+//!   at `strike_distance`, and the others spread over the cap.
 //!
-//! Then, in both:
+//! Then:
 //!
-//! 1. each pursuer takes the free gate nearest it, nearest pairs first;
-//! 2. [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
+//! 1. each pursuer takes the free gate nearest it, nearest pairs first (in the cap, all but the
+//!    striker);
+//! 2. in the corner and floor layouts, [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
 //!    `escape_distance`, or by a pursuer whose Apollonius circle the evader would meet sooner.
 //!    Once it reaches `strike_coverage`, or whenever the nearest pursuer is not slower than the
 //!    evader, that pursuer strikes: from afar toward its interception point on the evader's
@@ -62,6 +69,10 @@ const CORNER_HYSTERESIS: f64 = 1.0;
 
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
 const TARGET_INSET: f64 = 0.15;
+
+/// Half-angle of the cap's ring of gates around the direction away from the corner (10°): nearly
+/// all on the far side. In the kinematic model 10–20° did best; 45° let the evader out sideways.
+const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
 
 /// What the plan of one tick found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -193,6 +204,13 @@ impl Encirclement {
         corner
     }
 
+    /// The cap's herding corner for an evader at `at`: the nearest of the eight, inset by
+    /// `corner_inset` from each face.
+    pub fn nearest_corner(&self, at: DVec3) -> DVec3 {
+        let (lo, hi, inset) = (self.bounds_min, self.bounds_max, self.params.corner_inset);
+        DVec3::from_array(std::array::from_fn(|a| if at[a] - lo[a] <= hi[a] - at[a] { lo[a] + inset } else { hi[a] - inset }))
+    }
+
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
     /// written to `out`. `speeds[i]` is pursuer i's maximum speed, `evader_speed` the evader's.
     pub fn steer(&mut self, evader: Boid, evader_speed: f64, pursuers: &[Boid], speeds: &[f64], out: &mut [DVec3]) -> Plan {
@@ -205,7 +223,11 @@ impl Encirclement {
         let enclosed = coverage >= 1.0;
         // A pursuer at least as fast as the evader needs no enclosure to catch it.
         let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
-        let striker = nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0);
+        let cap_corner = (p.herding == Herding::Cap).then(|| self.nearest_corner(e));
+        let striker = match cap_corner {
+            Some(corner) => nearest.filter(|&i| e.distance(corner) < p.strike_corner_distance || ratio(i) <= 1.0),
+            None => nearest.filter(|&i| coverage >= p.strike_coverage || ratio(i) <= 1.0),
+        };
 
         self.gates.clear();
         match p.herding {
@@ -227,17 +249,34 @@ impl Encirclement {
                     e + DVec3::new(t.cos() * p.ring_radius, t.sin() * p.ring_radius, p.ring_height)
                 }));
             }
+            Herding::Cap => {
+                // A cap `ring_radius` out on the side away from the corner, evenly spaced between
+                // the pursuers that do not strike: it presses the evader in, the corner's faces
+                // do the rest.
+                let corner = cap_corner.expect("set for cap herding");
+                let away = (e - corner).try_normalize().unwrap_or_else(|| (centre - corner).normalize());
+                let (side, up) = away.any_orthonormal_pair();
+                let slots = n - usize::from(striker.is_some());
+                self.gates.extend((0..slots).map(|m| {
+                    let t = std::f64::consts::TAU * m as f64 / slots as f64;
+                    let spread = (side * t.cos() + up * t.sin()) * CAP_HALF_ANGLE.sin();
+                    e + (away * CAP_HALF_ANGLE.cos() + spread) * p.ring_radius
+                }));
+            }
         }
 
-        // Each pursuer takes the free slot nearest it, nearest pairs first.
+        // Each pursuer takes the free slot nearest it, nearest pairs first; in the cap the striker
+        // takes none (the others spread over the whole cap), elsewhere it keeps one to return to.
+        let slots = self.gates.len();
         self.slot_of.clear();
         self.slot_of.resize(n, usize::MAX);
         self.taken.clear();
-        self.taken.resize(n, false);
-        for _ in 0..n {
-            let mut best = (f64::INFINITY, 0, 0);
-            for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX) {
-                for m in (0..n).filter(|&m| !self.taken[m]) {
+        self.taken.resize(slots, false);
+        let gated = |i: usize| !(p.herding == Herding::Cap && Some(i) == striker);
+        for _ in 0..slots {
+            let mut best = (f64::INFINITY, usize::MAX, 0);
+            for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX && gated(i)) {
+                for m in (0..slots).filter(|&m| !self.taken[m]) {
                     let d = pursuers[i].position.distance(self.gates[m]);
                     if d < best.0 || best.0.is_infinite() {
                         best = (d, i, m);
@@ -253,26 +292,30 @@ impl Encirclement {
             let at = pursuers[i].position;
             let striking = Some(i) == striker;
             let target = if striking {
-                // Far off, head for where the evader's present course meets this pursuer's
-                // Apollonius circle, when it does. Near: herding to a corner, stay beside the evader
-                // at its height (out of each other's wake), on the striker's own side; herding to
-                // the floor, straight above it, so that its field points mostly up and down and
-                // leaves it less speed along the floor than the striker has.
+                // In the cap, straight for the cornered evader, to its own side of it. Elsewhere, far
+                // off, head for where the evader's present course meets this pursuer's Apollonius
+                // circle, when it does. Near: herding to a corner, stay beside the evader at its
+                // height (out of each other's wake), on the striker's own side; herding to the
+                // floor, straight above it, so that its field points mostly up and down and leaves
+                // it less speed along the floor than the striker has.
+                let beside = e + (at - e).try_normalize().unwrap_or(DVec3::X) * p.strike_distance;
                 match interception(at, e, evader.velocity, ratio(i)) {
+                    _ if p.herding == Herding::Cap => beside,
                     Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
                     _ => match p.herding {
                         Herding::Corner => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
                         Herding::Floor => e + DVec3::Z * p.strike_distance,
+                        Herding::Cap => beside,
                     },
                 }
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face; gates no nearer than `corner_inset` to the faces of the
-            // layout's axes.
+            // No target inside a face; the corner's and the floor's gates no nearer than
+            // `corner_inset` to the faces of the layout's axes (the cap's stand off the corner).
             let gate_inset = p.corner_inset.max(TARGET_INSET);
             let inset = DVec3::from_array(std::array::from_fn(|a| {
-                if !striking && p.herding.inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
+                if !striking && p.herding != Herding::Cap && p.herding.inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
             }));
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
@@ -300,6 +343,7 @@ mod tests {
         strike_ring_radius: 0.5,
         ring_height: 0.25,
         corner_inset: 0.4,
+        strike_corner_distance: 0.7,
         escape_distance: 1.0,
         approach_radius: 0.3,
         strike_coverage: 1.0,
@@ -328,7 +372,7 @@ mod tests {
         let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.striker.is_none(), "{plan:?}");
         for (i, g) in order.into_iter().enumerate() {
-            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            let target = heading(&pursuers, &out, i, evader);
             assert!(target.distance(gates[g]) < 1e-9, "pursuer {i}: {target}, gate {}", gates[g]);
         }
         pursuers
@@ -402,7 +446,7 @@ mod tests {
         let striker = plan.striker.expect("strike_coverage 0 always strikes");
         let reach = evader.position.distance(corner) + 0.2;
         for (i, g) in [3, 1, 0, 2].into_iter().enumerate().filter(|(i, _)| *i != striker) {
-            let target = pursuers[i].position + out[i] * PARAMS.approach_radius;
+            let target = heading(&pursuers, &out, i, evader);
             assert!(target.distance(corner + ways[g] * reach) < 1e-9, "pursuer {i}: {target}");
         }
     }
@@ -418,13 +462,13 @@ mod tests {
         pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
         let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
-        let target = pursuers[2].position + (out[2] - evader.velocity / 0.5) * PARAMS.approach_radius;
+        let target = heading(&pursuers, &out, 2, evader);
         let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
         assert!(target.distance(cut) < 1e-9);
         // Near, and 0.1 m below: beside it at the strike distance, at its height.
         pursuers[2].position = evader.position + DVec3::new(0.0, 0.2, -0.1);
         a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
-        let target = pursuers[2].position + (out[2] - evader.velocity / 0.5) * PARAMS.approach_radius;
+        let target = heading(&pursuers, &out, 2, evader);
         assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
     }
 
@@ -443,8 +487,50 @@ mod tests {
         near[1].position = evader.position + DVec3::new(0.1, 0.1, -0.05);
         let plan = striking.steer(evader, 0.65, &near, &[0.5; 4], &mut out);
         assert_eq!(plan.striker, Some(1), "{plan:?}");
-        let target = near[1].position + out[1] * PARAMS.approach_radius;
+        let target = heading(&near, &out, 1, evader);
         assert!(target.distance(evader.position + DVec3::Z * PARAMS.strike_distance) < 1e-9, "{target}");
+    }
+
+    /// Where pursuer `i` (maximum speed 0.5 m/s) heads: its steering, less the evader's velocity
+    /// it copies, back in metres (the steering is not yet limited to full speed).
+    fn heading(pursuers: &[Boid], out: &[DVec3], i: usize, evader: Boid) -> DVec3 {
+        pursuers[i].position + (out[i] - evader.velocity / 0.5) * PARAMS.approach_radius
+    }
+
+    #[test]
+    fn the_cap_presses_the_evader_into_the_nearest_corner_and_the_nearest_strikes_once_it_is_in() {
+        let cap = Controller { herding: Herding::Cap, ring_radius: 1.0, corner_inset: 0.3, ..PARAMS };
+        let mut a = Encirclement::new(cap, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        assert_eq!(a.nearest_corner(DVec3::new(1.0, -0.5, 0.5)), DVec3::new(2.7, -2.7, 0.3));
+        assert_eq!(a.nearest_corner(DVec3::new(-1.0, 2.0, 2.0)), DVec3::new(-2.7, 2.7, 2.7));
+        let corner = DVec3::new(2.7, -2.7, 0.3);
+        let away = DVec3::new(-1.0, 1.0, 1.0).normalize();
+        let pursuers = [[0.0, 0.0, 1.5], [0.5, 0.0, 1.5], [0.0, 0.5, 1.5], [0.5, 0.5, 1.5]]
+            .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });
+        let nearest_to = |e: DVec3| (0..4).min_by(|&x, &y| pursuers[x].position.distance(e).total_cmp(&pursuers[y].position.distance(e)));
+        // A cap of `gates` on the far side: each target ring_radius out, 10° off the way away from
+        // the corner, no two alike.
+        let on_cap = |targets: &[DVec3], e: DVec3| {
+            for (i, t) in targets.iter().enumerate() {
+                assert!((t.distance(e) - 1.0).abs() < 1e-9, "{t}");
+                assert!(((*t - e).normalize().dot(away) - CAP_HALF_ANGLE.cos()).abs() < 1e-9, "{t}");
+                assert!(targets[..i].iter().all(|o| o.distance(*t) > 0.1), "{targets:?}");
+            }
+        };
+        let mut out = [DVec3::ZERO; 4];
+        // 1.2 m out of the corner: all four on the cap, no striker.
+        let evader = Boid { position: corner + away * 1.2, velocity: DVec3::ZERO };
+        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.striker.is_none(), "{plan:?}");
+        on_cap(&(0..4).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(), evader.position);
+        // 0.5 m out: the nearest strikes, straight at it to its own side; the other three share the cap.
+        let evader = Boid { position: corner + away * 0.5, velocity: DVec3::ZERO };
+        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        assert_eq!(plan.striker, nearest_to(evader.position), "{plan:?}");
+        let s = plan.striker.unwrap();
+        let beside = evader.position + (pursuers[s].position - evader.position).normalize() * PARAMS.strike_distance;
+        assert!(heading(&pursuers, &out, s, evader).distance(beside) < 1e-9);
+        on_cap(&(0..4).filter(|&i| i != s).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(), evader.position);
     }
 
     proptest! {
@@ -455,7 +541,7 @@ mod tests {
             spread in prop::sample::select(vec![0.0, 1e-12, 0.2]),
             speed in prop::sample::select(vec![0.0, 0.5]),
             evader_speed in prop::sample::select(vec![0.0, 0.3, 0.65]),
-            herding in prop::sample::select(vec![Herding::Corner, Herding::Floor]),
+            herding in prop::sample::select(vec![Herding::Corner, Herding::Floor, Herding::Cap]),
         ) {
             let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
             let e = DVec3::from_array(spot);

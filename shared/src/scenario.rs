@@ -92,6 +92,18 @@ pub enum Control {
     RotorSpeed,
 }
 
+/// How physics flies the UAVs (`[physics] flight`, or `orchestrator eval --flight`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Flight {
+    /// Rotors, aerodynamics and the DSLPID cascade: the cf2x as the paper flies it.
+    Quadrotor,
+    /// Each UAV moves at its commanded velocity at once, level, with no rotors or aerodynamics;
+    /// collisions and the episode's rules are unchanged. It separates what a strategy does from
+    /// what the airframes let it do (the controller issue's kinematic model).
+    Kinematic,
+}
+
 /// Where the DSLPID attitude loop runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -125,14 +137,18 @@ pub enum Herding {
     /// Down to the floor: a ring of gates around the evader and above it, the striker straight
     /// above it, pinning it against the floor.
     Floor,
+    /// Into the nearest of the eight corners from the far side: the gates form a cap around the
+    /// evader on the side away from the corner, and the nearest strikes once the evader is in it.
+    Cap,
 }
 
 impl Herding {
-    /// The axes on which the gates keep `corner_inset` off the faces: all three for a corner, only
-    /// the walls' for the floor, so that the ring can come down.
+    /// The axes on which the layout keeps `corner_inset` off the faces: all three for a corner
+    /// (the gates of the ceiling corner, the herding corner of the cap), only the walls' for the
+    /// floor, so that the ring can come down.
     pub fn inset_axes(self) -> std::ops::Range<usize> {
         match self {
-            Herding::Corner => 0..3,
+            Herding::Corner | Herding::Cap => 0..3,
             Herding::Floor => 0..2,
         }
     }
@@ -150,6 +166,7 @@ pub enum Boundary {
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Physics {
+    pub flight: Flight,
     pub physics_hz: u32,
     pub control_hz: u32,
     pub solver_iterations: u32,
@@ -379,18 +396,22 @@ pub struct Controller {
     pub separation_radius: f64,
     /// m: pursuers within this count for cohesion and alignment.
     pub neighbour_radius: f64,
-    /// Where the evader is driven: a ceiling corner or the floor.
+    /// Where the evader is driven: a ceiling corner, the floor, or the nearest corner (cap).
     pub herding: Herding,
     /// m: corner herding: how much farther from the herding corner than the evader the gates
-    /// stand…; floor herding: the ring's horizontal radius around the evader.
+    /// stand…; floor herding: the ring's horizontal radius around the evader; cap herding: the
+    /// cap's distance from the evader.
     pub ring_radius: f64,
     /// m: …and while a pursuer strikes (corner herding).
     pub strike_ring_radius: f64,
     /// m: floor herding: how far above the evader the ring flies.
     pub ring_height: f64,
-    /// m: corner herding: the herding corner's distance from each face; the gates' least distance
-    /// from the faces on the layout's `Herding::inset_axes`.
+    /// m: corner and cap herding: the herding corner's distance from each face; corner and floor
+    /// herding: the gates' least distance from the faces on the layout's `Herding::inset_axes`.
     pub corner_inset: f64,
+    /// m: cap herding: the nearest pursuer strikes once the evader is this close to the herding
+    /// corner.
+    pub strike_corner_distance: f64,
     /// m: an escape direction is open if the evader can run this far along it unmet.
     pub escape_distance: f64,
     /// m: inside this distance of its target a pursuer slows in proportion.
@@ -398,7 +419,8 @@ pub struct Controller {
     /// Fraction of escape directions blocked at which the nearest pursuer strikes.
     pub strike_coverage: f64,
     /// m: how close the striker flies to the evader (beside it when herding to a corner, above it
-    /// when herding to the floor); the default is 3/4 of the capture radius.
+    /// when herding to the floor, on its own side of it in the cap); the default is 3/4 of the
+    /// capture radius.
     pub strike_distance: f64,
 }
 
@@ -618,6 +640,18 @@ impl Scenario {
         }
     }
 
+    /// This scenario flown as `flight` instead of its own `[physics] flight`; an error says why it
+    /// cannot be.
+    pub fn flown(mut self, flight: Flight) -> Result<Self, String> {
+        match flight_conflict(flight, &self.teams) {
+            Some(message) => Err(message),
+            None => {
+                self.physics.flight = flight;
+                Ok(self)
+            }
+        }
+    }
+
     /// The resolved scenario as TOML.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a validated scenario serialises")
@@ -736,6 +770,7 @@ struct RawController {
     strike_ring_radius: Option<S<f64>>,
     ring_height: Option<S<f64>>,
     corner_inset: Option<S<f64>>,
+    strike_corner_distance: Option<S<f64>>,
     escape_distance: Option<S<f64>>,
     approach_radius: Option<S<f64>>,
     strike_coverage: Option<S<f64>>,
@@ -783,6 +818,7 @@ struct RawRun {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawPhysics {
+    flight: Option<S<Flight>>,
     physics_hz: Option<S<u32>>,
     control_hz: Option<S<u32>>,
     solver_iterations: Option<S<u32>>,
@@ -957,6 +993,12 @@ fn below(source: &Source, key: &str, min: &[f64; 3], max: &S<[f64; 3]>) -> Resul
     }
 }
 
+/// Why `teams` cannot be flown as `flight`, if they cannot.
+fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<String> {
+    (flight == Flight::Kinematic && teams.iter().any(|t| t.control == Control::RotorSpeed))
+        .then(|| "kinematic flight moves each UAV at its commanded velocity; a team has control = \"rotor-speed\"".into())
+}
+
 fn opt<T: Copy>(v: &Option<S<T>>, default: T) -> T {
     v.as_ref().map_or(default, |s| *s.get_ref())
 }
@@ -967,7 +1009,9 @@ impl RawScenario {
             source.file.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
         });
         let seed = opt(&self.seed, 0);
-        let physics = validate_physics(source, self.physics.map(|p| p.into_inner()).unwrap_or_default())?;
+        let raw_physics = self.physics.map(|p| p.into_inner()).unwrap_or_default();
+        let flight_span = raw_physics.flight.as_ref().map(|f| f.span());
+        let physics = validate_physics(source, raw_physics)?;
         let arena = validate_arena(source, self.arena.map(|a| a.into_inner()).unwrap_or_default())?;
         let Some(raw_teams) = self.team else {
             return Err(source.error(None, "team", ErrorKind::MissingKey, "at least one [[team]] is required".into()));
@@ -985,6 +1029,9 @@ impl RawScenario {
                 ErrorKind::Inconsistent,
                 format!("the teams hold {total} UAVs per arena; 1 to {MAX_UAVS_PER_ARENA} are supported"),
             ));
+        }
+        if let Some(message) = flight_conflict(physics.flight, &teams) {
+            return Err(source.error(flight_span, "physics.flight", ErrorKind::Inconsistent, message));
         }
         let count = |role| teams.iter().filter(|t| t.role == role).map(|t| t.count).sum::<u32>();
         if count(Role::Evader) != 1 || count(Role::Pursuer) == 0 {
@@ -1061,6 +1108,7 @@ fn validate_physics(source: &Source, raw: RawPhysics) -> Result<Physics, Scenari
     let solver_iterations =
         raw.solver_iterations.as_ref().map_or(Ok(1), |v| in_range(source, "physics.solver_iterations", v, 1..=64))?;
     Ok(Physics {
+        flight: opt(&raw.flight, Flight::Quadrotor),
         physics_hz,
         control_hz,
         solver_iterations,
@@ -1286,6 +1334,7 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode, a
         strike_ring_radius: length(&raw.strike_ring_radius, "strike_ring_radius", 0.3)?,
         ring_height: number(&raw.ring_height, "ring_height", 0.25, 0.0..=100.0)?,
         corner_inset: number(&raw.corner_inset, "corner_inset", 0.5, 0.0..=100.0)?,
+        strike_corner_distance: length(&raw.strike_corner_distance, "strike_corner_distance", 0.7)?,
         escape_distance: length(&raw.escape_distance, "escape_distance", 2.0)?,
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
         strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
@@ -1539,6 +1588,10 @@ mod tests {
         fails(&format!("{MINIMAL}[physics]\ncontrol_hz = \"fast\"\n"), 7, "physics.control_hz", ErrorKind::WrongType);
         fails(&format!("{MINIMAL}[physics]\nsolver_iterations = 0\n"), 7, "physics.solver_iterations", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}[physics]\nphysics_hz = 240\ncontrol_hz = 50\n"), 8, "physics.control_hz", ErrorKind::Inconsistent);
+        fails(&format!("{MINIMAL}[physics]\nflight = \"ballistic\"\n"), 7, "physics.flight", ErrorKind::OutOfRange);
+        fails(&format!("{MINIMAL}control = \"rotor-speed\"\n[physics]\nflight = \"kinematic\"\n"), 8, "physics.flight", ErrorKind::Inconsistent);
+        let rotor_speed = parse(&format!("{MINIMAL}control = \"rotor-speed\"\n")).unwrap();
+        assert!(rotor_speed.flown(Flight::Kinematic).unwrap_err().contains("rotor-speed"));
         fails("seed = 1\n", 0, "team", ErrorKind::MissingKey);
         fails(&format!("{MINIMAL}max_speed = -1.0\n"), 6, "team[1].max_speed", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"), 6, "team[1].spawn_min", ErrorKind::Inconsistent);

@@ -292,6 +292,40 @@ fn eval_writes_the_papers_table_and_a_csv_per_trial() {
     let _ = std::fs::remove_dir_all(&runs);
 }
 
+/// Captures of trial 1 of `orchestrator eval <scenario> --flight kinematic --trials 1 --episodes 10`.
+fn kinematic_captures(scenario: &str, runs: &std::path::Path) -> u32 {
+    let out = orchestrator(&["eval", scenario, "--flight", "kinematic", "--trials", "1", "--episodes", "10", "--runs-dir", runs.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let dir = run_dir(&out);
+    let table = std::fs::read_to_string(dir.join("eval.md")).unwrap();
+    assert!(table.contains("- Physics: kinematic flight"), "{table}");
+    assert!(table.contains(&format!("Regenerate: `orchestrator eval {scenario} --trials 1 --episodes 10 --flight kinematic`")), "{table}");
+    let resolved = std::fs::read_to_string(dir.join("trial-1/scenario.toml")).unwrap();
+    assert!(resolved.contains("flight = \"kinematic\""), "{resolved}");
+    let csv = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
+    csv.lines().nth(1).and_then(|l| l.split(',').nth(2)).and_then(|c| c.parse().ok()).expect("one trial row")
+}
+
+#[test]
+fn in_the_kinematic_model_the_cap_captures_the_faster_evader_and_pure_pursuit_mostly_does_not() {
+    // The controller issue's kinematic measurements: 92-100% for herding the 1.3x faster evader
+    // into a corner, 6-21% for pure pursuit. 9 and 3 of 10 here, deterministic.
+    let runs = scratch("e2e-kinematic");
+    let cap = kinematic_captures("scenarios/4v1-fast-evader-cap.toml", &runs);
+    let pursuit = kinematic_captures("scenarios/4v1-fast-evader.toml", &runs);
+    assert!(cap >= 9 && pursuit <= 4, "cap {cap}, pure pursuit {pursuit} of 10");
+    // A rotor-speed team cannot be flown kinematically: refused before any run starts.
+    let rotor = runs.join("rotor.toml");
+    std::fs::write(&rotor, "[[team]]\nrole = \"pursuer\"\ncontrol = \"rotor-speed\"\n[[team]]\nrole = \"evader\"\n").unwrap();
+    let before = std::fs::read_dir(&runs).unwrap().count();
+    let out = orchestrator(&["eval", rotor.to_str().unwrap(), "--flight", "kinematic", "--runs-dir", runs.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--flight") && stderr.contains("rotor-speed"), "{stderr}");
+    assert_eq!(std::fs::read_dir(&runs).unwrap().count(), before, "no run directory for a refused flight");
+    let _ = std::fs::remove_dir_all(&runs);
+}
+
 #[test]
 fn another_user_cannot_open_the_shared_memory_of_a_run() {
     use std::os::unix::fs::PermissionsExt;

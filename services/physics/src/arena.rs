@@ -25,13 +25,17 @@ pub enum ControlMode {
     Velocity { max_speed: f64, attitude_rate: AttitudeRate },
     /// Four rotor speeds in RPM, clipped to [0, max RPM].
     RotorSpeed,
+    /// The velocity action flown kinematically: the UAV holds its target velocity from the tick's
+    /// start, level, without gravity, rotors or aerodynamics; contacts still stop it (and count).
+    /// An RPM setpoint holds it still.
+    Kinematic { max_speed: f64 },
 }
 
 impl ControlMode {
     fn attitude_rate(&self) -> AttitudeRate {
         match self {
             ControlMode::Velocity { attitude_rate, .. } => *attitude_rate,
-            ControlMode::RotorSpeed => AttitudeRate::Control,
+            ControlMode::RotorSpeed | ControlMode::Kinematic { .. } => AttitudeRate::Control,
         }
     }
 }
@@ -253,6 +257,8 @@ struct Uav {
     last_rpm: [f64; 4],
     /// Body rotation at the start of the previous sub-step (see `forces`: link-frame lag).
     lagged: DQuat,
+    /// Kinematic flight: the velocity it holds this tick.
+    velocity: DVec3,
 }
 
 /// A copy of an arena's full state; [`Arena::restore`] continues from it bit for bit.
@@ -307,8 +313,10 @@ impl Arena {
         let mut uavs = Vec::with_capacity(spec.uavs.len());
         for (index, mode) in spec.uavs.iter().enumerate() {
             let [x, y, z] = spec.free_axes;
+            let kinematic = matches!(mode, ControlMode::Kinematic { .. });
             let body = RigidBodyBuilder::dynamic()
                 .can_sleep(false)
+                .gravity_scale(if kinematic { 0.0 } else { 1.0 })
                 .enabled_translations(x, y, z)
                 .additional_mass_properties(MassProperties::new(Vector::ZERO, v.mass as Real, to_f32(v.inertia)))
                 .build();
@@ -330,6 +338,7 @@ impl Arena {
                 rpm: [0.0; 4],
                 last_rpm: [0.0; 4],
                 lagged: DQuat::IDENTITY,
+                velocity: DVec3::ZERO,
             });
         }
         let (states, wrenches) = (Vec::with_capacity(uavs.len()), Vec::with_capacity(uavs.len()));
@@ -375,6 +384,7 @@ impl Arena {
             uav.pid = DslPid::new();
             uav.rpm = [0.0; 4];
             uav.last_rpm = [0.0; 4];
+            uav.velocity = DVec3::ZERO;
             // Like PyBullet after a reset, the cached link frame is the initial pose.
             uav.lagged = quat_to_f64(*body.rotation());
         }
@@ -391,7 +401,9 @@ impl Arena {
         let (modes, free) = (&self.uavs, self.spec.free_axes);
         let along_free_axes = |a: [f32; 4]| [0, 1, 2, 3].map(|i| if i == 3 || free[i] { a[i] } else { 0.0 });
         let setpoints = |index: usize| match modes[index].mode {
-            ControlMode::Velocity { max_speed, .. } => Setpoint::Velocity(velocity_target(along_free_axes(commands[index]), max_speed)),
+            ControlMode::Velocity { max_speed, .. } | ControlMode::Kinematic { max_speed } => {
+                Setpoint::Velocity(velocity_target(along_free_axes(commands[index]), max_speed))
+            }
             ControlMode::RotorSpeed => Setpoint::Rpm(commands[index].map(|r| if r.is_finite() { r as f64 } else { 0.0 })),
         };
         let setpoints: [Setpoint; MAX_UAVS_PER_ARENA] = std::array::from_fn(|i| if i < modes.len() { setpoints(i) } else { Setpoint::Rpm([0.0; 4]) });
@@ -407,6 +419,15 @@ impl Arena {
         let vehicle = &self.spec.vehicle;
         for (uav, setpoint) in self.uavs.iter_mut().zip(setpoints) {
             let state = body_state(&self.world.bodies[uav.body]);
+            if let ControlMode::Kinematic { .. } = uav.mode {
+                uav.velocity = match *setpoint {
+                    Setpoint::Velocity(target_vel) => target_vel,
+                    Setpoint::Rpm(_) => DVec3::ZERO,
+                };
+                uav.rpm = [vehicle.hover_rpm(); 4];
+                uav.attitude_each_substep = false;
+                continue;
+            }
             match *setpoint {
                 Setpoint::Velocity(target_vel) => {
                     let yaw = crate::math::euler_from_quat(state.rotation).z;
@@ -455,7 +476,15 @@ impl Arena {
             wrenches.push(wrench);
         }
         for ((uav, state), wrench) in uavs.iter_mut().zip(states.iter()).zip(wrenches.iter()) {
-            apply(&mut world.bodies[uav.body], wrench);
+            let body = &mut world.bodies[uav.body];
+            if let ControlMode::Kinematic { .. } = uav.mode {
+                // Level and at the commanded velocity again, whatever a contact did.
+                body.set_rotation(Rotation::IDENTITY, false);
+                body.set_angvel(Vector::ZERO, false);
+                body.set_linvel(to_f32(uav.velocity), false);
+                continue;
+            }
+            apply(body, wrench);
             uav.lagged = state.rotation;
             uav.last_rpm = uav.rpm;
         }

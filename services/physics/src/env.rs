@@ -63,9 +63,10 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
             .teams
             .iter()
             .flat_map(|t| {
-                let mode = match t.control {
-                    scenario::Control::Velocity => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
-                    scenario::Control::RotorSpeed => ControlMode::RotorSpeed,
+                let mode = match (p.flight, t.control) {
+                    (scenario::Flight::Kinematic, _) => ControlMode::Kinematic { max_speed: t.max_speed },
+                    (scenario::Flight::Quadrotor, scenario::Control::Velocity) => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
+                    (scenario::Flight::Quadrotor, scenario::Control::RotorSpeed) => ControlMode::RotorSpeed,
                 };
                 std::iter::repeat_n(mode, t.count as usize)
             })

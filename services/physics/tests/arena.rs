@@ -180,3 +180,24 @@ fn a_one_dimensional_arena_moves_uavs_along_x_only_at_full_speed_along_it() {
     assert!(s.position.x > 0.7, "two seconds toward +x at 0.5 m/s: {s:?}");
     assert!((s.linvel.x - 0.5).abs() < 0.05, "the full speed along x: {s:?}");
 }
+
+#[test]
+fn kinematic_flight_moves_at_the_commanded_velocity_from_the_first_tick_and_a_wall_still_stops_it() {
+    const KINEMATIC: ControlMode = ControlMode::Kinematic { max_speed: 0.5 };
+    // Aerodynamics on, to show that they do not act: no downwash from the UAV straight above.
+    let mut arena = arena(spec(AeroEffects::PYB_GND_DRAG_DW, vec![KINEMATIC; 3]), &[at(0.0, 0.0, 1.0), at(0.0, 0.0, 1.5), at(2.5, 1.0, 1.0)]);
+    for tick in 1..=48u32 {
+        // Up and along +y at 0.5 * 0.6 = 0.3 m/s; the one above hovers; the third heads into the +x wall.
+        arena.step(&[[0.0, 0.6, 0.8, 0.6], [0.0; 4], TOWARD_PLUS_X]);
+        let s = arena.uav_state(0).body;
+        let expected = DVec3::new(0.0, 0.18, 0.24) * (f64::from(tick) / 48.0);
+        assert!((s.position - DVec3::new(0.0, 0.0, 1.0) - expected).length() < 1e-4, "tick {tick}: {s:?}");
+        assert!((s.linvel - DVec3::new(0.0, 0.18, 0.24)).length() < 1e-5, "{s:?}");
+    }
+    let hovering = arena.uav_state(1).body;
+    assert!((hovering.position - DVec3::new(0.0, 0.0, 1.5)).length() < 1e-6, "no gravity, no drift: {hovering:?}");
+    // 1 s at 0.5 m/s would reach x = 3.0: the wall stops it, and the contact counts.
+    let walled = arena.uav_state(2).body;
+    assert!(walled.position.x < 3.0 - 0.05 && walled.position.x > 2.8, "{walled:?}");
+    assert!(arena.collisions().0.uav_wall >= 1, "{:?}", arena.collisions());
+}
