@@ -51,7 +51,13 @@
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
 //! captures 49 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
 //! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
-//! it there (`scripts/controller-sweep.sh` varies each value the layout reads).
+//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). The cap layout
+//! captures 26 of 100 (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval
+//! --flight kinematic`: each UAV at its commanded velocity) the cap captures 98, the corner layout
+//! 34, the floor layout 1 and pure pursuit 18: in a corner the kinematic evader's field turns it
+//! back and forth in place, while the flown one, its velocity lagging its command, circles there
+//! faster than the striker; and only the flown evader is slowed by the downwash of a pursuer
+//! above it, which is what the floor layout uses.
 //! Nothing here allocates after construction.
 
 use glam::DVec3;
@@ -71,7 +77,7 @@ const CORNER_HYSTERESIS: f64 = 1.0;
 const TARGET_INSET: f64 = 0.15;
 
 /// Half-angle of the cap's ring of gates around the direction away from the corner (10°): nearly
-/// all on the far side. In the kinematic model 10–20° did best; 45° let the evader out sideways.
+/// all on the far side; in the kinematic model wider caps let the evader out sideways.
 const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
 
 /// What the plan of one tick found.
