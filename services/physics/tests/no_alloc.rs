@@ -72,14 +72,16 @@ fn ticks_allocate_only_what_rapiers_own_step_does() {
     // every control mode. New contact pairs cost rapier a few allocations; nothing grows over time.
     let aero = AeroEffects { downwash: Downwash::Capped, ..AeroEffects::PYB_GND_DRAG_DW };
     let physics_rate = ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Physics };
-    let modes = vec![VELOCITY, VELOCITY, physics_rate, ControlMode::RotorSpeed, VELOCITY];
-    let mut arena = arena(spec(aero, modes), &[at(-0.4, 0.0, 1.0), at(0.4, 0.0, 1.0), at(0.0, 1.0, 1.0), at(0.0, -1.0, 0.5), at(2.7, 2.0, 1.5)]);
-    let commands = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 0.3, 1.0, 0.5], [0.0; 4], [1.0, 0.0, 0.0, 1.0]];
+    let kinematic = ControlMode::Kinematic { max_speed: 0.5 };
+    let modes = vec![VELOCITY, VELOCITY, physics_rate, ControlMode::RotorSpeed, VELOCITY, kinematic];
+    let initial = [at(-0.4, 0.0, 1.0), at(0.4, 0.0, 1.0), at(0.0, 1.0, 1.0), at(0.0, -1.0, 0.5), at(2.7, 2.0, 1.5), at(-2.7, -2.0, 1.5)];
+    let mut arena = arena(spec(aero, modes), &initial);
+    let commands = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 0.3, 1.0, 0.5], [0.0; 4], [1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0]];
     (0..240).for_each(|_| arena.step(&commands));
     let first = allocations_during(|| (0..240).for_each(|_| arena.step(&commands)));
     let second = allocations_during(|| (0..240).for_each(|_| arena.step(&commands)));
     let (counts, _) = arena.collisions();
     assert!(counts.uav_uav > 0 && counts.uav_floor > 0 && counts.uav_wall > 0, "{counts:?}");
     assert!(second <= first, "allocations grew from {first} to {second} per 240 ticks");
-    assert!(first <= 240 * 5 * 4, "{first} allocations in 240 ticks");
+    assert!(first <= 240 * 6 * 4, "{first} allocations in 240 ticks");
 }
