@@ -34,11 +34,12 @@
 //!
 //! 1. each pursuer takes the free gate nearest it, nearest pairs first (in the cap, all but the
 //!    striker);
-//! 2. in the corner and floor layouts, [`Encirclement::coverage`] samples the evader's escape directions: blocked by a face within
-//!    `escape_distance`, or by a pursuer whose Apollonius circle the evader would meet sooner.
-//!    Once it reaches `strike_coverage`, or whenever the nearest pursuer is not slower than the
-//!    evader, that pursuer strikes: from afar toward its interception point on the evader's
-//!    present course (where that course meets its Apollonius circle), near it as the layout says;
+//! 2. in the corner and floor layouts, [`Encirclement::coverage`] samples the evader's escape
+//!    directions: blocked by a face within `escape_distance`, or by a pursuer whose Apollonius
+//!    circle the evader would meet sooner. Once it reaches `strike_coverage`, or whenever the
+//!    nearest pursuer is not slower than the evader, that pursuer strikes: from afar toward its
+//!    interception point on the evader's present course (where that course meets its Apollonius
+//!    circle), near it as the layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`.
 //!
