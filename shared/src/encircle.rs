@@ -79,7 +79,7 @@ const TARGET_INSET: f64 = 0.15;
 
 /// Half-angle of the cap's ring of gates around the direction away from the corner (10°): nearly
 /// all on the far side; in the kinematic model wider caps let the evader out sideways.
-const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
+pub const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
 
 /// What the plan of one tick found.
 #[derive(Clone, Copy, Debug, PartialEq)]
