@@ -10,7 +10,7 @@
 
 use crate::bus::fnv1a;
 
-/// Dims of the actor: obs → hidden[0] → hidden[1] → action.
+/// Dims of the actor: obs → `hidden[0]` → `hidden[1]` → action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ActorLayout {
     pub obs_dim: u32,
@@ -66,8 +66,8 @@ pub fn check_weights(layout: &ActorLayout, hash: u64, weights: &[f32]) -> Result
 /// First bytes of a weights file.
 pub const WEIGHTS_MAGIC: &[u8; 8] = b"BPEACTR1";
 
-/// Writes a weights file: [`WEIGHTS_MAGIC`], the layout hash (u64), obs_dim, hidden[0],
-/// hidden[1], action_dim (u32 each), the weight count (u64), then the weights (f32); all
+/// Writes a weights file: [`WEIGHTS_MAGIC`], the layout hash (u64), `obs_dim`, `hidden[0]`,
+/// `hidden[1]`, `action_dim` (u32 each), the weight count (u64), then the weights (f32); all
 /// little-endian.
 pub fn write_weights_file(path: &std::path::Path, layout: &ActorLayout, weights: &[f32]) -> std::io::Result<()> {
     let mut bytes = Vec::with_capacity(40 + 4 * weights.len());
