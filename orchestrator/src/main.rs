@@ -292,12 +292,15 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(code) => return code,
             };
-            let s = match flight.map_or(Ok(s.clone()), |f| s.flown(f)) {
-                Ok(s) => s,
-                Err(message) => {
-                    eprintln!("error: {}: --flight: {message}", scenario.display());
-                    return ExitCode::from(EXIT_BAD_INPUT);
-                }
+            let s = match flight {
+                None => s,
+                Some(f) => match s.flown(f) {
+                    Ok(s) => s,
+                    Err(message) => {
+                        eprintln!("error: {}: --flight: {message}", scenario.display());
+                        return ExitCode::from(EXIT_BAD_INPUT);
+                    }
+                },
             };
             let run_id = new_run_id(&format!("{}-eval", s.name));
             let dir = runs_dir.join(&run_id);

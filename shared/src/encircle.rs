@@ -272,14 +272,15 @@ impl Encirclement {
             }
         }
 
-        // Each pursuer takes the free slot nearest it, nearest pairs first; in the cap the striker
-        // takes none (the others spread over the whole cap), elsewhere it keeps one to return to.
+        // Each pursuer takes the free slot nearest it, nearest pairs first. A layout with a gate
+        // per pursuer keeps one for the striker to return to; with one fewer (the cap's, spread
+        // over the others), the striker takes none.
         let slots = self.gates.len();
         self.slot_of.clear();
         self.slot_of.resize(n, usize::MAX);
         self.taken.clear();
         self.taken.resize(slots, false);
-        let gated = |i: usize| !(p.herding == Herding::Cap && Some(i) == striker);
+        let gated = |i: usize| slots == n || Some(i) != striker;
         for _ in 0..slots {
             let mut best = (f64::INFINITY, usize::MAX, 0);
             for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX && gated(i)) {
@@ -305,24 +306,22 @@ impl Encirclement {
                 // height (out of each other's wake), on the striker's own side; herding to the
                 // floor, straight above it, so that its field points mostly up and down and leaves
                 // it less speed along the floor than the striker has.
-                let beside = e + (at - e).try_normalize().unwrap_or(DVec3::X) * p.strike_distance;
-                match interception(at, e, evader.velocity, ratio(i)) {
-                    _ if p.herding == Herding::Cap => beside,
-                    Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
-                    _ => match p.herding {
-                        Herding::Corner => e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * p.strike_distance,
-                        Herding::Floor => e + DVec3::Z * p.strike_distance,
-                        Herding::Cap => beside,
+                let near = |toward: DVec3| e + toward.try_normalize().unwrap_or(DVec3::X) * p.strike_distance;
+                match p.herding {
+                    Herding::Cap => near(at - e),
+                    Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, ratio(i)) {
+                        Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
+                        _ => near(if p.herding == Herding::Corner { (at - e).with_z(0.0) } else { DVec3::Z }),
                     },
                 }
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face; the corner's and the floor's gates no nearer than
-            // `corner_inset` to the faces of the layout's axes (the cap's stand off the corner).
+            // No target inside a face; gates no nearer than `corner_inset` to the faces of the
+            // layout's gate axes.
             let gate_inset = p.corner_inset.max(TARGET_INSET);
             let inset = DVec3::from_array(std::array::from_fn(|a| {
-                if !striking && p.herding != Herding::Cap && p.herding.inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
+                if !striking && p.herding.gate_inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
             }));
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
@@ -515,8 +514,8 @@ mod tests {
         let pursuers = [[0.0, 0.0, 1.5], [0.5, 0.0, 1.5], [0.0, 0.5, 1.5], [0.5, 0.5, 1.5]]
             .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });
         let nearest_to = |e: DVec3| (0..4).min_by(|&x, &y| pursuers[x].position.distance(e).total_cmp(&pursuers[y].position.distance(e)));
-        // A cap of `gates` on the far side: each target ring_radius out, 10° off the way away from
-        // the corner, no two alike.
+        // Targets on a cap on the far side: each ring_radius out, 10° off the way away from the
+        // corner, no two alike.
         let on_cap = |targets: &[DVec3], e: DVec3| {
             for (i, t) in targets.iter().enumerate() {
                 assert!((t.distance(e) - 1.0).abs() < 1e-9, "{t}");

@@ -152,6 +152,15 @@ impl Herding {
             Herding::Floor => 0..2,
         }
     }
+
+    /// The axes on which the gates keep `corner_inset` off the faces: the corner's and the floor's
+    /// as [`Herding::inset_axes`]; none for the cap, whose gates stand off the corner already.
+    pub fn gate_inset_axes(self) -> std::ops::Range<usize> {
+        match self {
+            Herding::Corner | Herding::Floor => self.inset_axes(),
+            Herding::Cap => 0..0,
+        }
+    }
 }
 
 /// What the arena's bounds are.
@@ -407,7 +416,7 @@ pub struct Controller {
     /// m: floor herding: how far above the evader the ring flies.
     pub ring_height: f64,
     /// m: corner and cap herding: the herding corner's distance from each face; corner and floor
-    /// herding: the gates' least distance from the faces on the layout's `Herding::inset_axes`.
+    /// herding: the gates' least distance from the faces on `Herding::gate_inset_axes`.
     pub corner_inset: f64,
     /// m: cap herding: the nearest pursuer strikes once the evader is this close to the herding
     /// corner.

@@ -467,6 +467,11 @@ impl Arena {
         // All wrenches from the states at the start of the sub-step, before any is applied.
         wrenches.clear();
         for (index, (uav, state)) in uavs.iter().zip(states.iter()).enumerate() {
+            if let ControlMode::Kinematic { .. } = uav.mode {
+                // Flown by velocity below; no force acts on it.
+                wrenches.push(Wrench::default());
+                continue;
+            }
             let mut wrench = own_wrench(vehicle, &spec.aero, state, uav.lagged, &uav.rpm, &uav.last_rpm);
             let downwash: f64 = (0..uavs.len())
                 .filter(|&other| other != index)
