@@ -41,7 +41,9 @@
 //!    interception point on the evader's present course (where that course meets its Apollonius
 //!    circle), near it as the layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
-//!    saturates beyond `approach_radius`.
+//!    saturates beyond `approach_radius`; the striker, at the evader's command as estimated from
+//!    how its velocity changes (`[controller] evader_lag_s`), so that it turns when the evader
+//!    does instead of a lag later.
 //!
 //! What this gives in the real physics (rapier, the DSLPID cascade, `scripts/controller-results.sh`
 //! → `docs/results/controller.md`): against a linear evader the corner layout's striker shadows it
@@ -108,6 +110,11 @@ pub struct Encirclement {
     taken: Vec<bool>,
     /// The herding corner of the episode so far.
     corner: Option<DVec3>,
+    /// The evader's velocity lag ([`Scenario::evader_lag_s`](crate::scenario::Scenario::evader_lag_s))
+    /// in control ticks, and its velocity at the episode's previous tick: what the striker's
+    /// estimate of the evader's command needs.
+    evader_lag_ticks: f64,
+    evader_last_velocity: Option<DVec3>,
 }
 
 /// `n` nearly uniform unit vectors (the Fibonacci sphere).
@@ -156,7 +163,30 @@ impl Encirclement {
             slot_of: Vec::with_capacity(max_pursuers),
             taken: Vec::with_capacity(max_pursuers),
             corner: None,
+            evader_lag_ticks: 0.0,
+            evader_last_velocity: None,
         }
+    }
+
+    /// The planner whose striker flies the evader's command as estimated for a horizontal
+    /// velocity that lags it by `ticks` control ticks (none by default: the velocity is the command).
+    pub fn with_evader_lag_ticks(self, ticks: f64) -> Self {
+        Self { evader_lag_ticks: ticks, ..self }
+    }
+
+    /// The evader's velocity command as its velocity shows it, were the horizontal velocity to
+    /// follow the command with a first-order lag: v + lag · (the change since the last tick), no
+    /// faster than the evader flies. Only horizontally: downwash and ground effect push the
+    /// evader up and down, which the estimate would take for its command. A pursuer that copies
+    /// the observed velocity falls behind at each turn by about the speed change times the lag
+    /// (0.135 s, flown); one that copies the command turns with the evader, a tick late.
+    fn evader_command(&mut self, velocity: DVec3, evader_speed: f64) -> DVec3 {
+        let last = self.evader_last_velocity.replace(velocity);
+        if self.evader_lag_ticks == 0.0 {
+            return velocity;
+        }
+        let change = last.map_or(DVec3::ZERO, |last| (velocity - last).with_z(0.0));
+        (velocity + change * self.evader_lag_ticks).clamp_length_max(evader_speed)
     }
 
     /// The fraction of escape directions from `evader` that are blocked: by a face within the
@@ -181,6 +211,7 @@ impl Encirclement {
     /// Forgets the herding corner (a new episode).
     pub fn reset(&mut self) {
         self.corner = None;
+        self.evader_last_velocity = None;
     }
 
     /// The herding corner for an evader at `at`: the nearest of the four ceiling corners, inset
@@ -295,10 +326,12 @@ impl Encirclement {
             self.taken[best.2] = true;
         }
 
+        let command = self.evader_command(evader.velocity, evader_speed);
         for i in 0..n {
-            let lead = if speeds[i] > 0.0 { evader.velocity / speeds[i] } else { DVec3::ZERO };
             let at = pursuers[i].position;
             let striking = Some(i) == striker;
+            let copied = if striking { command } else { evader.velocity };
+            let lead = if speeds[i] > 0.0 { copied / speeds[i] } else { DVec3::ZERO };
             let target = if striking {
                 // In the cap, straight for the cornered evader, to its own side of it. Elsewhere, far
                 // off, head for where the evader's present course meets this pursuer's Apollonius
@@ -354,6 +387,7 @@ mod tests {
         approach_radius: 0.3,
         strike_coverage: 1.0,
         strike_distance: 0.15,
+        evader_lag_s: None,
     };
 
     /// A box so large that its faces block nothing near the origin.
@@ -539,6 +573,40 @@ mod tests {
         on_cap(&(0..4).filter(|&i| i != s).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(), evader.position);
     }
 
+    #[test]
+    fn the_striker_flies_the_evaders_estimated_command_and_the_others_its_velocity() {
+        let planner = |ticks| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(ticks);
+        let (mut lagged, mut plain) = (planner(3.0), planner(0.0));
+        let centre = DVec3::new(0.0, 0.0, 1.5);
+        let pursuers = tetrahedron(0.6).map(|p| Boid { position: centre + p, velocity: DVec3::ZERO });
+        // What each pursuer copies beyond the evader's velocity (m/s): the two planners' steering
+        // differs by that alone. The evader is no faster than the pursuers, so the nearest strikes.
+        let mut extra = |lagged: &mut Encirclement, velocity: DVec3| {
+            let evader = Boid { position: centre, velocity };
+            let (mut out, mut base) = ([DVec3::ZERO; 4], [DVec3::ZERO; 4]);
+            let plan = lagged.steer(evader, 0.5, &pursuers, &[0.5; 4], &mut out);
+            plain.steer(evader, 0.5, &pursuers, &[0.5; 4], &mut base);
+            (plan.striker.expect("k = 1 strikes"), std::array::from_fn::<DVec3, 4, _>(|i| (out[i] - base[i]) * 0.5))
+        };
+        let only_the_striker = |(s, extra): (usize, [DVec3; 4]), expected: DVec3| {
+            for (i, e) in extra.iter().enumerate() {
+                assert!(e.distance(if i == s { expected } else { DVec3::ZERO }) < 1e-9, "pursuer {i} (striker {s}): {e}");
+            }
+        };
+        // No change seen yet: the command is the velocity.
+        only_the_striker(extra(&mut lagged, DVec3::new(0.2, 0.0, 0.0)), DVec3::ZERO);
+        // It turned, 0.1 m/s more along y and 0.05 up in one tick: three ticks of that change
+        // along y, none up.
+        only_the_striker(extra(&mut lagged, DVec3::new(0.2, 0.1, 0.05)), DVec3::new(0.0, 0.3, 0.0));
+        // A change that would need a command faster than the evader: capped at its speed.
+        let velocity = DVec3::new(-0.3, 0.1, 0.05);
+        let command = (velocity + DVec3::new(-1.5, 0.0, 0.0)).normalize() * 0.5;
+        only_the_striker(extra(&mut lagged, velocity), command - velocity);
+        // A new episode forgets the last velocity.
+        lagged.reset();
+        only_the_striker(extra(&mut lagged, DVec3::new(0.0, 0.4, 0.0)), DVec3::ZERO);
+    }
+
     proptest! {
         #[test]
         fn steering_is_finite_on_degenerate_inputs(
@@ -548,16 +616,20 @@ mod tests {
             speed in prop::sample::select(vec![0.0, 0.5]),
             evader_speed in prop::sample::select(vec![0.0, 0.3, 0.65]),
             herding in prop::sample::select(vec![Herding::Corner, Herding::Floor, Herding::Cap]),
+            lag in prop::sample::select(vec![0.0, 7.2]),
+            turn in prop::sample::select(vec![0.0, 1e-12, 0.4]),
         ) {
-            let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+            let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(lag);
             let e = DVec3::from_array(spot);
-            let evader = Boid { position: e, velocity: DVec3::ZERO };
             let pursuers: Vec<Boid> = (0..n).map(|i| Boid { position: e + DVec3::X * spread * i as f64, velocity: DVec3::ZERO }).collect();
-            let mut out = vec![DVec3::splat(f64::NAN); n];
-            let plan = a.steer(evader, evader_speed, &pursuers, &vec![speed; n], &mut out);
-            prop_assert!(plan.coverage.is_finite());
-            for v in &out {
-                prop_assert!(v.is_finite(), "{out:?}");
+            // Two ticks, the second after a turn, for the estimate of the evader's command.
+            for velocity in [DVec3::ZERO, DVec3::Y * turn] {
+                let mut out = vec![DVec3::splat(f64::NAN); n];
+                let plan = a.steer(Boid { position: e, velocity }, evader_speed, &pursuers, &vec![speed; n], &mut out);
+                prop_assert!(plan.coverage.is_finite());
+                for v in &out {
+                    prop_assert!(v.is_finite(), "{out:?}");
+                }
             }
         }
     }

@@ -104,6 +104,14 @@ pub enum Flight {
     Kinematic,
 }
 
+/// s: how far a flown cf2x's horizontal velocity lags a velocity command through the DSLPID
+/// cascade, as a first-order lag: the velocity loop's time constant m / D, 0.027 kg over the
+/// loop's gain D = 0.2 N·s/m along x and y (`flight-model.md`). The attitude loop and its dead
+/// time add a little: the flown step response's first moment ∫(1 − v/v_final) dt is 0.15–0.17 s
+/// (`services/physics/tests/flight.rs`). Of the two, 0.135 s gave the striker more captures over
+/// four seeds of the controller's scenarios.
+pub const QUADROTOR_VELOCITY_LAG_S: f64 = 0.135;
+
 /// Where the DSLPID attitude loop runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -431,6 +439,10 @@ pub struct Controller {
     /// when herding to the floor, on its own side of it in the cap); the default is 3/4 of the
     /// capture radius.
     pub strike_distance: f64,
+    /// s: how far the evader's horizontal velocity lags its command, for the striker to fly the
+    /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evader_lag_s: Option<f64>,
 }
 
 impl Controller {
@@ -661,6 +673,18 @@ impl Scenario {
         }
     }
 
+    /// s: the lag of the evader's horizontal velocity behind its command that the controller's
+    /// striker assumes (`[controller] evader_lag_s`). By default the flight's:
+    /// [`QUADROTOR_VELOCITY_LAG_S`] for a quadrotor flown on velocity commands; none flown
+    /// kinematically, where the velocity is the command, or on rotor speeds, where there is no
+    /// velocity command.
+    pub fn evader_lag_s(&self) -> f64 {
+        self.controller.evader_lag_s.unwrap_or_else(|| {
+            let on_velocity = self.teams.iter().filter(|t| t.role == Role::Evader).all(|t| t.control == Control::Velocity);
+            if self.physics.flight == Flight::Quadrotor && on_velocity { QUADROTOR_VELOCITY_LAG_S } else { 0.0 }
+        })
+    }
+
     /// The resolved scenario as TOML.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a validated scenario serialises")
@@ -784,6 +808,7 @@ struct RawController {
     approach_radius: Option<S<f64>>,
     strike_coverage: Option<S<f64>>,
     strike_distance: Option<S<f64>>,
+    evader_lag_s: Option<S<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -1348,6 +1373,7 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode, a
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
         strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
         strike_distance: length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?,
+        evader_lag_s: raw.evader_lag_s.as_ref().map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0)).transpose()?,
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());
@@ -1622,6 +1648,18 @@ mod tests {
         fails(&format!("{MINIMAL}count = 2\n"), 2, "team", ErrorKind::Inconsistent);
         fails(&format!("{MINIMAL}[episode]\nmax_s = 0.001\n"), 7, "episode.max_s", ErrorKind::OutOfRange);
         fails(&format!("{MINIMAL}brain = \"telepathy\"\n"), 6, "team[1].brain", ErrorKind::OutOfRange);
+    }
+
+    #[test]
+    fn the_evaders_velocity_lag_is_the_flights_unless_the_controller_names_one() {
+        let flown = parse(MINIMAL).unwrap();
+        assert_eq!(flown.evader_lag_s(), QUADROTOR_VELOCITY_LAG_S);
+        assert_eq!(flown.clone().flown(Flight::Kinematic).unwrap().evader_lag_s(), 0.0);
+        assert_eq!(parse(&format!("{MINIMAL}control = \"rotor-speed\"\n")).unwrap().evader_lag_s(), 0.0);
+        let named = parse(&format!("{MINIMAL}[controller]\nevader_lag_s = 0.3\n")).unwrap();
+        assert_eq!((named.evader_lag_s(), named.clone().flown(Flight::Kinematic).unwrap().evader_lag_s()), (0.3, 0.3));
+        assert_eq!(parse(&named.to_toml()).unwrap(), named);
+        fails(&format!("{MINIMAL}[controller]\nevader_lag_s = -0.1\n"), 7, "controller.evader_lag_s", ErrorKind::OutOfRange);
     }
 
     #[test]

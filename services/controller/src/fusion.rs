@@ -63,7 +63,8 @@ impl Fusion {
             apollonius_weight: c.apollonius_weight,
             boids,
             encirclements: vec![
-                Encirclement::new(*c, s.arena.bounds_min, s.arena.bounds_max, pursuers.len());
+                Encirclement::new(*c, s.arena.bounds_min, s.arena.bounds_max, pursuers.len())
+                    .with_evader_lag_ticks(s.evader_lag_s() * f64::from(s.physics.control_hz));
                 s.arena.count as usize
             ],
             episodes: vec![u32::MAX; s.arena.count as usize],

@@ -110,3 +110,25 @@ fn velocity_setpoints_in_metres_per_second_are_flown() {
     let vz = arena.uav_state(0).body.linvel.z;
     assert!((vz - 0.3).abs() < 0.02, "vz {vz}");
 }
+
+#[test]
+fn a_horizontal_velocity_step_lags_its_command_by_the_lag_the_controller_assumes() {
+    // The scenario's default effects; the UAV hovers 1 m up, clear of the ground effect.
+    let aero = AeroEffects { drag: true, ground_effect: true, downwash: Downwash::Wake, base_damping: false };
+    for command in [DVec3::new(0.5, 0.0, 0.0), DVec3::new(0.0, -0.3, 0.0)] {
+        let mut arena = arena(spec(aero, vec![VELOCITY]), &[at(0.0, 0.0, 1.0)]);
+        let speeds: Vec<f64> = (0..144)
+            .map(|_| {
+                arena.step_setpoints(&[Setpoint::Velocity(command)]);
+                arena.uav_state(0).body.linvel.dot(command) / command.length()
+            })
+            .collect();
+        // The first moment of the step response, ∫(1 − v/v_final) dt: the lag of a first-order
+        // system behind its command. Drag leaves v_final a little short of the command.
+        let settled = speeds[96..].iter().sum::<f64>() / 48.0;
+        let lag: f64 = speeds.iter().map(|v| (1.0 - v / settled) / 48.0).sum();
+        let assumed = boidspe_shared::scenario::QUADROTOR_VELOCITY_LAG_S;
+        // The velocity loop's own time constant, and the attitude loop's share on top.
+        assert!(lag > assumed && lag < 1.3 * assumed, "{command:?}: flown lag {lag} s, assumed {assumed} s");
+    }
+}
