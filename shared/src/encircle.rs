@@ -210,7 +210,7 @@ impl Encirclement {
         blocked as f64 / self.directions.len() as f64
     }
 
-    /// Forgets the herding corner (a new episode).
+    /// Forgets the episode (a new one starts): the herding corner and the evader's last velocity.
     pub fn reset(&mut self) {
         self.corner = None;
         self.evader_last_velocity = None;
