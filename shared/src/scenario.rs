@@ -108,8 +108,8 @@ pub enum Flight {
 /// cascade, as a first-order lag: the velocity loop's time constant m / D, 0.027 kg over the
 /// loop's gain D = 0.2 N·s/m along x and y (`flight-model.md`). The attitude loop and its dead
 /// time add a little: the flown step response's first moment ∫(1 − v/v_final) dt is 0.15–0.17 s
-/// (`services/physics/tests/flight.rs`). Of the two, 0.135 s gave the striker more captures over
-/// four seeds of the controller's scenarios.
+/// (`services/physics/tests/flight.rs`). `scripts/controller-sweep.sh` sets the striker's lag to
+/// none and to 0.3 s for comparison.
 pub const QUADROTOR_VELOCITY_LAG_S: f64 = 0.135;
 
 /// Where the DSLPID attitude loop runs.
