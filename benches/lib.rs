@@ -18,8 +18,14 @@ pub mod pingpong {
 
     /// Rounds before the timed ones.
     pub const WARM_UP: usize = 200;
-    /// Header value that tells the echo side to finish.
+    /// Header value that tells the echo side to finish (it answers with the same header).
     pub const DONE: u64 = u64::MAX;
+    /// How long the sender waits for an answer before it sends the ping again: across the
+    /// Zenoh bridge a sample is now and then lost (seen once in CI: both sides then waited for
+    /// good), and a lost round shows as a round trip this long.
+    pub const RESEND: Duration = Duration::from_secs(1);
+    /// How many times the sender sends [`DONE`] before it gives up on the echo's answer.
+    const DONE_TRIES: u32 = 5;
 
     /// Byte `i` of the payload of round `seq`.
     pub fn fill(seq: u64, i: usize) -> u8 {
@@ -46,17 +52,18 @@ pub mod pingpong {
                 timeout = IDLE_REPORT;
                 let seq = *sample.user_header();
                 drop(sample);
+                pong.publish(seq, size, |i| fill(seq, i)).expect("pong");
                 if seq == DONE {
                     return;
                 }
-                pong.publish(seq, size, |i| fill(seq, i)).expect("pong");
             }
         }
     }
 
     /// The sender: pings until the echo side first answers (until then pings are lost), then
     /// [`WARM_UP`] + `rounds` rounds, the last `rounds` timed (a late answer to a connecting ping
-    /// is passed over); then tells the echo side to finish. The round trips in ns.
+    /// is passed over; a ping unanswered for [`RESEND`] is sent again); then tells the echo side
+    /// to finish. The round trips in ns.
     pub fn rounds(ping: &SliceOutlet<ipc::Service, u64, u8>, pong: &SliceInlet<ipc::Service, u64, u8>, size: usize, rounds: usize) -> Vec<u64> {
         let mut seq = 0u64;
         'connect: loop {
@@ -75,8 +82,14 @@ pub mod pingpong {
             seq += 1;
             let start = Instant::now();
             ping.publish(seq, size, |i| fill(seq, i)).expect("ping");
+            let mut sent = start;
             let mut timeout = IDLE_REPORT;
             'answered: loop {
+                if sent.elapsed() >= RESEND {
+                    eprintln!("round {seq}: no answer in {RESEND:?}, the ping sent again");
+                    ping.publish(seq, size, |i| fill(seq, i)).expect("ping");
+                    sent = Instant::now();
+                }
                 let woken = pong.listener().timed_wait(|_| {}, timeout).expect("wait") > 0;
                 timeout = if woken { RECHECK } else { IDLE_REPORT };
                 while let Some(sample) = pong.receive().expect("receive") {
@@ -91,7 +104,19 @@ pub mod pingpong {
                 rtt.push(start.elapsed().as_nanos() as u64);
             }
         }
-        ping.publish(DONE, 1, |_| 0).expect("done");
+        for _ in 0..DONE_TRIES {
+            ping.publish(DONE, 1, |_| 0).expect("done");
+            let deadline = Instant::now() + RESEND;
+            while Instant::now() < deadline {
+                let _ = pong.listener().timed_wait(|_| {}, RECHECK).expect("wait");
+                while let Some(sample) = pong.receive().expect("receive") {
+                    if *sample.user_header() == DONE {
+                        return rtt;
+                    }
+                }
+            }
+        }
+        eprintln!("the echo side did not answer {DONE_TRIES} DONEs");
         rtt
     }
 }
