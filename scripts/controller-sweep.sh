@@ -23,6 +23,7 @@ else
 fi
 cases+=("escape_distance = 1.0" "escape_distance = 3.0" "approach_radius = 0.15" "approach_radius = 0.5"
         "strike_coverage = 0.7" "strike_coverage = 0.95" "strike_distance = 0.1" "strike_distance = 0.2"
+        "intercept_distance = 0.2" "intercept_distance = 0.7"
         "k1_separation = 0.0" "k1_separation = 1.0" "evader_lag_s = 0.0" "evader_lag_s = 0.3")
 cargo build --release --workspace --bins
 work=$(mktemp -d)

@@ -37,9 +37,9 @@
 //! 2. in the corner and floor layouts, [`Encirclement::coverage`] samples the evader's escape
 //!    directions: blocked by a face within `escape_distance`, or by a pursuer whose Apollonius
 //!    circle the evader would meet sooner. Once it reaches `strike_coverage`, or whenever the
-//!    nearest pursuer is not slower than the evader, that pursuer strikes: from afar toward its
-//!    interception point on the evader's present course (where that course meets its Apollonius
-//!    circle), near it as the layout says;
+//!    nearest pursuer is not slower than the evader, that pursuer strikes: farther from it than
+//!    `intercept_distance`, toward its interception point on the evader's present course (where
+//!    that course meets its Apollonius circle); nearer, to its place as the layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`; the striker, at the evader's command as estimated from
 //!    how its velocity changes (`[controller] evader_lag_s`), so that it turns when the evader
@@ -335,8 +335,8 @@ impl Encirclement {
             let copied = if striking { command } else { evader.velocity };
             let lead = if speeds[i] > 0.0 { copied / speeds[i] } else { DVec3::ZERO };
             let target = if striking {
-                // In the cap, straight for the cornered evader, to its own side of it. Elsewhere, far
-                // off, head for where the evader's present course meets this pursuer's Apollonius
+                // In the cap, straight for the cornered evader, to its own side of it. Elsewhere,
+                // beyond the intercept distance, head for where the evader's present course meets this pursuer's Apollonius
                 // circle, when it does. Near: herding to a corner, stay beside the evader at its
                 // height (out of each other's wake), on the striker's own side; herding to the
                 // floor, straight above it, so that its field points mostly up and down and leaves
@@ -345,7 +345,7 @@ impl Encirclement {
                 match p.herding {
                     Herding::Cap => near(at - e),
                     Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, ratio(i)) {
-                        Some(cut) if at.distance(e) > 2.0 * p.strike_distance => cut,
+                        Some(cut) if at.distance(e) > p.intercept_distance => cut,
                         _ => near(if p.herding == Herding::Corner { (at - e).with_z(0.0) } else { DVec3::Z }),
                     },
                 }
@@ -389,6 +389,7 @@ mod tests {
         approach_radius: 0.3,
         strike_coverage: 1.0,
         strike_distance: 0.15,
+        intercept_distance: 0.3,
         evader_lag_s: None,
     };
 
@@ -494,7 +495,7 @@ mod tests {
     }
 
     #[test]
-    fn the_striker_cuts_the_evader_off_from_afar_and_flies_level_beside_it_when_near() {
+    fn the_striker_cuts_the_evader_off_beyond_the_intercept_distance_and_flies_level_beside_it_within() {
         let mut a = open_space();
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.2, 0.0, 0.0) };
         let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
@@ -507,6 +508,12 @@ mod tests {
         let target = heading(&pursuers, &out, 2, evader);
         let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
         assert!(target.distance(cut) < 1e-9);
+        // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
+        let mut longer = Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
+        longer.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        let target = heading(&pursuers, &out, 2, evader);
+        let beside = evader.position + DVec3::new(0.35, 0.2, 0.0).normalize() * PARAMS.strike_distance;
+        assert!(target.distance(beside) < 1e-9, "{target}");
         // Near, and 0.1 m below: beside it at the strike distance, at its height.
         pursuers[2].position = evader.position + DVec3::new(0.0, 0.2, -0.1);
         a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);

@@ -439,6 +439,9 @@ pub struct Controller {
     /// when herding to the floor, on its own side of it in the cap); the default is 3/4 of the
     /// capture radius.
     pub strike_distance: f64,
+    /// m: corner and floor herding: farther than this from the evader the striker heads for its
+    /// interception point, nearer for its place at `strike_distance`; the default is twice that.
+    pub intercept_distance: f64,
     /// s: how far the evader's horizontal velocity lags its command, for the striker to fly the
     /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`]).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -808,6 +811,7 @@ struct RawController {
     approach_radius: Option<S<f64>>,
     strike_coverage: Option<S<f64>>,
     strike_distance: Option<S<f64>>,
+    intercept_distance: Option<S<f64>>,
     evader_lag_s: Option<S<f64>>,
 }
 
@@ -1354,6 +1358,7 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode, a
     };
     let length = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v));
     let weight = |value: &Option<S<f64>>, k: &str, default: f64| number(value, k, default, 0.0..=100.0);
+    let strike_distance = length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?;
     let c = Controller {
         policy_weight: weight(&raw.policy_weight, "policy_weight", 1.0)?,
         boids_weight: weight(&raw.boids_weight, "boids_weight", 0.0)?,
@@ -1372,7 +1377,8 @@ fn validate_controller(source: &Source, raw: RawController, episode: &Episode, a
         escape_distance: length(&raw.escape_distance, "escape_distance", 2.0)?,
         approach_radius: length(&raw.approach_radius, "approach_radius", 0.3)?,
         strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
-        strike_distance: length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?,
+        strike_distance,
+        intercept_distance: length(&raw.intercept_distance, "intercept_distance", 2.0 * strike_distance)?,
         evader_lag_s: raw.evader_lag_s.as_ref().map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0)).transpose()?,
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
@@ -1660,6 +1666,18 @@ mod tests {
         assert_eq!((named.evader_lag_s(), named.clone().flown(Flight::Kinematic).unwrap().evader_lag_s()), (0.3, 0.3));
         assert_eq!(parse(&named.to_toml()).unwrap(), named);
         fails(&format!("{MINIMAL}[controller]\nevader_lag_s = -0.1\n"), 7, "controller.evader_lag_s", ErrorKind::OutOfRange);
+    }
+
+    #[test]
+    fn the_strike_distances_default_to_the_capture_radius_unless_named() {
+        let c = parse(&format!("{MINIMAL}[episode]\ncapture_radius = 0.4\n")).unwrap().controller;
+        assert_eq!((c.strike_distance, c.intercept_distance), (0.75 * 0.4, 2.0 * 0.75 * 0.4));
+        let c = parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\n")).unwrap().controller;
+        assert_eq!((c.strike_distance, c.intercept_distance), (0.05, 0.1));
+        let named = parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\nintercept_distance = 0.5\n")).unwrap();
+        assert_eq!((named.controller.strike_distance, named.controller.intercept_distance), (0.05, 0.5));
+        assert_eq!(parse(&named.to_toml()).unwrap(), named);
+        fails(&format!("{MINIMAL}[controller]\nintercept_distance = 0.0\n"), 7, "controller.intercept_distance", ErrorKind::OutOfRange);
     }
 
     #[test]
