@@ -16,7 +16,7 @@ grep -q '^\[controller\]' "$scenario" || { echo "$scenario has no [controller] s
 # The values each herding layout reads, around their defaults; the first row is the other layout.
 if grep -q '^herding = "floor"' "$scenario"; then
     cases=("" 'herding = "corner"' "ring_radius = 1.0" "ring_radius = 1.6" "ring_height = 0.1" "ring_height = 0.4"
-           "corner_inset = 0.7" "corner_inset = 1.3")
+           "corner_inset = 0.7" "corner_inset = 1.3" "intercept_distance = 0.3")
 else
     cases=("" 'herding = "floor"' "ring_radius = 0.4" "ring_radius = 1.0" "strike_ring_radius = 0.15"
            "strike_ring_radius = 0.5" "corner_inset = 0.3" "corner_inset = 0.7")

@@ -50,16 +50,17 @@
 //! and holds the paper's 5 s capture (86 of 100 episodes against 5 for pure pursuit), and against
 //! the random evader, which turns every second, 47 (0 for pure pursuit; 12 for a striker that
 //! copies the evader's velocity instead of its estimated command). Against the
-//! 1.3× faster potential-field evader the corner layout captures 15 of 100
+//! 1.3× faster potential-field evader the corner layout captures 23 of 100
 //! (`4v1-fast-evader-corner.toml`): the evader keeps low, well under the ceiling corner the gates
 //! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
-//! captures 57 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
+//! captures 61 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
 //! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
-//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). The cap layout
+//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). Both scenarios set
+//! `intercept_distance = 0.5` (57 for the floor layout at the default 0.3 m). The cap layout
 //! captures 30 of 100 (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval
 //! --flight kinematic`: each UAV at its commanded velocity) the cap captures 98, the corner layout
-//! 34, the floor layout 1 and pure pursuit 18: in a corner the kinematic evader's field turns it
+//! 42, the floor layout 2 and pure pursuit 18: in a corner the kinematic evader's field turns it
 //! back and forth in place, while the flown one, its velocity lagging its command, circles there
 //! faster than the striker; and only the flown evader is slowed by the downwash of a pursuer
 //! above it, which is what the floor layout uses.
