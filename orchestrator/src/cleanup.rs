@@ -1,47 +1,19 @@
 //! Removing what runs leave in shared memory: the resources of their dead nodes (through
 //! iceoryx2), then any file of their domain still in `/dev/shm` or iceoryx2's folder. After a run
-//! its own domain is cleaned; `orchestrator clean` (and the start of `up`) cleans the domains of
+//! its own domain is cleaned; `orchestrator clean` (and the start of `up` and `eval`) cleans the domains of
 //! runs whose processes are all gone, e.g. after an orchestrator was killed with SIGKILL. And
 //! keeping a domain's files to their owner.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, SystemTime};
 
-use boidspe_shared::bus::{domain_prefix, prefix_config, prefix_of};
+use boidspe_shared::bus::{DOMAIN_MARK, domain_files, domain_prefix, prefix_config, prefix_of, remove_domain};
 use iceoryx2::prelude::*;
-
-/// Where iceoryx2 keeps files besides `/dev/shm`.
-const ICEORYX2_ROOT: &str = "/tmp/iceoryx2";
-
-fn roots() -> [&'static Path; 2] {
-    [Path::new("/dev/shm"), Path::new(ICEORYX2_ROOT)]
-}
-
-/// Files whose name starts with `prefix`, under `dir`, recursively.
-fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    for entry in entries.flatten() {
-        let path = entry.path();
-        if entry.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
-        } else if entry.file_type().is_ok_and(|t| t.is_dir()) {
-            collect(&path, prefix, found);
-        }
-    }
-}
 
 /// Files of run `run_id`'s domain still on disk.
 pub fn leftovers(run_id: &str) -> Vec<PathBuf> {
     domain_files(&domain_prefix(run_id))
-}
-
-fn domain_files(prefix: &str) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    for root in roots() {
-        collect(root, prefix, &mut found);
-    }
-    found
 }
 
 /// Takes every permission of group and others away from the files of run `run_id`'s domain in
@@ -51,9 +23,7 @@ fn domain_files(prefix: &str) -> Vec<PathBuf> {
 /// can open any of it.
 pub fn restrict_to_owner(run_id: &str) -> std::io::Result<()> {
     use std::os::unix::fs::PermissionsExt;
-    let mut found = Vec::new();
-    collect(Path::new("/dev/shm"), &domain_prefix(run_id), &mut found);
-    for path in found {
+    for path in domain_files(&domain_prefix(run_id)).into_iter().filter(|p| p.starts_with("/dev/shm")) {
         let mode = std::fs::metadata(&path)?.permissions().mode();
         if mode & 0o077 != 0 {
             std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode & 0o700))?;
@@ -62,27 +32,11 @@ pub fn restrict_to_owner(run_id: &str) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Removes the stale resources of the domain's dead nodes, then its remaining files; returns
-/// the files it had to remove by hand.
-fn clean_domain(prefix: &str) -> Vec<PathBuf> {
-    let _ = Node::<ipc::Service>::list(&prefix_config(prefix), |state| {
-        if let NodeState::Dead(dead) = state {
-            let _ = dead.try_remove_stale_resources();
-        }
-        CallbackProgression::Continue
-    });
-    let stray = domain_files(prefix);
-    for path in &stray {
-        let _ = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
-    }
-    stray
-}
-
 /// Cleans up after run `run_id` once none of its processes is alive: stale node resources first,
 /// then stray files. Returns the paths it had to remove by hand, except the domain's global
 /// management segment, which iceoryx2 0.10 creates once per domain and never removes itself.
 pub fn clean_run(run_id: &str) -> Vec<PathBuf> {
-    clean_domain(&domain_prefix(run_id)).into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect()
+    remove_domain(&domain_prefix(run_id)).into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect()
 }
 
 /// Whether some node of the domain may still be running (alive, or not ours to judge).
@@ -103,11 +57,7 @@ pub type Cleaned = BTreeMap<String, usize>;
 /// alone).
 pub fn clean_stale(min_age: Duration) -> Cleaned {
     let mut newest: BTreeMap<String, SystemTime> = BTreeMap::new();
-    let mut files = Vec::new();
-    for root in roots() {
-        collect(root, boidspe_shared::bus::DOMAIN_MARK, &mut files);
-    }
-    for path in &files {
+    for path in &domain_files(DOMAIN_MARK) {
         let Some(prefix) = path.file_name().and_then(|n| n.to_str()).and_then(prefix_of) else { continue };
         let modified = std::fs::symlink_metadata(path).and_then(|m| m.modified()).unwrap_or_else(|_| SystemTime::now());
         let entry = newest.entry(prefix.to_string()).or_insert(modified);
@@ -119,7 +69,7 @@ pub fn clean_stale(min_age: Duration) -> Cleaned {
         .filter(|(_, modified)| now.duration_since(*modified).is_ok_and(|age| age >= min_age))
         .filter(|(prefix, _)| !domain_in_use(prefix))
         .map(|(prefix, _)| {
-            let removed = clean_domain(&prefix).len();
+            let removed = remove_domain(&prefix).len();
             (prefix, removed)
         })
         .collect()

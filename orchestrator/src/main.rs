@@ -302,6 +302,7 @@ fn main() -> ExitCode {
                     }
                 },
             };
+            clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&format!("{}-eval", s.name));
             let dir = runs_dir.join(&run_id);
             let flown = flight.map_or(String::new(), |f| format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name()));

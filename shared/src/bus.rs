@@ -4,8 +4,12 @@
 //!
 //! Generic over the iceoryx2 service type: `ipc::Service` between processes, `local::Service`
 //! when tests run the whole pipeline as threads of one process.
+//!
+//! Also where a domain's files lie and how they are removed once its nodes are gone; when that
+//! happens is the orchestrator's to decide (`boidspe_orchestrator::cleanup`).
 
 use std::fmt::Debug;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
@@ -57,6 +61,50 @@ pub const DOMAIN_MARK: &str = "bpe_";
 pub fn prefix_of(file_name: &str) -> Option<&str> {
     let hex = file_name.strip_prefix(DOMAIN_MARK)?.get(..17)?;
     (hex.ends_with('_') && hex[..16].bytes().all(|b| b.is_ascii_hexdigit())).then(|| &file_name[..DOMAIN_MARK.len() + 17])
+}
+
+/// Where iceoryx2 keeps files besides `/dev/shm`.
+const ICEORYX2_ROOT: &str = "/tmp/iceoryx2";
+
+/// Files whose name starts with `prefix`, under `dir`, recursively.
+fn collect(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path);
+        } else if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            collect(&path, prefix, found);
+        }
+    }
+}
+
+/// Files whose name starts with `prefix` (a [`domain_prefix`], or [`DOMAIN_MARK`] for every
+/// run's) in `/dev/shm` and iceoryx2's folder.
+pub fn domain_files(prefix: &str) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for root in [Path::new("/dev/shm"), Path::new(ICEORYX2_ROOT)] {
+        collect(root, prefix, &mut found);
+    }
+    found
+}
+
+/// Removes the stale resources of the domain's dead nodes (through iceoryx2), then its remaining
+/// files, among them the global management segment, which iceoryx2 0.10 creates once per domain
+/// and never removes; returns the files it had to remove by hand. Only once no node of the domain
+/// is alive.
+pub fn remove_domain(prefix: &str) -> Vec<PathBuf> {
+    let _ = Node::<ipc::Service>::list(&prefix_config(prefix), |state| {
+        if let NodeState::Dead(dead) = state {
+            let _ = dead.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+    let stray = domain_files(prefix);
+    for path in &stray {
+        let _ = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
+    }
+    stray
 }
 
 /// FNV-1a, 64 bits: a stable hash for run ids and scenario texts (not for security).
@@ -421,9 +469,21 @@ mod tests {
         arena: u32,
     }
 
+    /// Removes the domains of the given runs when dropped, after the nodes declared later.
+    struct RemoveDomains(Vec<String>);
+
+    impl Drop for RemoveDomains {
+        fn drop(&mut self) {
+            for run in &self.0 {
+                remove_domain(&domain_prefix(run));
+            }
+        }
+    }
+
     #[test]
     fn only_a_process_of_the_same_run_scenario_protocol_and_types_attaches() {
         let run = format!("bus-attach-{}", std::process::id());
+        let _removed_at_the_end = RemoveDomains(vec![run.clone(), format!("{run}-other")]);
         let topology = Topology { agents: 1, pipelines: 1 };
         let owner = Bus::<ipc::Service>::join(&run, "owner", topology, 7).unwrap();
         let _topic = owner.create_topic::<EpisodeEnd>(&EPISODE).unwrap();

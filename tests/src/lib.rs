@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, ChildStdout, Command, Output, Stdio};
 
-use boidspe_shared::bus::domain_prefix;
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
 use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, Member, ProcessSlot, UavState};
 use boidspe_shared::scenario::Scenario;
@@ -180,17 +179,7 @@ pub fn processes_mentioning(needle: &str) -> Vec<u32> {
 
 /// Files of run `run_id`'s iceoryx2 domain in shared memory and iceoryx2's runtime folders.
 pub fn shm_leftovers(run_id: &str) -> Vec<String> {
-    let prefix = domain_prefix(run_id);
-    let mut found = Vec::new();
-    for root in ["/dev/shm", "/tmp/iceoryx2/nodes", "/tmp/iceoryx2/services"] {
-        for entry in std::fs::read_dir(root).into_iter().flatten().flatten() {
-            let name = entry.file_name().to_string_lossy().into_owned();
-            if name.starts_with(&prefix) {
-                found.push(format!("{root}/{name}"));
-            }
-        }
-    }
-    found
+    boidspe_orchestrator::cleanup::leftovers(run_id).iter().map(|p| p.display().to_string()).collect()
 }
 
 /// Nothing of run `run_id` (directory `run_dir`) is left in shared memory or alive.
