@@ -483,7 +483,8 @@ mod tests {
     #[test]
     fn only_a_process_of_the_same_run_scenario_protocol_and_types_attaches() {
         let run = format!("bus-attach-{}", std::process::id());
-        let _removed_at_the_end = RemoveDomains(vec![run.clone(), format!("{run}-other")]);
+        let other = format!("{run}-other");
+        let _removed_at_the_end = RemoveDomains(vec![run.clone(), other.clone()]);
         let topology = Topology { agents: 1, pipelines: 1 };
         let owner = Bus::<ipc::Service>::join(&run, "owner", topology, 7).unwrap();
         let _topic = owner.create_topic::<EpisodeEnd>(&EPISODE).unwrap();
@@ -491,7 +492,7 @@ mod tests {
         assert!(same.inlet::<EpisodeEnd>(&EPISODE).is_ok());
         let other_scenario = Bus::<ipc::Service>::join(&run, "other-scenario", topology, 8).unwrap();
         assert!(other_scenario.inlet::<EpisodeEnd>(&EPISODE).is_err(), "another scenario's hash");
-        let other_run = Bus::<ipc::Service>::join(&format!("{run}-other"), "other-run", topology, 7).unwrap();
+        let other_run = Bus::<ipc::Service>::join(&other, "other-run", topology, 7).unwrap();
         assert!(other_run.inlet::<EpisodeEnd>(&EPISODE).is_err(), "another run's domain");
 
         let node = NodeBuilder::new().config(&domain_config(&run)).create::<ipc::Service>().unwrap();

@@ -56,8 +56,8 @@
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
 //! captures 61 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
 //! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
-//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). Both scenarios set
-//! `intercept_distance = 0.5` (57 for the floor layout at the default 0.3 m). The cap layout
+//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). The floor and
+//! corner scenarios set `intercept_distance = 0.5` (57 for the floor layout at the default 0.3 m). The cap layout
 //! captures 30 of 100 (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval
 //! --flight kinematic`: each UAV at its commanded velocity) the cap captures 98, the corner layout
 //! 42, the floor layout 2 and pure pursuit 18: in a corner the kinematic evader's field turns it
@@ -337,11 +337,11 @@ impl Encirclement {
             let lead = if speeds[i] > 0.0 { copied / speeds[i] } else { DVec3::ZERO };
             let target = if striking {
                 // In the cap, straight for the cornered evader, to its own side of it. Elsewhere,
-                // beyond the intercept distance, head for where the evader's present course meets this pursuer's Apollonius
-                // circle, when it does. Near: herding to a corner, stay beside the evader at its
-                // height (out of each other's wake), on the striker's own side; herding to the
-                // floor, straight above it, so that its field points mostly up and down and leaves
-                // it less speed along the floor than the striker has.
+                // beyond the intercept distance, head for where the evader's present course meets
+                // this pursuer's Apollonius circle, when it does. Near: herding to a corner, stay
+                // beside the evader at its height (out of each other's wake), on the striker's own
+                // side; herding to the floor, straight above it, so that its field points mostly up
+                // and down and leaves it less speed along the floor than the striker has.
                 let near = |toward: DVec3| e + toward.try_normalize().unwrap_or(DVec3::X) * p.strike_distance;
                 match p.herding {
                     Herding::Cap => near(at - e),
