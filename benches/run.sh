@@ -77,6 +77,30 @@ read -r i16_50 i16_99 i16_rate _ <<<"$(inprocess_tick 4v1x16 $((ticks / 10)))"
 read -r _ _ t16_rate _ <<<"$(process_tick 1v1x16)"
 read -r _ _ t64_rate _ <<<"$(process_tick 1v1x64)"
 physics_table=$(cargo bench -q -p boidspe-benches --bench physics -- $bench_flag 2>/dev/null | grep '^|')
+# "UAVs ticks/s" per row of a table of the physics benchmark's shape.
+table_rates() { printf '%s\n' "$1" | awk -F'|' '$2 ~ /^ *[0-9]+ *$/ { printf "%d %s\n", $2, $3 }'; }
+rates_json() { printf '%s\n' "$1" | awk 'BEGIN { printf "{"; sep = "" } NF == 2 { printf "%s\"%s\": %s", sep, $1, $2; sep = ", " } END { printf "}" }'; }
+physics_rates=$(table_rates "$physics_table")
+# The side-by-side: PyBullet doing gym-pybullet-drones' per-step work (benches/pybullet), where
+# `./scripts/setup.sh --pybullet` installed it. The script checks itself against data/pybullet
+# first and times nothing unless that passes.
+if .venv/bin/python -c 'import pybullet' >/dev/null 2>&1; then
+  pybullet_out=$(.venv/bin/python benches/pybullet/cf2x_rate.py rate $bench_flag 2>&1) ||
+    { printf '%s\n' "$pybullet_out" >&2; echo "benches/run.sh: benches/pybullet/cf2x_rate.py failed" >&2; exit 1; }
+  pybullet_rates=$(table_rates "$(printf '%s\n' "$pybullet_out" | grep '^|')")
+  pybullet_json=$(rates_json "$pybullet_rates")
+  pybullet_section="PyBullet 3.2.7 in Python doing gym-pybullet-drones' work per step (\`benches/pybullet/cf2x_rate.py\`,
+checked first against \`data/pybullet\`): the same drones, layout and commands, ground effect,
+drag and downwash on, one thread. Control ticks per second:
+
+| UAVs | this physics | PyBullet | this physics / PyBullet |
+|---:|---:|---:|---:|
+$(join <(printf '%s\n' "$physics_rates" | sort -k1,1) <(printf '%s\n' "$pybullet_rates" | sort -k1,1) | sort -n |
+  awk '{ printf "| %s | %s | %s | %.0f× |\n", $1, $2, $3, $2 / $3 }')"
+else
+  pybullet_json=null
+  pybullet_section="Not measured: PyBullet is not installed here (\`./scripts/setup.sh --pybullet\` puts it into .venv)."
+fi
 learner_line=$(cargo bench -q -p boidspe-benches --bench learner -- $bench_flag 2>/dev/null | tail -n 1)
 learner_field() { printf '%s\n' "$learner_line" | sed -n "s/.*$1=\([0-9.]*\).*/\1/p"; }
 ddpg_rate=$(learner_field ddpg_updates_per_s)
@@ -132,6 +156,8 @@ cat > "$results/latest.json" <<EOF
   "ticks_per_s_16arenas": $t16_rate,
   "ticks_per_s_64arenas": $t64_rate,
   "allocs_per_tick": $i1_allocs,
+  "physics_ticks_per_s": $(rates_json "$physics_rates"),
+  "pybullet_ticks_per_s": $pybullet_json,
   "learner_updates_per_s_ddpg": $ddpg_rate,
   "learner_updates_per_s_td3": $td3_rate,
   "inference_flat_p50_us": $flat_50,
@@ -210,6 +236,10 @@ Peak resident memory (VmHWM) of every process of the 4v1 run, KiB, read just bef
 ## Physics alone (one arena, one thread, every aero effect on)
 
 $physics_table
+
+## Beside PyBullet
+
+$pybullet_section
 
 ## Learner and actor
 

@@ -2,8 +2,17 @@
 # Installs what the build and the tests need on a fresh machine: a Rust toolchain (cargo) is
 # assumed; the Python learner's environment (.venv: iceoryx2's Python bindings, pinned to the
 # crate's version, and numpy) is made here. Safe to run again.
+# `--pybullet` also installs PyBullet into .venv, for the benchmark's optional side-by-side row
+# (benches/pybullet/cf2x_rate.py); neither the build nor the tests need it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+pybullet=0
+for arg in "$@"; do
+  case "$arg" in
+    --pybullet) pybullet=1 ;;
+    *) echo "setup: unknown option $arg (known: --pybullet)" >&2; exit 2 ;;
+  esac
+done
 if ! command -v cargo >/dev/null 2>&1; then
   echo "setup: cargo not found; install Rust (https://rustup.rs) and run this again" >&2
   exit 1
@@ -15,4 +24,7 @@ if ! .venv/bin/python -c "import iceoryx2, numpy" >/dev/null 2>&1; then
   fi
   python3 -m venv .venv
   .venv/bin/pip install --quiet -r examples/python-learner/requirements.txt
+fi
+if [ $pybullet = 1 ] && ! .venv/bin/python -c "import pybullet" >/dev/null 2>&1; then
+  .venv/bin/pip install --quiet -r benches/pybullet/requirements.txt
 fi

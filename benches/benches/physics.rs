@@ -14,10 +14,13 @@ use boidspe_physics::control::AttitudeRate;
 use boidspe_physics::forces::{AeroEffects, Downwash};
 use boidspe_physics::math::{DQuat, DVec3};
 
+/// The UAVs' speed limit (m/s), the paper's.
+const MAX_SPEED: f64 = 0.5;
+
 fn arena(uavs: usize) -> Arena {
     let spec = ArenaSpec::paper(
         AeroEffects { drag: true, ground_effect: true, downwash: Downwash::Capped, base_damping: true },
-        vec![ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Control }; uavs],
+        vec![ControlMode::Velocity { max_speed: MAX_SPEED, attitude_rate: AttitudeRate::Control }; uavs],
     );
     let mut arena = Arena::new(Arc::new(spec)).expect("valid spec");
     // A 4×4 grid 1 m apart, layers 0.5 m apart: downwash acts between layers.
@@ -33,6 +36,27 @@ fn arena(uavs: usize) -> Arena {
     arena
 }
 
+/// The commands of [`circling`]: m/s along the level circle, its turn period (s), and the gain
+/// (1/s) of the command that holds each UAV near where it started.
+const CIRCLE_SPEED: f64 = 0.05;
+const CIRCLE_PERIOD_S: f64 = 10.0;
+const HOLD_GAIN: f64 = 1.0;
+
+/// Slow circles about the UAVs' starting points, so that every UAV moves and none leaves its cell
+/// however many seconds a case simulates: a fixed heading takes each into a wall within a minute,
+/// and circling commands alone let it drift (DSLPID's velocity law leaves a small force such as
+/// ground effect uncorrected: a climb of about 1 mm/s at 0.5 m) into the ceiling within an hour.
+fn circling(arena: &Arena, tick: u64, starts: &[DVec3], commands: &mut [[f32; 4]]) {
+    let turned = std::f64::consts::TAU * tick as f64 / (48.0 * CIRCLE_PERIOD_S);
+    for (i, c) in commands.iter_mut().enumerate() {
+        let heading = i as f64 + turned;
+        let hold = (starts[i] - arena.uav_state(i).body.position) * HOLD_GAIN;
+        let velocity = DVec3::new(heading.cos(), heading.sin(), 0.0) * CIRCLE_SPEED + hold;
+        let direction = velocity / velocity.length();
+        *c = [direction.x as f32, direction.y as f32, direction.z as f32, (velocity.length() / MAX_SPEED).min(1.0) as f32];
+    }
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let budget = Duration::from_secs_f64(if quick { 0.2 } else { 2.0 });
@@ -40,16 +64,22 @@ fn main() {
     println!("|---:|---:|---:|---:|");
     for uavs in [1usize, 5, 16, 64] {
         let mut arena = arena(uavs);
-        // Slow circles: every UAV moves, none leaves its cell.
-        let commands: Vec<[f32; 4]> = (0..uavs).map(|i| [(i as f32).cos(), (i as f32).sin(), 0.0, 0.2]).collect();
+        let starts: Vec<DVec3> = (0..uavs).map(|i| arena.uav_state(i).body.position).collect();
+        let mut commands = vec![[0.0f32; 4]; uavs];
+        let mut tick = 0u64;
+        let mut step = |arena: &mut Arena| {
+            circling(arena, tick, &starts, &mut commands);
+            arena.step(std::hint::black_box(&commands));
+            tick += 1;
+        };
         for _ in 0..48 {
-            arena.step(&commands);
+            step(&mut arena);
         }
         let start = Instant::now();
         let mut ticks = 0u64;
         while start.elapsed() < budget {
             for _ in 0..48 {
-                arena.step(std::hint::black_box(&commands));
+                step(&mut arena);
             }
             ticks += 48;
         }
