@@ -174,10 +174,10 @@ impl<S: Service> StageLinks<S> {
     /// pinned case beside the unpinned one.
     ///
     /// What the polls leave (`benches/run.sh`, "Where the tick goes"): in a 1v1 run the four
-    /// stages take turns on two cores with 17.5 context switches a tick (4.1 when pinned to one
+    /// stages take turns on two cores with 21.9 context switches a tick (4.1 when pinned to one
     /// core, where each yield hands the core to the next stage in line), and the frame's way from
-    /// physics through both policies and the controller back takes 5.1 µs of the 17.0 µs tick;
-    /// physics' own step is the other 11.9 µs (5c0b24e). A stage that blocks puts a wake-up on
+    /// physics through both policies and the controller back takes 5.0 µs of the 17.4 µs tick;
+    /// physics' own step is the other 12.4 µs (943fc7d). A stage that blocks puts a wake-up on
     /// the critical path (the table above); one that spins without yielding starves whichever
     /// stage shares its core, so every poll yields.
     pub fn serve(
