@@ -11,9 +11,9 @@ after every tick, and DSLPIDControl's arithmetic. One difference, which makes th
 than gym-pybullet-drones: DSLPIDControl turns its target rotation into Euler angles and back
 with scipy's Rotation, a round trip that returns the matrix it was given; here the matrix is kept.
 
-Before it times anything, the script checks the loop against the reference cases steps_pyb.csv
-and steps_pyb_gnd_drag_dw.csv of data/pybullet (`check`) and exits non-zero unless it matches
-them: the loop timed is the one that reproduced them.
+Before it times anything, the script checks the loop against the steps and ground cases of
+data/pybullet, in both physics modes (`check`), and exits non-zero unless it matches them: the
+loop timed is the one that reproduced them.
 
     python cf2x_rate.py check              # the check alone
     python cf2x_rate.py rate [--quick]     # the check, then one table row per drone count
