@@ -57,13 +57,13 @@ PWM2RPM_SCALE, PWM2RPM_CONST = 0.2685, 4070.3
 MIN_PWM, MAX_PWM = 20000, 65535
 MIXER = np.array([[-0.5, -0.5, -1], [-0.5, 0.5, 1], [0.5, 0.5, -1], [0.5, -0.5, 1]])
 
-# How far `check` may find the loop from the reference, one tick at a time. The CSVs print 9
-# significant digits, RPMs to 1e-4: the controller's RPMs match to that. PyBullet's five steps
-# from row k reach row k+1's velocity within 1e-7 m/s in the ground cases, where the drone does
-# not turn, and within 4e-4 m/s in the steps cases, where it does (a difference in the rotational
-# dynamics this loop leaves unexplained). Twice the drag coefficients miss by 1.5e-3 m/s, a ground
-# effect 20% stronger by 1.3e-2 m/s.
-CHECK_RPM, CHECK_VELOCITY = 1e-3, 1e-3
+# How far `check` may find the loop from the reference. The CSVs print 9 significant digits, RPMs
+# to 1e-4: the controller's RPMs match to that. Replaying the printed RPMs open loop, the README
+# finds gym-pybullet-drones itself off its own printed positions by up to 2.7e-5 m over the 6 s
+# of the steps cases (the rounding, amplified); this loop is off by 2.9e-5 m there and by 3e-7 m
+# in the ground cases. Drag coefficients 10% larger put it 3e-2 m off, a ground effect 5%
+# stronger 8e-3 m, a reaction-torque coefficient 1% larger 6e-3 m.
+CHECK_RPM, CHECK_POSITION_M = 1e-3, 1e-4
 
 
 class Dslpid:
@@ -190,31 +190,25 @@ CHECKED = [(f"{case}_{physics}", physics != "pyb") for case in ("steps", "ground
 
 
 def check():
-    """Checks the loop against both steps cases of data/pybullet the way their README advises,
-    one tick at a time: DSLPID fed the reference states must give the reference RPMs, and PyBullet
-    started from row k's state and driven by its RPMs must reach row k+1's velocity. Returns, per
-    case, the largest RPM error and the largest velocity error (m/s)."""
+    """Checks the loop against the reference cases: DSLPID fed the reference states must give the
+    reference RPMs, and PyBullet driven open loop by the reference RPMs from the first row must
+    follow the reference positions. Returns, per case, the largest RPM error and the largest
+    position error (m)."""
     worst = {}
     for name, aero in CHECKED:
         with open(REFERENCE / f"{name}.csv") as f:
             rows = list(csv.DictReader(f))
         column = lambda row, keys: np.array([float(row[k]) for k in keys.split()])
         aviary, controller = Aviary([column(rows[0], "x y z")], aero), Dslpid()
-        drone, rpm_error, velocity_error = aviary.drones[0], 0.0, 0.0
-        aviary.last_rpm = np.zeros((1, 4))
+        rpm_error, position_error = 0.0, 0.0
         for row, after in zip(rows, rows[1:]):
-            position, rotation = column(row, "x y z"), column(row, "qx qy qz qw")
-            velocity, target = column(row, "vx vy vz"), column(row, "tvx tvy tvz")
             rpm = column(row, "rpm0 rpm1 rpm2 rpm3")
-            computed = controller.rpm(1.0 / CONTROL_HZ, position, rotation, velocity, target)
+            computed = controller.rpm(1.0 / CONTROL_HZ, column(row, "x y z"), column(row, "qx qy qz qw"), column(row, "vx vy vz"), column(row, "tvx tvy tvz"))
             rpm_error = max(rpm_error, float(np.abs(computed - rpm).max()))
-            p.resetBasePositionAndOrientation(drone, position, rotation, physicsClientId=aviary.client)
-            p.resetBaseVelocity(drone, velocity, column(row, "wx wy wz"), physicsClientId=aviary.client)
-            aviary.read_kinematics()
             aviary.apply(np.array([rpm]))
-            velocity_error = max(velocity_error, float(np.linalg.norm(aviary.vel[0] - column(after, "vx vy vz"))))
+            position_error = max(position_error, float(np.linalg.norm(aviary.pos[0] - column(after, "x y z"))))
         aviary.close()
-        worst[name] = (rpm_error, velocity_error)
+        worst[name] = (rpm_error, position_error)
     return worst
 
 
@@ -263,10 +257,10 @@ def main():
     parser.add_argument("--quick", action="store_true", help="0.2 s per case instead of 2 s")
     args = parser.parse_args()
     worst = check()
-    for name, (rpm_error, velocity_error) in worst.items():
-        print(f"{name}: largest RPM error {rpm_error:.1e}, largest one-tick velocity error {velocity_error:.1e} m/s", file=sys.stderr)
-    if any(r > CHECK_RPM or e > CHECK_VELOCITY for r, e in worst.values()):
-        print(f"cf2x_rate: off the reference by more than {CHECK_RPM} RPM or {CHECK_VELOCITY} m/s; nothing timed", file=sys.stderr)
+    for name, (rpm_error, position_error) in worst.items():
+        print(f"{name}: largest RPM error {rpm_error:.1e}, largest position error open loop {position_error:.1e} m", file=sys.stderr)
+    if any(r > CHECK_RPM or e > CHECK_POSITION_M for r, e in worst.values()):
+        print(f"cf2x_rate: off the reference by more than {CHECK_RPM} RPM or {CHECK_POSITION_M} m; nothing timed", file=sys.stderr)
         return 1
     if args.mode == "rate":
         budget = 0.2 if args.quick else 2.0
