@@ -2,6 +2,7 @@
 # A one-at-a-time sweep of the `[controller]` values of a Boids + Apollonius scenario: each case
 # below replaces one value of the scenario (its own or the default) and `orchestrator eval`
 # (5 trials x 20 episodes, learning and exploration off) counts the outcomes of every episode.
+# Five more cases rerun the scenario as written from other seeds, to show the noise.
 # The runs are deterministic, so the same commit gives the same table.
 #
 #   scripts/controller-sweep.sh [scenario.toml] [trials]
@@ -13,6 +14,7 @@ scenario=${1:-scenarios/4v1-fast-evader-boids.toml}
 trials=${2:-5}
 name=$(basename "$scenario" .toml)
 grep -q '^\[controller\]' "$scenario" || { echo "$scenario has no [controller] section to vary" >&2; exit 2; }
+grep -q '^seed = ' "$scenario" || { echo "$scenario has no top-level seed line for the seed rows to replace" >&2; exit 2; }
 # The values each herding layout reads, around their defaults; the first row is the other layout.
 if grep -q '^herding = "floor"' "$scenario"; then
     cases=("" 'herding = "corner"' "ring_radius = 1.0" "ring_radius = 1.6" "ring_height = 0.1" "ring_height = 0.4"
@@ -25,6 +27,9 @@ cases+=("escape_distance = 1.0" "escape_distance = 3.0" "approach_radius = 0.15"
         "strike_coverage = 0.7" "strike_coverage = 0.95" "strike_distance = 0.1" "strike_distance = 0.2"
         "intercept_distance = 0.2" "intercept_distance = 0.7"
         "k1_separation = 0.0" "k1_separation = 1.0" "evader_lag_s = 0.0" "evader_lag_s = 0.3")
+# The scenario as written from other seeds: the spread of these rows is the noise that every
+# other row's count sits in.
+cases+=("seed = 7" "seed = 14" "seed = 8" "seed = 3" "seed = 21")
 cargo build --release --workspace --bins
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -35,14 +40,18 @@ out=docs/results/controller-sweep-$name.md
     echo "Written by \`scripts/controller-sweep.sh $scenario $trials\` at commit $(git rev-parse --short HEAD)."
     echo "Each row changes one \`[controller]\` value of \`$scenario\` and runs"
     echo "\`orchestrator eval\` ($trials trials × 20 episodes); the counts are episodes of all trials."
+    echo "The \`seed\` rows run the scenario as written from other seeds: their spread is the noise"
+    echo "that every other row's count sits in."
     echo
     echo "| change | captures | timeouts | crashes | out of bounds | mean capture time (s) |"
     echo "|---|---:|---:|---:|---:|---:|"
 } > "$work/table.md"
 for change in "${cases[@]}"; do
     variant="$work/$name.toml"
-    if [ -n "$change" ]; then
-        key=${change%% =*}
+    key=${change%% =*}
+    if [ "$key" = seed ]; then
+        sed -e "s/^seed = .*/$change/" "$scenario" > "$variant"
+    elif [ -n "$change" ]; then
         # The changed key replaces the scenario's own line, right under [controller].
         sed -e "/^$key = /d" -e "s/^\[controller\]/[controller]\n$change/" "$scenario" > "$variant"
     else

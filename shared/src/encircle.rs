@@ -82,6 +82,16 @@ const CORNER_HYSTERESIS: f64 = 1.0;
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
 const TARGET_INSET: f64 = 0.15;
 
+/// Floor herding: an evader lower than `DIVE_HEIGHT` (m) over the floor and sinking faster than
+/// `DIVE_SPEED` (m/s) is being driven into the floor by the wake of the striker above it; the
+/// striker's place rises by `DIVE_LIFT` (m) until it recovers. Traced in `4v1-fast-evader-boids`:
+/// each of the floor layout's crashes was the evader falling at about 1 m/s, the striker 0.3–0.4 m
+/// above it (the sweep's seed rows, `docs/results/controller-sweep-4v1-fast-evader-boids.md`,
+/// show what the layout captures with the release).
+const DIVE_HEIGHT: f64 = 0.45;
+const DIVE_SPEED: f64 = 0.3;
+const DIVE_LIFT: f64 = 0.3;
+
 /// Half-angle of the cap's ring of gates around the direction away from the corner (10°): nearly
 /// all on the far side; in the kinematic model wider caps let the evader out sideways.
 pub const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
@@ -341,13 +351,18 @@ impl Encirclement {
                 // this pursuer's Apollonius circle, when it does. Near: herding to a corner, stay
                 // beside the evader at its height (out of each other's wake), on the striker's own
                 // side; herding to the floor, straight above it, so that its field points mostly up
-                // and down and leaves it less speed along the floor than the striker has.
+                // and down and leaves it less speed along the floor than the striker has (higher
+                // while the evader dives into the floor: see `DIVE_HEIGHT`).
                 let near = |toward: DVec3| e + toward.try_normalize().unwrap_or(DVec3::X) * p.strike_distance;
                 match p.herding {
                     Herding::Cap => near(at - e),
                     Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, ratio(i)) {
                         Some(cut) if at.distance(e) > p.intercept_distance => cut,
-                        _ => near(if p.herding == Herding::Corner { (at - e).with_z(0.0) } else { DVec3::Z }),
+                        _ => {
+                            let place = near(if p.herding == Herding::Corner { (at - e).with_z(0.0) } else { DVec3::Z });
+                            let diving = e.z - self.bounds_min.z < DIVE_HEIGHT && evader.velocity.z < -DIVE_SPEED;
+                            if p.herding == Herding::Floor && diving { place + DVec3::Z * DIVE_LIFT } else { place }
+                        }
                     },
                 }
             } else {
@@ -539,6 +554,28 @@ mod tests {
         assert_eq!(plan.striker, Some(1), "{plan:?}");
         let target = heading(&near, &out, 1, evader);
         assert!(target.distance(evader.position + DVec3::Z * PARAMS.strike_distance) < 1e-9, "{target}");
+    }
+
+    #[test]
+    fn the_floor_striker_backs_off_upward_while_the_evader_dives_into_the_floor() {
+        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, strike_coverage: 0.0, intercept_distance: 0.5, ..PARAMS };
+        let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut out = [DVec3::ZERO; 4];
+        let place_for = |a: &mut Encirclement, out: &mut [DVec3; 4], height: f64, sinking: f64| {
+            let evader = Boid { position: DVec3::new(0.0, 0.0, height), velocity: DVec3::new(0.0, 0.0, -sinking) };
+            let mut pursuers = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]]
+                .map(|[x, y]| Boid { position: evader.position + DVec3::new(x, y, 0.25), velocity: DVec3::ZERO });
+            pursuers[0].position = evader.position + DVec3::new(0.05, 0.0, 0.3);
+            let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], out);
+            assert_eq!(plan.striker, Some(0), "{plan:?}");
+            heading(&pursuers, out.as_slice(), 0, evader) - evader.position
+        };
+        let above = DVec3::Z * floor.strike_distance;
+        // Low and falling fast: the striker's place is DIVE_LIFT higher.
+        assert!(place_for(&mut a, &mut out, 0.3, 0.5).distance(above + DVec3::Z * DIVE_LIFT) < 1e-9);
+        // Low but sinking slowly, or falling fast but high: straight above at the strike distance.
+        assert!(place_for(&mut a, &mut out, 0.3, 0.2).distance(above) < 1e-9);
+        assert!(place_for(&mut a, &mut out, 0.6, 0.5).distance(above) < 1e-9);
     }
 
     /// Where pursuer `i` (maximum speed 0.5 m/s) heads: its steering, less the evader's velocity
