@@ -57,10 +57,11 @@
 //! captures 61 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
 //! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
 //! it there (`scripts/controller-sweep.sh` varies each value the layout reads). The floor and
-//! corner scenarios set `intercept_distance = 0.5` (57 for the floor layout at the default 0.3 m). The cap layout
-//! captures 30 of 100 (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval
-//! --flight kinematic`: each UAV at its commanded velocity) the cap captures 98, the corner layout
-//! 42, the floor layout 2 and pure pursuit 18: in a corner the kinematic evader's field turns it
+//! corner scenarios set `intercept_distance = 0.5` (15 for the corner layout at the default 0.1 m,
+//! in `docs/results/controller.md` at c7921e4). The cap layout captures 30 of 100
+//! (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval --flight kinematic`: each
+//! UAV at its commanded velocity) the cap captures 98, the corner layout 42, the floor layout 2 and
+//! pure pursuit 18: in a corner the kinematic evader's field turns it
 //! back and forth in place, while the flown one, its velocity lagging its command, circles there
 //! faster than the striker; and only the flown evader is slowed by the downwash of a pursuer
 //! above it, which is what the floor layout uses.
