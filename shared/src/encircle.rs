@@ -359,10 +359,10 @@ impl Encirclement {
                     Herding::Cap => near(at - e),
                     Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, ratio(i)) {
                         Some(cut) if at.distance(e) > p.intercept_distance => cut,
+                        _ if p.herding == Herding::Corner => near((at - e).with_z(0.0)),
                         _ => {
-                            let place = near(if p.herding == Herding::Corner { (at - e).with_z(0.0) } else { DVec3::Z });
                             let diving = e.z - self.bounds_min.z < DIVE_HEIGHT && evader.velocity.z < -DIVE_SPEED;
-                            if p.herding == Herding::Floor && diving { place + DVec3::Z * DIVE_LIFT } else { place }
+                            near(DVec3::Z) + DVec3::Z * if diving { DIVE_LIFT } else { 0.0 }
                         }
                     },
                 }
