@@ -2,7 +2,8 @@
 # A one-at-a-time sweep of the `[controller]` values of a Boids + Apollonius scenario: each case
 # below replaces one value of the scenario (its own or the default) and `orchestrator eval`
 # (5 trials x 20 episodes, learning and exploration off) counts the outcomes of every episode.
-# Five more cases rerun the scenario as written from other seeds, to show the noise.
+# Five more cases rerun the scenario as written from other seeds, to show the noise, and two with
+# longer episodes, to show whether what times out is caught later.
 # The runs are deterministic, so the same commit gives the same table.
 #
 #   scripts/controller-sweep.sh [scenario.toml] [trials]
@@ -15,6 +16,7 @@ trials=${2:-5}
 name=$(basename "$scenario" .toml)
 grep -q '^\[controller\]' "$scenario" || { echo "$scenario has no [controller] section to vary" >&2; exit 2; }
 grep -q '^seed = ' "$scenario" || { echo "$scenario has no top-level seed line for the seed rows to replace" >&2; exit 2; }
+grep -q '^max_s = ' "$scenario" || { echo "$scenario has no [episode] max_s line for the episode-length rows to replace" >&2; exit 2; }
 # The values each herding layout reads, around their defaults; the first row is the other layout.
 if grep -q '^herding = "floor"' "$scenario"; then
     cases=("" 'herding = "corner"' "ring_radius = 1.0" "ring_radius = 1.6" "ring_height = 0.1" "ring_height = 0.4"
@@ -30,6 +32,8 @@ cases+=("escape_distance = 1.0" "escape_distance = 3.0" "approach_radius = 0.15"
 # The scenario as written from other seeds: the spread of these rows is the noise that every
 # other row's count sits in.
 cases+=("seed = 7" "seed = 14" "seed = 8" "seed = 3" "seed = 21")
+# The scenario as written with longer episodes: whether what times out is caught later or never.
+cases+=("max_s = 40.0" "max_s = 60.0")
 cargo build --release --workspace --bins
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -42,6 +46,8 @@ out=docs/results/controller-sweep-$name.md
     echo "\`orchestrator eval\` ($trials trials × 20 episodes); the counts are episodes of all trials."
     echo "The \`seed\` rows run the scenario as written from other seeds: their spread is the noise"
     echo "that every other row's count sits in."
+    echo "The \`max_s\` rows run it as written with longer episodes (the mean capture time then"
+    echo "counts the later captures too)."
     echo
     echo "| change | captures | timeouts | crashes | out of bounds | mean capture time (s) |"
     echo "|---|---:|---:|---:|---:|---:|"
@@ -51,6 +57,8 @@ for change in "${cases[@]}"; do
     key=${change%% =*}
     if [ "$key" = seed ]; then
         sed -e "s/^seed = .*/$change/" "$scenario" > "$variant"
+    elif [ "$key" = max_s ]; then
+        sed -e "s/^max_s = .*/$change/" "$scenario" > "$variant"
     elif [ -n "$change" ]; then
         # The changed key replaces the scenario's own line, right under [controller].
         sed -e "/^$key = /d" -e "s/^\[controller\]/[controller]\n$change/" "$scenario" > "$variant"
