@@ -177,7 +177,10 @@ impl<S: Service> StageLinks<S> {
     /// stages take turns on two cores with 21.9 context switches a tick (4.1 when pinned to one
     /// core, where each yield hands the core to the next stage in line), and the frame's way from
     /// physics through both policies and the controller back takes 5.0 µs of the 17.4 µs tick;
-    /// physics' own step is the other 12.4 µs (943fc7d). A stage that blocks puts a wake-up on
+    /// physics' own step is the other 12.4 µs (943fc7d, 2-core Intel Xeon VM). On a 2-core AMD
+    /// EPYC VM (37fdf59), where physics alone runs at half that speed, the way back takes 13.0 µs
+    /// of 34.6 µs, with 14.6 switches a tick (8.1 pinned, where the rest grows to 27.4 µs): a
+    /// switch between processes costs more there. A stage that blocks puts a wake-up on
     /// the critical path (the table above); one that spins without yielding starves whichever
     /// stage shares its core, so every poll yields.
     pub fn serve(
