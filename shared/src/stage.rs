@@ -157,7 +157,7 @@ impl<S: Service> StageLinks<S> {
     ///
     /// Before it blocks, a stage polls its input up to `poll_spins` times, yielding the core
     /// between polls: in lockstep the next input is usually a few microseconds away, and a
-    /// blocking wake-up costs ~8 µs per hop here. Measured on this 2-core machine with
+    /// blocking wake-up costs ~8 µs per hop (there). Measured on a 2-core Intel Xeon VM with
     /// `orchestrator up <scenario> --timing` (recording off), p50 / p99 of the tick:
     ///
     /// | scenario | poll_spins = 0 | poll_spins = 200 |
