@@ -55,10 +55,9 @@ out=docs/results/controller-sweep-$name.md
 for change in "${cases[@]}"; do
     variant="$work/$name.toml"
     key=${change%% =*}
-    if [ "$key" = seed ]; then
-        sed -e "s/^seed = .*/$change/" "$scenario" > "$variant"
-    elif [ "$key" = max_s ]; then
-        sed -e "s/^max_s = .*/$change/" "$scenario" > "$variant"
+    if [ "$key" = seed ] || [ "$key" = max_s ]; then
+        # Not a [controller] value: the scenario's own line is replaced where it stands.
+        sed -e "s/^$key = .*/$change/" "$scenario" > "$variant"
     elif [ -n "$change" ]; then
         # The changed key replaces the scenario's own line, right under [controller].
         sed -e "/^$key = /d" -e "s/^\[controller\]/[controller]\n$change/" "$scenario" > "$variant"

@@ -157,8 +157,8 @@ impl<S: Service> StageLinks<S> {
     ///
     /// Before it blocks, a stage polls its input up to `poll_spins` times, yielding the core
     /// between polls: in lockstep the next input is usually a few microseconds away, and a
-    /// blocking wake-up costs ~8 µs per hop (there). Measured on a 2-core Intel Xeon VM with
-    /// `orchestrator up <scenario> --timing` (recording off), p50 / p99 of the tick:
+    /// blocking wake-up cost ~8 µs per hop on the 2-core Intel Xeon VM that measured this table
+    /// (`orchestrator up <scenario> --timing`, recording off; p50 / p99 of the tick):
     ///
     /// | scenario | poll_spins = 0 | poll_spins = 200 |
     /// |---|---|---|
