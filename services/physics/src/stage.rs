@@ -308,7 +308,7 @@ where
     let cell = std::cell::RefCell::new(physics);
     let ended = links.serve(
         bus,
-        &[command_in.listener()],
+        &[&command_in],
         || {
             let mut physics = cell.borrow_mut();
             while let Some(sample) = command_in.receive()? {
