@@ -12,7 +12,7 @@
 pub mod pingpong {
     use std::time::{Duration, Instant};
 
-    use boidspe_shared::bus::{Bus, IDLE_REPORT, RECHECK, SliceInlet, SliceOutlet, Waitable};
+    use boidspe_shared::bus::{Bus, IDLE_REPORT, RECHECK, SliceInlet, SliceOutlet};
     use boidspe_shared::messages::{BENCH_PING, BENCH_PONG};
     use iceoryx2::prelude::ipc;
 

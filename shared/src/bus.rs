@@ -10,7 +10,6 @@
 
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU32, Ordering, fence};
 use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
@@ -21,9 +20,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
-use iceoryx2_bb_posix::shared_memory::{AccessMode, CreationMode, Permission, SharedMemory, SharedMemoryBuilder};
 
-use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, Channel, PROTOCOL_VERSION, Wake};
+use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, Channel, PROTOCOL_VERSION};
 
 #[derive(Debug, thiserror::Error)]
 pub enum BusError {
@@ -157,8 +155,6 @@ impl Topology {
 /// One process's (or thread's) attachment to a run's domain.
 pub struct Bus<S: Service> {
     node: Node<S>,
-    /// The run's [`domain_prefix`]: its [`Sleepers`] segments are named with it.
-    prefix: String,
     topology: Topology,
     scenario_hash: u64,
     /// The pipeline whose services a [`Scope::Pipeline`](crate::messages::Scope) channel that names none opens.
@@ -168,15 +164,14 @@ pub struct Bus<S: Service> {
 impl<S: Service> Bus<S> {
     /// Joins run `run_id` as node `name`. `scenario_hash` is [`fnv1a`] of the resolved scenario.
     pub fn join(run_id: &str, name: &str, topology: Topology, scenario_hash: u64) -> Result<Self, BusError> {
-        let prefix = domain_prefix(run_id);
-        let config = prefix_config(&prefix);
+        let config = domain_config(run_id);
         let node_name = NodeName::new(name).map_err(|e| BusError::Node(format!("node name `{name}`: {e:?}")))?;
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&config)
             .create::<S>()
             .map_err(|e| BusError::Node(format!("cannot create node `{name}`: {e:?}")))?;
-        Ok(Self { node, prefix, topology, scenario_hash, pipeline: 0 })
+        Ok(Self { node, topology, scenario_hash, pipeline: 0 })
     }
 
     /// This attachment as a stage of pipeline `pipeline` (0 unless told).
@@ -241,16 +236,6 @@ impl<S: Service> Bus<S> {
             .max_nodes(self.topology.nodes()))
     }
 
-    /// The [`Sleepers`] of a [`Wake::WhenAsleep`] topic, made or opened by `how`.
-    fn sleepers(&self, channel: &Channel, how: fn(&FileName) -> Result<Sleepers, String>) -> Result<Option<Sleepers>, BusError> {
-        if channel.topic.wake != Wake::WhenAsleep {
-            return Ok(None);
-        }
-        let name = format!("{}{}.sleepers", self.prefix, channel.to_string().replace('/', "."));
-        let file = FileName::new(name.as_bytes()).map_err(|e| err("sleepers' name", channel)(&e))?;
-        how(&file).map(Some).map_err(|detail| BusError::Service { what: "sleepers", topic: channel.to_string(), detail })
-    }
-
     /// Creates a topic whose samples are a slice of `T` after a header `H` (the orchestrator
     /// does this for every topic before any process starts).
     pub fn create_slice_topic<H, T>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, [T], H>, BusError>
@@ -263,8 +248,6 @@ impl<S: Service> Bus<S> {
         Ok(TopicOwner {
             pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
             event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
-
-            sleepers: self.sleepers(topic, Sleepers::create)?,
         })
     }
 
@@ -275,8 +258,6 @@ impl<S: Service> Bus<S> {
         Ok(TopicOwner {
             pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
             event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
-
-            sleepers: self.sleepers(topic, Sleepers::create)?,
         })
     }
 
@@ -290,8 +271,6 @@ impl<S: Service> Bus<S> {
         Ok(TopicOwner {
             pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
             event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
-
-            sleepers: self.sleepers(topic, Sleepers::open)?,
         })
     }
 
@@ -301,8 +280,6 @@ impl<S: Service> Bus<S> {
         Ok(TopicOwner {
             pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
             event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
-
-            sleepers: self.sleepers(topic, Sleepers::open)?,
         })
     }
 
@@ -319,7 +296,7 @@ impl<S: Service> Bus<S> {
             publisher: owner.pubsub.publisher_builder().initial_max_slice_len(max_len).create().map_err(|e| err("publisher", topic)(&e))?,
             notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic)(&e))?,
             channel,
-            owner,
+            _owner: owner,
         })
     }
 
@@ -335,7 +312,7 @@ impl<S: Service> Bus<S> {
             subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic)(&e))?,
             listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic)(&e))?,
             channel,
-            owner,
+            _owner: owner,
         })
     }
 
@@ -347,7 +324,7 @@ impl<S: Service> Bus<S> {
             publisher: owner.pubsub.publisher_builder().create().map_err(|e| err("publisher", topic)(&e))?,
             notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic)(&e))?,
             channel,
-            owner,
+            _owner: owner,
         })
     }
 
@@ -359,7 +336,7 @@ impl<S: Service> Bus<S> {
             subscriber: owner.pubsub.subscriber_builder().create().map_err(|e| err("subscriber", topic)(&e))?,
             listener: owner.event.listener_builder().create().map_err(|e| err("listener", topic)(&e))?,
             channel,
-            owner,
+            _owner: owner,
         })
     }
 
@@ -373,100 +350,6 @@ impl<S: Service> Bus<S> {
 pub struct TopicOwner<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> {
     pubsub: publish_subscribe::PortFactory<S, P, H>,
     event: event::PortFactory<S>,
-    /// A [`Wake::WhenAsleep`] topic's.
-    sleepers: Option<Sleepers>,
-}
-
-impl<S: Service, P: Debug + IceoryxSend + ?Sized, H: Debug + ZeroCopySend> TopicOwner<S, P, H> {
-    /// Whether a writer that has just sent must notify: always, unless the topic is
-    /// [`Wake::WhenAsleep`] and none of its readers may be asleep.
-    fn must_notify(&self) -> bool {
-        self.sleepers.as_ref().is_none_or(Sleepers::any)
-    }
-}
-
-/// How many readers of a [`Wake::WhenAsleep`] topic may be asleep on its listener: one counter in
-/// a shared-memory segment of the run's domain, made with the topic's services by whoever creates
-/// them and removed with them (or with the domain's files, after a crash).
-///
-/// The handshake, after a futex's: a reader counts itself in, then looks at its input once more,
-/// then blocks; a writer sends, then reads the count. Both sides fence between their write and
-/// their read, so either the reader's last look sees the sample or the writer sees the reader and
-/// notifies; a notification sent before the reader blocks waits in its listener.
-pub struct Sleepers {
-    segment: SharedMemory,
-}
-
-impl Sleepers {
-    fn create(name: &FileName) -> Result<Self, String> {
-        let segment = SharedMemoryBuilder::new(name)
-            .is_memory_locked(false)
-            .creation_mode(CreationMode::PurgeAndCreate)
-            .size(std::mem::size_of::<AtomicU32>())
-            .permission(Permission::OWNER_READ_WRITE)
-            // A new segment reads as zeros already; iceoryx2 0.10 zeroes by clearing the pending
-            // signal first, which lost a SIGINT that came while the orchestrator switched
-            // self-play segments (shared/tests/signal_kept.rs).
-            .zero_memory(false)
-            .create()
-            .map_err(|e| format!("cannot create the shared memory: {e:?}"))?;
-        Ok(Self { segment })
-    }
-
-    fn open(name: &FileName) -> Result<Self, String> {
-        let segment = SharedMemoryBuilder::new(name)
-            .is_memory_locked(false)
-            .open_existing(AccessMode::ReadWrite)
-            .map_err(|e| format!("cannot open the shared memory (is the run's orchestrator up?): {e:?}"))?;
-        match segment.size() >= std::mem::size_of::<AtomicU32>() {
-            true => Ok(Self { segment }),
-            false => Err(format!("the shared memory holds {} bytes", segment.size())),
-        }
-    }
-
-    fn count(&self) -> &AtomicU32 {
-        // SAFETY: the mapping is page-aligned, at least as large as an AtomicU32 (checked on
-        // opening), lives as long as `self`, and every process touches it only through atomics.
-        #[allow(unsafe_code)]
-        unsafe {
-            &*self.segment.base_address().as_ptr().cast::<AtomicU32>()
-        }
-    }
-
-    /// The writer's side, after it sent: may a reader be asleep?
-    fn any(&self) -> bool {
-        fence(Ordering::SeqCst);
-        self.count().load(Ordering::Relaxed) > 0
-    }
-}
-
-/// A reader counted among the [`Sleepers`] of each of its inputs that has them, until dropped;
-/// its next look at those inputs must come after this, before it blocks.
-pub struct Asleep<'a, 'b, S: Service>(&'a [&'b dyn Waitable<S>]);
-
-impl<'a, 'b, S: Service> Asleep<'a, 'b, S> {
-    pub fn on(inputs: &'a [&'b dyn Waitable<S>]) -> Self {
-        for sleepers in inputs.iter().filter_map(|input| input.sleepers()) {
-            sleepers.count().fetch_add(1, Ordering::SeqCst);
-        }
-        fence(Ordering::SeqCst);
-        Self(inputs)
-    }
-}
-
-impl<S: Service> Drop for Asleep<'_, '_, S> {
-    fn drop(&mut self) {
-        for sleepers in self.0.iter().filter_map(|input| input.sleepers()) {
-            sleepers.count().fetch_sub(1, Ordering::SeqCst);
-        }
-    }
-}
-
-/// What a stage waits on: an inlet's listener and, on a [`Wake::WhenAsleep`] topic, where the
-/// stage says that it sleeps.
-pub trait Waitable<S: Service> {
-    fn listener(&self) -> &Listener<S>;
-    fn sleepers(&self) -> Option<&Sleepers>;
 }
 
 /// Sends `header + [T]` samples, each followed by a notification.
@@ -474,7 +357,7 @@ pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopyS
     publisher: Publisher<S, [T], H>,
     notifier: Notifier<S>,
     channel: Channel,
-    owner: TopicOwner<S, [T], H>,
+    _owner: TopicOwner<S, [T], H>,
 }
 
 impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static> SliceOutlet<S, H, T> {
@@ -495,9 +378,7 @@ impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Co
         *sample.user_header_mut() = header;
         let sample = sample.write_from_fn(fill);
         let delivered = sample.send().map_err(|e| err("send", &self.channel)(&e))?;
-        if self.owner.must_notify() {
-            self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
-        }
+        self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
         Ok(delivered)
     }
 
@@ -508,20 +389,14 @@ pub struct SliceInlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySe
     subscriber: Subscriber<S, [T], H>,
     listener: Listener<S>,
     channel: Channel,
-    owner: TopicOwner<S, [T], H>,
-}
-
-impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> Waitable<S> for SliceInlet<S, H, T> {
-    fn listener(&self) -> &Listener<S> {
-        &self.listener
-    }
-
-    fn sleepers(&self) -> Option<&Sleepers> {
-        self.owner.sleepers.as_ref()
-    }
+    _owner: TopicOwner<S, [T], H>,
 }
 
 impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> SliceInlet<S, H, T> {
+    pub fn listener(&self) -> &Listener<S> {
+        &self.listener
+    }
+
     /// Consumes pending notifications (the samples are what counts).
     pub fn drain_notifications(&self) -> Result<(), BusError> {
         self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", &self.channel)(&e))
@@ -538,15 +413,13 @@ pub struct Outlet<S: Service, T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<S, T, ()>,
     notifier: Notifier<S>,
     channel: Channel,
-    owner: TopicOwner<S, T, ()>,
+    _owner: TopicOwner<S, T, ()>,
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Outlet<S, T> {
     pub fn send(&self, value: T) -> Result<(), BusError> {
         self.publisher.send_copy(value).map_err(|e| err("send", &self.channel)(&e))?;
-        if self.owner.must_notify() {
-            self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
-        }
+        self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
         Ok(())
     }
 }
@@ -556,20 +429,14 @@ pub struct Inlet<S: Service, T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<S, T, ()>,
     listener: Listener<S>,
     channel: Channel,
-    owner: TopicOwner<S, T, ()>,
-}
-
-impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Waitable<S> for Inlet<S, T> {
-    fn listener(&self) -> &Listener<S> {
-        &self.listener
-    }
-
-    fn sleepers(&self) -> Option<&Sleepers> {
-        self.owner.sleepers.as_ref()
-    }
+    _owner: TopicOwner<S, T, ()>,
 }
 
 impl<S: Service, T: Debug + ZeroCopySend + Copy + 'static> Inlet<S, T> {
+    pub fn listener(&self) -> &Listener<S> {
+        &self.listener
+    }
+
     pub fn drain_notifications(&self) -> Result<(), BusError> {
         self.listener.try_wait(|_| {}).map(|_| ()).map_err(|e| err("wait", &self.channel)(&e))
     }
@@ -592,7 +459,7 @@ mod tests {
     use iceoryx2::prelude::*;
 
     use super::*;
-    use crate::messages::{EPISODE, EpisodeEnd, FRAME, FrameHeader, UavState};
+    use crate::messages::{EPISODE, EpisodeEnd};
 
     /// An older version of a message type: same fields, the name of another protocol.
     #[repr(C)]
@@ -642,52 +509,5 @@ mod tests {
         assert!(open_as(&(PROTOCOL_VERSION - 1).to_string()).is_err(), "another protocol version");
         let old_type = node.service_builder(&name).publish_subscribe::<EpisodeEndV1>().open_with_attributes(&verifier(&PROTOCOL_VERSION.to_string()));
         assert!(old_type.is_err(), "a message type of another version");
-    }
-
-    /// Whether a notification is waiting in `inlet`'s listener (and takes it).
-    fn notified<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend>(inlet: &SliceInlet<S, H, T>) -> bool {
-        inlet.listener().try_wait(|_| {}).unwrap() > 0
-    }
-
-    #[test]
-    fn a_lockstep_writer_notifies_only_while_a_reader_is_asleep_and_the_count_goes_with_the_topic() {
-        let run = format!("bus-sleepers-{}", std::process::id());
-        let _removed_at_the_end = RemoveDomains(vec![run.clone()]);
-        let topology = Topology { agents: 1, pipelines: 1 };
-        let owner = Bus::<ipc::Service>::join(&run, "owner", topology, 7).unwrap();
-        let topic = owner.create_slice_topic::<FrameHeader, UavState>(&FRAME).unwrap();
-        let stages = Bus::<ipc::Service>::join(&run, "stages", topology, 7).unwrap();
-        let frames = stages.slice_outlet::<FrameHeader, UavState>(&FRAME, 1).unwrap();
-        let inlet = stages.slice_inlet::<FrameHeader, UavState>(&FRAME).unwrap();
-        let publish = || frames.publish(FrameHeader::default(), 1, |_| UavState::default()).unwrap();
-
-        publish();
-        assert!(!notified(&inlet), "a reader that polls is not notified");
-        assert!(inlet.receive().unwrap().is_some(), "but its sample is there");
-        let inputs: [&dyn Waitable<ipc::Service>; 1] = [&inlet];
-        {
-            let _asleep = Asleep::on(&inputs);
-            let _also_asleep = Asleep::on(&inputs);
-            publish();
-            assert!(notified(&inlet), "a reader asleep is");
-        }
-        publish();
-        assert!(!notified(&inlet), "and no longer once it woke");
-        assert_eq!(topic.sleepers.as_ref().map(|s| s.count().load(Ordering::SeqCst)), Some(0));
-
-        let episodes = owner.create_topic::<EpisodeEnd>(&EPISODE).unwrap();
-        assert!(episodes.sleepers.is_none(), "an episode wakes its readers always");
-        let file = |prefix: &str| domain_files(prefix).into_iter().filter(|f| f.to_string_lossy().ends_with(".sleepers")).count();
-        assert_eq!(file(&domain_prefix(&run)), 1, "the frame's count lies in the run's domain");
-        drop((frames, inlet, topic));
-        assert_eq!(file(&domain_prefix(&run)), 0, "and goes with the topic's creator");
-    }
-
-    #[test]
-    fn no_topic_that_crosses_hosts_wakes_only_sleepers() {
-        // The link bridges them and waits on its own; it never counts itself among sleepers.
-        for topic in crate::messages::CROSSES_HOSTS {
-            assert_eq!(topic.wake, crate::messages::Wake::EverySample, "{}", topic.name);
-        }
     }
 }

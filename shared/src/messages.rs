@@ -264,19 +264,6 @@ pub struct Topic {
     pub history: usize,
     /// One service per rollout pipeline, or one for the run.
     pub scope: Scope,
-    /// When the writer notifies the readers' listeners.
-    pub wake: Wake,
-}
-
-/// When a topic's writer notifies its readers' listeners.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Wake {
-    /// After every sample.
-    EverySample,
-    /// Only while a reader may be asleep on the listener: the lockstep topics, whose readers
-    /// poll for the next tick before they block (`StageLinks::serve`). iceoryx2 0.10 notifies by a
-    /// datagram to every listener, a system call each, which a polling reader never needs.
-    WhenAsleep,
 }
 
 /// Whether a topic belongs to each rollout pipeline (`[scale] pipelines`) or to the whole run.
@@ -350,30 +337,30 @@ impl std::fmt::Display for Channel {
 }
 
 /// Physics → policies and controller: the state of every arena, once per tick.
-pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0, scope: Scope::Pipeline, wake: Wake::WhenAsleep };
+pub const FRAME: Topic = Topic { name: "boidspe/frame", buffer: 2, history: 0, scope: Scope::Pipeline };
 /// Policy → controller: one agent's actions for a tick, one service per agent (`ACTION.of(agent)`).
 /// Every topic has a single publisher: with several publishers on one service, iceoryx2 0.10 let
 /// the subscriber stop seeing one of them after 10⁴–10⁶ samples (measured here: the run stalled).
-pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 2, history: 0, scope: Scope::Pipeline, wake: Wake::WhenAsleep };
+pub const ACTION: Topic = Topic { name: "boidspe/action", buffer: 2, history: 0, scope: Scope::Pipeline };
 /// Controller → physics: every UAV's command for a tick.
-pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0, scope: Scope::Pipeline, wake: Wake::WhenAsleep };
+pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 0, scope: Scope::Pipeline };
 /// Physics → orchestrator and learner: finished episodes. Deep, so that none is lost while the
 /// orchestrator is busy printing; the learner reads the budget's last one of each pipeline (the
 /// tick after which that pipeline's transitions end).
-pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0, scope: Scope::Pipeline, wake: Wake::EverySample };
+pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0, scope: Scope::Pipeline };
 /// Each process → orchestrator: readiness, idleness and progress, one service per process
 /// (`HEALTH.of(slot.index())`).
-pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0, scope: Scope::Pipeline, wake: Wake::EverySample };
+pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0, scope: Scope::Pipeline };
 /// Orchestrator → every process.
-pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0, scope: Scope::Run, wake: Wake::EverySample };
+pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 0, scope: Scope::Run };
 /// Learning policy → learner: one agent's transitions per tick (`TRANSITION.of(agent)`). Deep:
 /// in deterministic mode a policy runs at most `learner.sync_ticks` ticks ahead of the learner
 /// (validated ≤ this depth); in throughput mode the oldest are overwritten when the learner lags,
 /// and the learner counts the ticks it missed.
-pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0, scope: Scope::Pipeline, wake: Wake::EverySample };
+pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0, scope: Scope::Pipeline };
 /// Learner → the policies of a role: its actor's weights (`WEIGHTS.of(role.index())`). A
 /// policy that connects late still gets the latest.
-pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run, wake: Wake::EverySample };
+pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run };
 
 /// The topics that cross hosts when a run is split (`orchestrator up --role learner|rollout`):
 /// transitions, finished episodes and health up to the learner's host, whose orchestrator conducts
@@ -398,8 +385,8 @@ pub fn crosses_hosts(name: &str) -> bool {
 }
 
 /// Benchmarks only: the two directions of the hop benchmark (`benches/benches/hop.rs`).
-pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0, scope: Scope::Run, wake: Wake::EverySample };
-pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, history: 0, scope: Scope::Run, wake: Wake::EverySample };
+pub const BENCH_PING: Topic = Topic { name: "boidspe/bench/ping", buffer: 2, history: 0, scope: Scope::Run };
+pub const BENCH_PONG: Topic = Topic { name: "boidspe/bench/pong", buffer: 2, history: 0, scope: Scope::Run };
 
 /// Service attribute keys.
 pub const ATTR_PROTOCOL: &str = "boidspe.protocol";

@@ -10,7 +10,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2_bb_posix::signal::SignalHandler;
 
-use crate::bus::{Asleep, Bus, BusError, IDLE_REPORT, Inlet, Outlet, RECHECK, Topology, Waitable, fnv1a};
+use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, RECHECK, Topology, fnv1a};
 use crate::messages::{CONTROL, Control, ControlCommand, HEALTH, Health, HealthKind, ProcessSlot};
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -186,7 +186,7 @@ impl<S: Service> StageLinks<S> {
     pub fn serve(
         &self,
         bus: &Bus<S>,
-        inputs: &[&dyn Waitable<S>],
+        inputs: &[&Listener<S>],
         mut on_input: impl FnMut() -> Result<u64, StageError>,
         mut on_start: impl FnMut() -> Result<(), StageError>,
     ) -> Result<Ended, StageError>
@@ -199,7 +199,7 @@ impl<S: Service> StageLinks<S> {
         let waitset = bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
         let input_guards =
-            inputs.iter().map(|input| waitset.attach_notification(input.listener()).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
+            inputs.iter().map(|input| waitset.attach_notification(*input).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
         let control_guard = waitset.attach_notification(self.control.listener()).map_err(|e| attach(&e))?;
         // Installs iceoryx2's SIGTERM/SIGINT handler now: a stage that never waits (its input always
         // there within its polls) would otherwise die of the default action, its checkpoint unwritten.
@@ -212,14 +212,8 @@ impl<S: Service> StageLinks<S> {
         let mut unannounced = 0u64;
         let mut timeout = IDLE_REPORT;
         let ended = loop {
-            let (mut polled, mut stopped, mut asleep) = (false, None, None);
-            for spin in 0..=self.poll_spins {
-                // The last look comes after the stage counted itself among the sleepers of its
-                // lockstep inputs: a writer that saw no sleeper sent before that and did not
-                // notify, so this look sees its sample.
-                if spin == self.poll_spins {
-                    asleep = Some(Asleep::on(inputs));
-                }
+            let (mut polled, mut stopped) = (false, None);
+            for _ in 0..self.poll_spins {
                 // A tick that keeps flowing never leaves these polls: the stop and termination
                 // must be seen here too (a self-play phase switch stops the run mid-tick).
                 if SignalHandler::termination_requested() {
@@ -240,9 +234,7 @@ impl<S: Service> StageLinks<S> {
                     polled = true;
                     break;
                 }
-                if spin < self.poll_spins {
-                    std::thread::yield_now();
-                }
+                std::thread::yield_now();
             }
             if let Some(ended) = stopped {
                 break ended;
@@ -266,7 +258,6 @@ impl<S: Service> StageLinks<S> {
                 },
                 timeout,
             );
-            drop(asleep);
             match result {
                 Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break Ended::Terminated,
                 Ok(_) => {}
@@ -274,7 +265,7 @@ impl<S: Service> StageLinks<S> {
             }
             let input_fired = fired.iter().any(|f| *f);
             for (input, _) in inputs.iter().zip(fired).filter(|(_, f)| *f) {
-                input.listener().try_wait(|_| {}).map_err(|e| BusError::Node(format!("listener: {e:?}")))?;
+                input.try_wait(|_| {}).map_err(|e| BusError::Node(format!("listener: {e:?}")))?;
             }
             if control_fired {
                 self.control.drain_notifications()?;

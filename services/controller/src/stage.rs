@@ -2,7 +2,7 @@
 //! bio-inspired module when the scenario turns it on (which needs frame t too), then publishes the
 //! commands of tick t to physics.
 
-use boidspe_shared::bus::{Bus, Waitable};
+use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{ACTION, ActionHeader, COMMAND, CommandHeader, FRAME, FrameHeader, ProcessSlot, UavState};
 use boidspe_shared::scenario::Control;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
@@ -22,7 +22,7 @@ where
     let arenas = s.arena.count as usize;
     let controls: Vec<Control> = s.uav_teams().map(|t| t.control).collect();
     let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
-    let listeners: Vec<&dyn Waitable<S>> = inlets.iter().map(|i| i as &dyn Waitable<S>).collect();
+    let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;
     // The module reads frame t once the actions of tick t are in: physics published it before
     // any policy could act on it, so it is waiting by then, and no wake-up is spent on it.

@@ -26,7 +26,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use boidspe_shared::actor::write_weights_file;
-use boidspe_shared::bus::{Bus, Inlet, SliceInlet, SliceOutlet, Waitable};
+use boidspe_shared::bus::{Bus, Inlet, SliceInlet, SliceOutlet};
 use boidspe_shared::messages::{EPISODE, EpisodeEnd, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
 use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path, weights_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
@@ -244,7 +244,7 @@ where
     let sync_ticks = u64::from(l.sync_ticks);
     let deterministic = l.mode == LearnMode::Deterministic;
     let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
-    let listeners: Vec<&dyn Waitable<S>> = inlets.iter().map(|i| i as &dyn Waitable<S>).chain(episodes.iter().map(|e| e as &dyn Waitable<S>)).collect();
+    let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
     let mut progress = 0u64;
 
     let cell = std::cell::RefCell::new((roles, &mut log));

@@ -308,7 +308,7 @@ where
     let cell = std::cell::RefCell::new(physics);
     let ended = links.serve(
         bus,
-        &[&command_in],
+        &[command_in.listener()],
         || {
             let mut physics = cell.borrow_mut();
             while let Some(sample) = command_in.receive()? {

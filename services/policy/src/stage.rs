@@ -3,7 +3,7 @@
 //! learner; in deterministic mode it acts on frame t only with the weights of version
 //! ⌊t / sync_ticks⌋, which the learner makes from every transition up to that tick.
 
-use boidspe_shared::bus::{Bus, Waitable};
+use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{
     ACTION, ActionHeader, FRAME, FrameHeader, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
 };
@@ -61,9 +61,9 @@ where
     let mut rows = vec![0.0f32; arenas as usize * row];
     let mut refused = 0u64;
     let mut last_tick = 0;
-    let mut inputs: Vec<&dyn Waitable<S>> = vec![&frames];
+    let mut inputs = vec![frames.listener()];
     if let Some(w) = &weights {
-        inputs.push(w);
+        inputs.push(w.listener());
     }
 
     let act = |driver: &mut Driver, tick: u64, states: &[UavState]| -> Result<(), StageError> {

@@ -48,7 +48,7 @@ fn main() -> ExitCode {
                 let last = Cell::new(0);
                 links.serve(
                     &bus,
-                    &[&frames],
+                    &[frames.listener()],
                     || {
                         while let Some(frame) = frames.receive()? {
                             let tick = frame.user_header().tick;
