@@ -183,6 +183,11 @@ impl<S: Service> StageLinks<S> {
     /// switch between processes costs more there. A stage that blocks puts a wake-up on
     /// the critical path (the table above); one that spins without yielding starves whichever
     /// stage shares its core, so every poll yields.
+    ///
+    /// Every sample is followed by a notification even while its reader polls (iceoryx2 0.10's
+    /// notify is a datagram to each listener). Notifying only while a reader had counted itself
+    /// asleep (26e64fb, reverted) measured no better: `benches/compare.sh 338393e 26e64fb 7` gave
+    /// a 1v1 tick p50 of 31.6 µs without it and 30.6 µs with it, 4v1 39.7 µs both (AMD VM).
     pub fn serve(
         &self,
         bus: &Bus<S>,

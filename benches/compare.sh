@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# The lockstep tick of two commits side by side on this machine. Builds each (release, in a
+# worktree of its own; the two share one target folder, so only the workspace's own crates build
+# twice), then runs every case RUNS times per commit, the two commits' runs interleaved so that
+# the machine's drift (a noisy VM moves a median by up to 2× within minutes) falls on both alike.
+# The scenarios are this checkout's, as benches/run.sh makes them (1 arena, recording off).
+# Prints every run's tick p50 / p99, physics' step p50 and context switches per tick, then the
+# median of each over the runs.
+#
+# Usage: benches/compare.sh REV_A REV_B [RUNS]   (RUNS: 5 unless given)
+# The target folder is $CARGO_TARGET_DIR, else target/compare.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+if [ $# -lt 2 ] || [ $# -gt 3 ]; then
+  echo "usage: benches/compare.sh REV_A REV_B [RUNS]" >&2
+  exit 2
+fi
+runs=${3:-5}
+case $runs in '' | *[!0-9]* | 0) echo "benches/compare.sh: RUNS must be a positive whole number, not \`$runs\`" >&2; exit 2 ;; esac
+revs=("$1" "$2")
+commits=()
+for rev in "${revs[@]}"; do
+  commit=$(git rev-parse --verify --quiet "$rev^{commit}") || { echo "benches/compare.sh: \`$rev\` is not a commit here" >&2; exit 2; }
+  commits+=("$(git rev-parse --short "$commit")")
+done
+target=${CARGO_TARGET_DIR:-$root/target/compare}
+
+work=$(mktemp -d)
+cleanup() {
+  for tree in "$work"/tree-*; do
+    [ -d "$tree" ] && git worktree remove --force "$tree"
+  done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+for side in 0 1; do
+  tree=$work/tree-$side
+  git worktree add --quiet --detach "$tree" "${commits[$side]}"
+  (cd "$tree" && CARGO_TARGET_DIR=$target cargo build --quiet --release --workspace --bins)
+  # The orchestrator starts the stages from beside itself: every binary of the build goes along.
+  mkdir -p "$work/bin-$side"
+  find "$target/release" -maxdepth 1 -type f -executable -exec cp {} "$work/bin-$side/" \;
+done
+
+episodes=200
+max_s=10.0
+source benches/tick-lib.sh
+variant smoke 1v1 1
+variant 4v1-fast-evader 4v1 1
+
+echo "| case | commit | run | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
+echo "|---|---|---:|---:|---:|---:|---:|"
+for case in 1v1 4v1; do
+  for run in $(seq "$runs"); do
+    for side in 0 1; do
+      orchestrator=$work/bin-$side/orchestrator
+      read -r p50 p99 _ step switches <<<"$(process_tick "$case")"
+      echo "| $case | ${commits[$side]} | $run | $p50 | $p99 | $step | $switches |" | tee -a "$work/rows"
+    done
+  done
+done
+echo
+echo "Medians of $runs runs:"
+echo
+echo "| case | commit | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
+echo "|---|---|---:|---:|---:|---:|"
+median() { sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }'; }
+for case in 1v1 4v1; do
+  for side in 0 1; do
+    rows=$(awk -F'|' -v c=" $case " -v k=" ${commits[$side]} " '$2 == c && $3 == k' "$work/rows")
+    col() { printf '%s\n' "$rows" | awk -F'|' -v i="$1" '{ print $i + 0 }' | median; }
+    echo "| $case | ${commits[$side]} | $(col 5) | $(col 6) | $(col 7) | $(col 8) |"
+  done
+done
