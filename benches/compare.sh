@@ -24,6 +24,8 @@ for rev in "${revs[@]}"; do
   commit=$(git rev-parse --verify --quiet "$rev^{commit}") || { echo "benches/compare.sh: \`$rev\` is not a commit here" >&2; exit 2; }
   commits+=("$(git rev-parse --short "$commit")")
 done
+# A and B name the sides, so that a commit compared with itself still gives two rows.
+sides=("A ${commits[0]}" "B ${commits[1]}")
 target=${CARGO_TARGET_DIR:-$root/target/compare}
 
 work=$(mktemp -d)
@@ -50,27 +52,27 @@ source benches/tick-lib.sh
 variant smoke 1v1 1
 variant 4v1-fast-evader 4v1 1
 
-echo "| case | commit | run | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
+echo "| case | side | run | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
 echo "|---|---|---:|---:|---:|---:|---:|"
 for case in 1v1 4v1; do
   for run in $(seq "$runs"); do
     for side in 0 1; do
       orchestrator=$work/bin-$side/orchestrator
       read -r p50 p99 _ step switches <<<"$(process_tick "$case")"
-      echo "| $case | ${commits[$side]} | $run | $p50 | $p99 | $step | $switches |" | tee -a "$work/rows"
+      echo "| $case | ${sides[$side]} | $run | $p50 | $p99 | $step | $switches |" | tee -a "$work/rows"
     done
   done
 done
 echo
 echo "Medians of $runs runs:"
 echo
-echo "| case | commit | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
+echo "| case | side | tick p50 (µs) | tick p99 (µs) | physics' step p50 (µs) | context switches per tick |"
 echo "|---|---|---:|---:|---:|---:|"
 median() { sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }'; }
 for case in 1v1 4v1; do
   for side in 0 1; do
-    rows=$(awk -F'|' -v c=" $case " -v k=" ${commits[$side]} " '$2 == c && $3 == k' "$work/rows")
+    rows=$(awk -F'|' -v c=" $case " -v k=" ${sides[$side]} " '$2 == c && $3 == k' "$work/rows")
     col() { printf '%s\n' "$rows" | awk -F'|' -v i="$1" '{ print $i + 0 }' | median; }
-    echo "| $case | ${commits[$side]} | $(col 5) | $(col 6) | $(col 7) | $(col 8) |"
+    echo "| $case | ${sides[$side]} | $(col 5) | $(col 6) | $(col 7) | $(col 8) |"
   done
 done
