@@ -54,13 +54,15 @@
 //! (`4v1-fast-evader-corner.toml`): the evader keeps low, well under the ceiling corner the gates
 //! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
-//! captures 61 of 100 (pure pursuit 0). In the episodes that time out the evader mostly runs along
-//! the walls and seldom gets down to the floor: the ring, kept off the walls, cannot get ahead of
-//! it there (`scripts/controller-sweep.sh` varies each value the layout reads). The floor and
-//! corner scenarios set `intercept_distance = 0.5` (15 for the corner layout at the default 0.1 m,
-//! in `docs/results/controller.md` at c7921e4). The cap layout captures 30 of 100
+//! captures 74 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
+//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them). In the episodes that
+//! time out the evader mostly runs along a wall faster than the striker behind it and seldom gets
+//! down to the floor: the ring, kept off the walls, cannot get ahead of it there
+//! (`scripts/controller-sweep.sh` varies each value the layout reads). The corner scenario sets
+//! `intercept_distance = 0.5` (15 at the default 0.1 m, in `docs/results/controller.md` at
+//! c7921e4), the floor scenario about the same. The cap layout captures 30 of 100
 //! (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval --flight kinematic`: each
-//! UAV at its commanded velocity) the cap captures 98, the corner layout 42, the floor layout 2 and
+//! UAV at its commanded velocity) the cap captures 98, the corner layout 42, the floor layout 0 and
 //! pure pursuit 18: in a corner the kinematic evader's field turns it
 //! back and forth in place, while the flown one, its velocity lagging its command, circles there
 //! faster than the striker; and only the flown evader is slowed by the downwash of a pursuer
