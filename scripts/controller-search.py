@@ -2,7 +2,7 @@
 """Search the `[controller]` values of a floor-herding Boids + Apollonius scenario for captures.
 
     scripts/controller-search.py [--random N] [--climb N] [--rng SEED]
-                                 [--select 13,7] [--check 14,8,3,21] [scenario.toml]
+                                 [--select 13,7] [--check 14,8,3,21] [--out report.md] [scenario.toml]
 
 Every candidate is the scenario with some `[controller]` values replaced, counted by
 `orchestrator eval` (5 trials x 20 episodes, deterministic). First `--random` candidates drawn
@@ -11,7 +11,8 @@ the best of them, each changing one to three values by a Gaussian step (15% of i
 kept if it captures more over all the `--select` seeds. Last, the scenario as written and the
 best candidate are counted from every `--select` and `--check` seed: the check seeds took no
 part in the search, so their rows say whether the gain is more than the choice of seeds.
-Writes docs/results/controller-search-<name>.md. Standard library only; two evals at a time.
+Writes docs/results/controller-search-<name>.md (or --out). Standard library only; two evals at
+a time.
 """
 import argparse
 import concurrent.futures
@@ -89,10 +90,16 @@ def main():
     parser.add_argument("--rng", type=int, default=2)
     parser.add_argument("--select", default="13,7")
     parser.add_argument("--check", default="14,8,3,21")
+    parser.add_argument("--out", help="the report's path (default docs/results/controller-search-<name>.md)")
     args = parser.parse_args()
     os.chdir(ROOT)
-    select = [int(s) for s in args.select.split(",")]
-    check = [int(s) for s in args.check.split(",")]
+    try:
+        select = [int(s) for s in args.select.split(",")]
+        check = [int(s) for s in args.check.split(",")]
+    except ValueError:
+        parser.error(f"--select {args.select!r} and --check {args.check!r} must be comma-separated integer seeds")
+    if not os.path.isfile(args.scenario):
+        parser.error(f"{args.scenario}: no such scenario file")
     if not re.search(r'^herding = "floor"', open(args.scenario).read(), re.M):
         sys.exit(f"{args.scenario}: RANGES are the floor layout's values; set herding = \"floor\"")
     subprocess.run(["cargo", "build", "--release", "--workspace", "--bins"], check=True)
@@ -139,8 +146,8 @@ Best values found:
 {rows}| all | | {sum(written)} | {sum(found)} |
 | check seeds only | | {sum(w for s, w in zip(seeds, written) if s in check)} | {sum(f for s, f in zip(seeds, found) if s in check)} |
 """
-    os.makedirs("docs/results", exist_ok=True)
-    out = f"docs/results/controller-search-{name}.md"
+    out = args.out or f"docs/results/controller-search-{name}.md"
+    os.makedirs(os.path.dirname(out) or ".", exist_ok=True)
     with open(out, "w") as f:
         f.write(report)
     print(report)
