@@ -58,12 +58,18 @@ class Counter:
     def __init__(self, scenario, work):
         self.text = open(scenario).read()
         self.work = work
-        self.runs = 0
+        # The evaluations are deterministic: each (values, seed) is run once, then remembered.
+        self.counted = {}
         if not re.search(r"^seed = ", self.text, re.M) or "[controller]\n" not in self.text:
             sys.exit(f"{scenario}: needs a top-level `seed = ` line and a [controller] section")
 
     def one(self, values, seed):
-        self.runs += 1
+        key = (json.dumps(values, sort_keys=True), seed)
+        if key not in self.counted:
+            self.counted[key] = self.evaluate(values, seed)
+        return self.counted[key]
+
+    def evaluate(self, values, seed):
         folder = tempfile.mkdtemp(dir=self.work)
         path = os.path.join(folder, "scenario.toml")
         with open(path, "w") as f:
@@ -92,6 +98,8 @@ def main():
     parser.add_argument("--check", default="14,8,3,21")
     parser.add_argument("--out", help="the report's path (default docs/results/controller-search-<name>.md)")
     args = parser.parse_args()
+    if args.random < 1:
+        parser.error("--random must be at least 1: the climb starts from the best random draw")
     os.chdir(ROOT)
     try:
         select = [int(s) for s in args.select.split(",")]
@@ -110,14 +118,14 @@ def main():
         draws = [{k: round(rng.uniform(lo, hi), 3) for k, (lo, hi) in RANGES.items()} for _ in range(args.random)]
         with concurrent.futures.ThreadPoolExecutor(2) as pool:
             scored = list(pool.map(lambda v: (counter.one(v, select[0]), v), draws))
-        best = max(scored, key=lambda s: s[0])[1] if scored else {}
+        best = max(scored, key=lambda s: s[0])[1]
         best_total = sum(counter.per_seed(best, select))
         print(f"random: best {json.dumps(best)}: {best_total} over seeds {select}", flush=True)
         for step in range(args.climb):
             trial = dict(best)
             for k in rng.sample(sorted(RANGES), rng.choice([1, 2, 3])):
                 lo, hi = RANGES[k]
-                trial[k] = round(min(hi, max(lo, trial.get(k, (lo + hi) / 2) + rng.gauss(0, 0.15 * (hi - lo)))), 3)
+                trial[k] = round(min(hi, max(lo, trial[k] + rng.gauss(0, 0.15 * (hi - lo)))), 3)
             total = sum(counter.per_seed(trial, select))
             if total > best_total:
                 best, best_total = trial, total
@@ -133,7 +141,7 @@ def main():
     rows = "".join(f"| {s} | {'search' if s in select else 'check'} | {w} | {f} |\n" for s, w, f in zip(seeds, written, found))
     report = f"""# Controller search: {name}
 
-Written by `{command}` at commit {commit} ({counter.runs} evaluations of 5 trials × 20 episodes).
+Written by `{command}` at commit {commit} ({len(counter.counted)} evaluations of 5 trials × 20 episodes).
 The search counted captures from the seeds marked `search`; the `check` seeds took no part in it.
 
 Best values found:
