@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
 # The lockstep tick of two commits side by side on this machine. Builds each (release, in a
 # worktree of its own; the two share one target folder, so only the workspace's own crates build
-# twice), then runs every case RUNS times per commit, the two commits' runs interleaved so that
+# twice, and a commit compared with itself builds once), then runs every case RUNS times per
+# commit, the two commits' runs interleaved so that
 # the machine's drift (a noisy VM moves a median by up to 2× within minutes) falls on both alike.
 # The scenarios are this checkout's, as benches/run.sh makes them (1 arena, recording off).
 # Prints every run's tick p50 / p99, physics' step p50 and context switches per tick, then the
 # median of each over the runs.
 #
 # Usage: benches/compare.sh REV_A REV_B [RUNS]   (RUNS: 5 unless given)
-# The target folder is $CARGO_TARGET_DIR, else target/compare.
+# The target folder is $CARGO_TARGET_DIR, else target/compare. With this checkout's own target
+# folder, the last compared commit's workspace crates can look up to date to the next build here
+# (see the worktrees' comment below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -37,13 +40,18 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# The worktrees are made just before their builds, and not kept: cargo tells a workspace crate's
+# build up to date by the files' times, not their paths, so a kept tree older than the other
+# commit's build would be taken for built.
 for side in 0 1; do
+  commit=${commits[$side]}
+  [ -d "$work/bin-$commit" ] && continue
   tree=$work/tree-$side
-  git worktree add --quiet --detach "$tree" "${commits[$side]}"
+  git worktree add --quiet --detach "$tree" "$commit"
   (cd "$tree" && CARGO_TARGET_DIR=$target cargo build --quiet --release --workspace --bins)
   # The orchestrator starts the stages from beside itself: every binary of the build goes along.
-  mkdir -p "$work/bin-$side"
-  find "$target/release" -maxdepth 1 -type f -executable -exec cp {} "$work/bin-$side/" \;
+  mkdir -p "$work/bin-$commit"
+  find "$target/release" -maxdepth 1 -type f -executable -exec cp {} "$work/bin-$commit/" \;
 done
 
 episodes=200
@@ -57,7 +65,7 @@ echo "|---|---|---:|---:|---:|---:|---:|"
 for case in 1v1 4v1; do
   for run in $(seq "$runs"); do
     for side in 0 1; do
-      orchestrator=$work/bin-$side/orchestrator
+      orchestrator=$work/bin-${commits[$side]}/orchestrator
       read -r p50 p99 _ step switches <<<"$(process_tick "$case")"
       echo "| $case | ${sides[$side]} | $run | $p50 | $p99 | $step | $switches |" | tee -a "$work/rows"
     done
