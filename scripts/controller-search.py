@@ -7,7 +7,7 @@
 Every candidate is the scenario with some `[controller]` values replaced, counted by
 `orchestrator eval` (5 trials x 20 episodes, deterministic). First `--random` candidates drawn
 uniformly from RANGES, each counted from the first `--select` seed; then `--climb` steps from
-the best of them, each changing one to three values by a Gaussian step (15% of its range) and
+the best of them (with `--random 0`, from the scenario's own values, to refine them), each changing one to three values by a Gaussian step (15% of its range) and
 kept if it captures more over all the `--select` seeds. Last, the scenario as written and the
 best candidate are counted from every `--select` and `--check` seed: the check seeds took no
 part in the search, so their rows say whether the gain is more than the choice of seeds.
@@ -52,6 +52,13 @@ def variant(text, values, seed):
     return "\n".join(kept).replace("[controller]\n", "[controller]\n" + lines, 1) + "\n"
 
 
+def written_values(text):
+    """The scenario's own values of RANGES' keys, from its [controller] section."""
+    section = text.split("[controller]\n", 1)[1].split("\n[", 1)[0]
+    found = (re.search(rf"^{k} = ([0-9.eE+-]+)\s*$", section, re.M) for k in RANGES)
+    return {k: float(m.group(1)) for k, m in zip(RANGES, found) if m}
+
+
 class Counter:
     """Counts the captures of one scenario's variants; two evals at a time."""
 
@@ -64,7 +71,9 @@ class Counter:
             sys.exit(f"{scenario}: needs a top-level `seed = ` line and a [controller] section")
 
     def one(self, values, seed):
-        key = (json.dumps(values, sort_keys=True), seed)
+        # Keyed by every value the variant has, so that the scenario's own values given
+        # explicitly are the scenario as written.
+        key = (json.dumps({**written_values(self.text), **values}, sort_keys=True), seed)
         if key not in self.counted:
             self.counted[key] = self.evaluate(values, seed)
         return self.counted[key]
@@ -98,8 +107,8 @@ def main():
     parser.add_argument("--check", default="14,8,3,21")
     parser.add_argument("--out", help="the report's path (default docs/results/controller-search-<name>.md)")
     args = parser.parse_args()
-    if args.random < 1:
-        parser.error("--random must be at least 1: the climb starts from the best random draw")
+    if args.random < 0:
+        parser.error("--random must be 0 (climb from the scenario's values) or more")
     os.chdir(ROOT)
     try:
         select = [int(s) for s in args.select.split(",")]
@@ -109,18 +118,25 @@ def main():
     if not os.path.isfile(args.scenario):
         parser.error(f"{args.scenario}: no such scenario file")
     if not re.search(r'^herding = "floor"', open(args.scenario).read(), re.M):
-        sys.exit(f"{args.scenario}: RANGES are the floor layout's values; set herding = \"floor\"")
+        parser.error(f"{args.scenario}: RANGES are the floor layout's values; set herding = \"floor\"")
+    if args.random == 0 and "[controller]\n" in open(args.scenario).read():
+        missing = sorted(set(RANGES) - set(written_values(open(args.scenario).read())))
+        if missing:
+            parser.error(f"{args.scenario}: --random 0 climbs from the scenario's own values, but its [controller] section does not set {', '.join(missing)}")
     subprocess.run(["cargo", "build", "--release", "--workspace", "--bins"], check=True)
     rng = random.Random(args.rng)
     work = tempfile.mkdtemp(prefix="boidspe-search-")
     try:
         counter = Counter(args.scenario, work)
         draws = [{k: round(rng.uniform(lo, hi), 3) for k, (lo, hi) in RANGES.items()} for _ in range(args.random)]
-        with concurrent.futures.ThreadPoolExecutor(2) as pool:
-            scored = list(pool.map(lambda v: (counter.one(v, select[0]), v), draws))
-        best = max(scored, key=lambda s: s[0])[1]
+        if draws:
+            with concurrent.futures.ThreadPoolExecutor(2) as pool:
+                scored = list(pool.map(lambda v: (counter.one(v, select[0]), v), draws))
+            best = max(scored, key=lambda s: s[0])[1]
+        else:
+            best = written_values(counter.text)
         best_total = sum(counter.per_seed(best, select))
-        print(f"random: best {json.dumps(best)}: {best_total} over seeds {select}", flush=True)
+        print(f"{'random: best' if draws else 'as written:'} {json.dumps(best)}: {best_total} over seeds {select}", flush=True)
         for step in range(args.climb):
             trial = dict(best)
             for k in rng.sample(sorted(RANGES), rng.choice([1, 2, 3])):
@@ -137,7 +153,9 @@ def main():
         shutil.rmtree(work)
     name = os.path.splitext(os.path.basename(args.scenario))[0]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    command = f"scripts/controller-search.py --random {args.random} --climb {args.climb} --rng {args.rng} --select {args.select} --check {args.check} {args.scenario}"
+    if subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True).stdout.strip():
+        commit += " (with uncommitted changes)"
+    command = f"scripts/controller-search.py --random {args.random} --climb {args.climb} --rng {args.rng} --select {args.select} --check {args.check}" + (f" --out {args.out}" if args.out else "") + f" {args.scenario}"
     rows = "".join(f"| {s} | {'search' if s in select else 'check'} | {w} | {f} |\n" for s, w, f in zip(seeds, written, found))
     report = f"""# Controller search: {name}
 
