@@ -29,7 +29,7 @@ from pathlib import Path
 import iceoryx2 as iox2
 import numpy as np
 
-PROTOCOL_VERSION = "2"
+PROTOCOL_VERSION = "3"
 LEARNER_SLOT = 2 + 64  # ProcessSlot::Learner: after every possible policy
 HEALTH_READY, HEALTH_IDLE = 1, 2
 CONTROL_STOP, CONTROL_START = 1, 2

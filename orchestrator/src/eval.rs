@@ -20,13 +20,16 @@ pub struct Trial {
     pub captures: u32,
     pub timeouts: u32,
     pub crashes: u32,
+    /// The crashes in which the evader touched something (a face, an obstacle, a UAV).
+    pub evader_crashes: u32,
     pub out_of_bounds: u32,
     /// Mean simulated time to capture over the captured episodes; NaN when none was.
     pub mean_capture_s: f64,
 }
 
 impl Trial {
-    pub fn from_episodes(episodes: &[EpisodeEnd]) -> Self {
+    /// `evaders`: bit i set where the arena's UAV i is an evader ([`evader_bits`]).
+    pub fn from_episodes(episodes: &[EpisodeEnd], evaders: u64) -> Self {
         let captured: Vec<f64> =
             episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).map(|e| f64::from(e.capture_s)).collect();
         let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o as u32).count() as u32;
@@ -35,10 +38,16 @@ impl Trial {
             captures: captured.len() as u32,
             timeouts: count(Outcome::Timeout),
             crashes: count(Outcome::Crash),
+            evader_crashes: episodes.iter().filter(|e| e.outcome == Outcome::Crash as u32 && e.touched & evaders != 0).count() as u32,
             out_of_bounds: count(Outcome::OutOfBounds),
             mean_capture_s: if captured.is_empty() { f64::NAN } else { captured.iter().sum::<f64>() / captured.len() as f64 },
         }
     }
+}
+
+/// The arena's evaders as bits of its UAV indices, as `EpisodeEnd::touched` numbers them.
+pub fn evader_bits(s: &Scenario) -> u64 {
+    s.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).fold(0, |bits, (i, _)| bits | 1 << i)
 }
 
 /// The scenario of trial `trial`: its own seed, `episodes` episodes, learning (and so
@@ -112,18 +121,19 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let _ = writeln!(out, "| Number of tests/Test episode | Duration of each test | Number of successful captures |");
     let _ = writeln!(out, "|---|---|---|");
     let _ = writeln!(out, "| {}/{episodes} | {} s | {} ({min}~{max}) |\n", trials.len(), s.episode.max_s, captures.join(", "));
-    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Out of bounds |");
-    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Evader crashes | Out of bounds |");
+    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (i, t) in trials.iter().enumerate() {
         let mean = if t.mean_capture_s.is_nan() { "–".to_string() } else { format!("{:.2}", t.mean_capture_s) };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {mean} | {} | {} | {} |",
+            "| {} | {} | {} | {mean} | {} | {} | {} | {} |",
             i + 1,
             t.episodes,
             t.captures,
             t.timeouts,
             t.crashes,
+            t.evader_crashes,
             t.out_of_bounds
         );
     }
@@ -142,7 +152,8 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let classes: Vec<String> = e.end_on_collision.iter().map(|c| format!("{c:?}").to_lowercase()).collect();
     let _ = writeln!(
         out,
-        "- Crash (the episode ends, not a capture): a UAV collision with {}; leaving the arena ends it: {}.",
+        "- Crash (the episode ends, not a capture): a UAV collision with {}; evader crashes: those in which the evader \
+         touched something; leaving the arena ends it: {}.",
         classes.join(", "),
         e.end_on_out_of_bounds
     );
@@ -175,7 +186,7 @@ pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes
     for trial in 0..trials {
         let scenario = trial_scenario(base, trial, episodes);
         let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None, &Hosting::whole(&scenario))?;
-        let t = Trial::from_episodes(&report.episodes);
+        let t = Trial::from_episodes(&report.episodes, evader_bits(base));
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);
     }
@@ -189,6 +200,17 @@ pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes
 mod tests {
     use super::*;
     use std::path::Path;
+
+    #[test]
+    fn a_crash_is_the_evaders_when_the_evader_touched_something() {
+        let end = |outcome: Outcome, touched: u64| EpisodeEnd { outcome: outcome as u32, touched, ..EpisodeEnd::default() };
+        let teams = "[[team]]\nrole = \"pursuer\"\ncount = 2\n[[team]]\nrole = \"evader\"\n";
+        let evaders = evader_bits(&Scenario::parse(teams, Path::new("t.toml")).unwrap());
+        assert_eq!(evaders, 0b100);
+        let episodes = [end(Outcome::Crash, 0b100), end(Outcome::Crash, 0b011), end(Outcome::Crash, 0b101), end(Outcome::Timeout, 0b100)];
+        let t = Trial::from_episodes(&episodes, evaders);
+        assert_eq!((t.crashes, t.evader_crashes, t.timeouts), (3, 2, 1));
+    }
 
     #[test]
     fn the_matchup_names_the_module_weights_and_the_herding_layout() {

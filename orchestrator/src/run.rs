@@ -21,7 +21,7 @@ use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
 pub const EPISODES_HEADER: &str =
-    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return";
+    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return,touched_uavs";
 
 /// A fresh run id: the scenario name, the wall-clock second and the process id.
 pub fn new_run_id(name: &str) -> String {
@@ -36,9 +36,16 @@ pub fn episode_row(e: &EpisodeEnd, control_hz: u32) -> String {
     let duration = f64::from(e.ticks) / f64::from(control_hz);
     let capture = if e.capture_s.is_nan() { String::new() } else { format!("{:.4}", e.capture_s) };
     let [uu, uf, uw, uo] = e.collisions;
+    // The UAVs that touched something, by their index in the arena, `;` between them.
+    let touched: Vec<String> = (0..u64::BITS).filter(|i| e.touched >> i & 1 == 1).map(|i| i.to_string()).collect();
     format!(
-        "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4}",
-        e.arena, e.episode, e.min_distance, e.pursuer_return, e.evader_return
+        "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4},{}",
+        e.arena,
+        e.episode,
+        e.min_distance,
+        e.pursuer_return,
+        e.evader_return,
+        touched.join(";")
     )
 }
 
@@ -65,6 +72,10 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
         last: 0,
         pursuer_return: real(10)?,
         evader_return: real(11)?,
+        touched: f[12]
+            .split(';')
+            .filter(|i| !i.is_empty())
+            .try_fold(0u64, |bits, i| i.parse::<u32>().ok().filter(|&i| i < u64::BITS).map(|i| bits | 1 << i))?,
     })
 }
 
@@ -489,7 +500,11 @@ mod tests {
             let e = parse_episode_row(line, 48).unwrap_or_else(|| panic!("{line}"));
             assert_eq!(episode_row(&e, 48), line);
         }
-        assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0", 48), None, "an unknown outcome");
+        assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0,", 48), None, "an unknown outcome");
+        let crashed = "0,1,crash,1.0000,,0.1000,1,0,1,0,1.0000,-1.0000,0;4";
+        let e = parse_episode_row(crashed, 48).unwrap();
+        assert_eq!((e.touched, episode_row(&e, 48).as_str()), (0b10001, crashed), "the UAVs that touched something");
+        assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,64", 48), None, "a UAV index past 63");
         assert_eq!(parse_episode_row("0,1,timeout,1.0", 48), None, "a short row");
     }
 }

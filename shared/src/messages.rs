@@ -6,7 +6,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a payload layout or a topic's meaning changes; carried as a service attribute,
 /// so that a process of another version cannot attach.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// One UAV in a frame: the paper's state (position, orientation, angular and linear velocity),
 /// the RPMs last applied, where its arena's episode stands, and the reward of the tick that led
@@ -97,7 +97,7 @@ impl Outcome {
 /// One finished episode, published by physics.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.EpisodeEnd.v2")]
+#[type_name("boidspe.EpisodeEnd.v3")]
 pub struct EpisodeEnd {
     pub arena: u32,
     pub episode: u32,
@@ -119,6 +119,9 @@ pub struct EpisodeEnd {
     /// Sum of the rewards over the episode: the pursuers' mean, and the evader's.
     pub pursuer_return: f32,
     pub evader_return: f32,
+    /// The UAVs that touched a face, an obstacle or another UAV over the episode: bit i is the
+    /// arena's UAV i (which of them crashed, where `collisions` only counts the contacts).
+    pub touched: u64,
 }
 
 /// What a process tells the orchestrator about itself.

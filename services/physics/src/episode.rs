@@ -89,7 +89,7 @@ impl Judge {
     /// The message for an episode that ended with `outcome`.
     pub fn summary(&self, rules: &Rules, arena: &Arena, arena_index: u32, episode: u32, outcome: Outcome, end_tick: u64) -> EpisodeEnd {
         let ticks = arena.tick() as u32;
-        let (counts, _): (CollisionCounts, u64) = arena.collisions();
+        let (counts, touched): (CollisionCounts, u64) = arena.collisions();
         EpisodeEnd {
             arena: arena_index,
             episode,
@@ -103,6 +103,7 @@ impl Judge {
             last: 0,
             pursuer_return: 0.0,
             evader_return: 0.0,
+            touched,
         }
     }
 }
