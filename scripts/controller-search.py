@@ -7,10 +7,11 @@
 Every candidate is the scenario with some `[controller]` values replaced, counted by
 `orchestrator eval` (5 trials x 20 episodes, deterministic). First `--random` candidates drawn
 uniformly from RANGES, each counted from the first `--select` seed; then `--climb` steps from
-the best of them (with `--random 0`, from the scenario's own values, to refine them), each changing one to three values by a Gaussian step (15% of its range) and
-kept if it captures more over all the `--select` seeds. Last, the scenario as written and the
-best candidate are counted from every `--select` and `--check` seed: the check seeds took no
-part in the search, so their rows say whether the gain is more than the choice of seeds.
+the best of them (with `--random 0`, from the scenario's own values, to refine them), each
+changing one to three values by a Gaussian step (15% of its range) and kept if it captures
+more over all the `--select` seeds. Last, the scenario as written and the best candidate are
+counted from every `--select` and `--check` seed: the check seeds took no part in the search,
+so their rows say whether the gain is more than the choice of seeds.
 Writes docs/results/controller-search-<name>.md (or --out). Standard library only; two evals at
 a time.
 """
@@ -65,6 +66,7 @@ class Counter:
     def __init__(self, scenario, work):
         self.text = open(scenario).read()
         self.work = work
+        self.written = written_values(self.text)
         # The evaluations are deterministic: each (values, seed) is run once, then remembered.
         self.counted = {}
         if not re.search(r"^seed = ", self.text, re.M) or "[controller]\n" not in self.text:
@@ -73,7 +75,7 @@ class Counter:
     def one(self, values, seed):
         # Keyed by every value the variant has, so that the scenario's own values given
         # explicitly are the scenario as written.
-        key = (json.dumps({**written_values(self.text), **values}, sort_keys=True), seed)
+        key = (json.dumps({**self.written, **values}, sort_keys=True), seed)
         if key not in self.counted:
             self.counted[key] = self.evaluate(values, seed)
         return self.counted[key]
@@ -117,10 +119,11 @@ def main():
         parser.error(f"--select {args.select!r} and --check {args.check!r} must be comma-separated integer seeds")
     if not os.path.isfile(args.scenario):
         parser.error(f"{args.scenario}: no such scenario file")
-    if not re.search(r'^herding = "floor"', open(args.scenario).read(), re.M):
+    text = open(args.scenario).read()
+    if not re.search(r'^herding = "floor"', text, re.M):
         parser.error(f"{args.scenario}: RANGES are the floor layout's values; set herding = \"floor\"")
-    if args.random == 0 and "[controller]\n" in open(args.scenario).read():
-        missing = sorted(set(RANGES) - set(written_values(open(args.scenario).read())))
+    if args.random == 0 and "[controller]\n" in text:
+        missing = sorted(set(RANGES) - set(written_values(text)))
         if missing:
             parser.error(f"{args.scenario}: --random 0 climbs from the scenario's own values, but its [controller] section does not set {', '.join(missing)}")
     subprocess.run(["cargo", "build", "--release", "--workspace", "--bins"], check=True)
@@ -134,7 +137,7 @@ def main():
                 scored = list(pool.map(lambda v: (counter.one(v, select[0]), v), draws))
             best = max(scored, key=lambda s: s[0])[1]
         else:
-            best = written_values(counter.text)
+            best = dict(counter.written)
         best_total = sum(counter.per_seed(best, select))
         print(f"{'random: best' if draws else 'as written:'} {json.dumps(best)}: {best_total} over seeds {select}", flush=True)
         for step in range(args.climb):

@@ -183,10 +183,11 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
 /// Runs the protocol and writes `eval.md` and `eval.csv` into `dir`.
 pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes: u32, command: &str) -> Result<(PathBuf, Vec<Trial>), RunFailure> {
     let mut results = Vec::new();
+    let evaders = evader_bits(base);
     for trial in 0..trials {
         let scenario = trial_scenario(base, trial, episodes);
         let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None, &Hosting::whole(&scenario))?;
-        let t = Trial::from_episodes(&report.episodes, evader_bits(base));
+        let t = Trial::from_episodes(&report.episodes, evaders);
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);
     }
