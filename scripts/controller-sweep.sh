@@ -49,8 +49,11 @@ out=docs/results/controller-sweep-$name.md
     echo "The \`max_s\` rows run it as written with longer episodes (the mean capture time then"
     echo "counts the later captures too)."
     echo
-    echo "| change | captures | timeouts | crashes | out of bounds | mean capture time (s) |"
-    echo "|---|---:|---:|---:|---:|---:|"
+    echo "Evader crashes are the crashes in which the evader touched something (\`orchestrator eval\`'s"
+    echo "own column, summed over the trials)."
+    echo
+    echo "| change | captures | timeouts | crashes | evader crashes | out of bounds | mean capture time (s) |"
+    echo "|---|---:|---:|---:|---:|---:|---:|"
 } > "$work/table.md"
 for change in "${cases[@]}"; do
     variant="$work/$name.toml"
@@ -66,8 +69,12 @@ for change in "${cases[@]}"; do
     fi
     log=$(./target/release/orchestrator eval "$variant" --trials "$trials" --episodes 20 --runs-dir "$work/runs")
     dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
-    row=$(awk -F, 'FNR > 1 { n[$3]++; if ($3 == "capture") { t += $5 } }
-                   END { printf "%d | %d | %d | %d | %s", n["capture"], n["timeout"], n["crash"], n["out_of_bounds"],
+    # Whose crashes they were is eval's to say: its table's "Evader crashes" column, by name.
+    evader_crashes=$(awk -F'|' '/^\| Trial \|/ { for (i = 1; i <= NF; i++) if ($i ~ /^ *Evader crashes *$/) c = i; next }
+                                c && /^\| *[0-9]+ \|/ { s += $c } END { if (!c) exit 1; print s + 0 }' "$dir/eval.md") ||
+        { echo "$dir/eval.md has no Evader crashes column" >&2; exit 1; }
+    row=$(awk -F, -v evader="$evader_crashes" 'FNR > 1 { n[$3]++; if ($3 == "capture") { t += $5 } }
+                   END { printf "%d | %d | %d | %d | %d | %s", n["capture"], n["timeout"], n["crash"], evader, n["out_of_bounds"],
                          n["capture"] ? sprintf("%.2f", t / n["capture"]) : "–" }' "$dir"/trial-*/episodes.csv)
     echo "| ${change:-(as written)} | $row |" >> "$work/table.md"
     rm -rf "$work/runs"
