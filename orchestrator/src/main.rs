@@ -7,6 +7,7 @@ use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::{Endpoints, Hosting, Role, RunFailure};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
+use boidspe_orchestrator::phases::phases_of_runs;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
@@ -85,6 +86,17 @@ enum Command {
         /// Plot at most this many episodes, the first ones.
         #[arg(long, default_value_t = PLOTTED_EPISODES)]
         max_episodes: usize,
+    },
+    /// Where the episodes' time goes: for each outcome, when the nearest pursuer first came
+    /// within each distance of the evader, and for the captures how long they took from there
+    /// and where the evader was caught. Reads the recordings of one or more run directories
+    /// (of an eval, its trial-1/), pooled; prints a Markdown table.
+    Phases {
+        #[arg(required = true)]
+        run_dirs: Vec<PathBuf>,
+        /// Distances (m) of the nearest pursuer from the evader, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [0.5, 0.3])]
+        within: Vec<f64>,
     },
 }
 
@@ -284,9 +296,26 @@ fn main() -> ExitCode {
             }
             Err(e) => {
                 eprintln!("error: {e}");
-                ExitCode::from(if matches!(e, PlotError::Input { .. }) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
+                ExitCode::from(if matches!(e, PlotError::Input(_)) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
             }
         },
+        Command::Phases { run_dirs, within } => {
+            if let Some(bad) = within.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+                eprintln!("error: --within: {bad} is not a distance above 0 m");
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
+            let dirs: Vec<&std::path::Path> = run_dirs.iter().map(PathBuf::as_path).collect();
+            match phases_of_runs(&dirs, &within) {
+                Ok(table) => {
+                    print!("{table}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(EXIT_BAD_INPUT)
+                }
+            }
+        }
         Command::Eval { scenario, trials, episodes, runs_dir, flight } => {
             let s = match load(&scenario) {
                 Ok(s) => s,

@@ -2,81 +2,25 @@
 //! time for every UAV of an episode, the evader in red, and a top view of the paths. Read from
 //! the run's `trajectory.csv`, `scenario.toml` and `episodes.csv`; written to `plots/`.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use boidspe_shared::resume::pipeline_file;
 use boidspe_shared::scenario::{Role, Scenario};
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+
+use crate::recording::{Episode, InputError, Recording, input};
 
 /// Pixels of each image.
 const SIZE: (u32, u32) = (1000, 900);
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("{path}: {message}")]
-    Input { path: PathBuf, message: String },
+    #[error(transparent)]
+    Input(#[from] InputError),
     #[error("cannot draw {path}: {message}")]
     Draw { path: PathBuf, message: String },
-}
-
-/// One UAV's path through an episode: (seconds, position).
-type Path3 = Vec<(f64, [f64; 3])>;
-
-/// One recorded episode: the path of every UAV, in UAV order.
-struct Episode {
-    arena: u32,
-    episode: u32,
-    uavs: Vec<Path3>,
-}
-
-fn input(path: &Path, message: impl Into<String>) -> PlotError {
-    PlotError::Input { path: path.into(), message: message.into() }
-}
-
-/// Reads the recording's episodes (at most `max_episodes`, in order of arena then episode).
-fn read_episodes(path: &Path, control_hz: f64, uavs: usize, max_episodes: usize) -> Result<Vec<Episode>, PlotError> {
-    let text = std::fs::read_to_string(path).map_err(|e| input(path, format!("cannot read the recording: {e}")))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or_else(|| input(path, "the recording is empty"))?.split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| input(path, format!("no `{name}` column")));
-    let [arena_c, episode_c, tick_c, uav_c, x_c, y_c, z_c] =
-        ["arena", "episode", "episode_tick", "uav", "x", "y", "z"].map(column);
-    let (arena_c, episode_c, tick_c, uav_c, x_c, y_c, z_c) = (arena_c?, episode_c?, tick_c?, uav_c?, x_c?, y_c?, z_c?);
-    let mut episodes: BTreeMap<(u32, u32), Vec<Path3>> = BTreeMap::new();
-    for (n, line) in lines.enumerate() {
-        let fields: Vec<&str> = line.split(',').collect();
-        let bad = |what: &str| input(path, format!("line {}: bad {what}", n + 2));
-        let int = |c: usize, what: &str| fields.get(c).and_then(|f| f.parse::<u64>().ok()).ok_or_else(|| bad(what));
-        let real = |c: usize, what: &str| fields.get(c).and_then(|f| f.parse::<f64>().ok()).ok_or_else(|| bad(what));
-        let key = (int(arena_c, "arena")? as u32, int(episode_c, "episode")? as u32);
-        if !episodes.contains_key(&key) && episodes.len() == max_episodes {
-            continue;
-        }
-        let uav = int(uav_c, "uav")? as usize;
-        if uav >= uavs {
-            return Err(bad("uav index"));
-        }
-        let t = int(tick_c, "episode_tick")? as f64 / control_hz;
-        let p = [real(x_c, "x")?, real(y_c, "y")?, real(z_c, "z")?];
-        episodes.entry(key).or_insert_with(|| vec![Vec::new(); uavs])[uav].push((t, p));
-    }
-    Ok(episodes.into_iter().map(|((arena, episode), uavs)| Episode { arena, episode, uavs }).collect())
-}
-
-/// The outcome of each (arena, episode) in `episodes.csv`, when the file is there.
-fn read_outcomes(path: &Path) -> BTreeMap<(u32, u32), String> {
-    let Ok(text) = std::fs::read_to_string(path) else { return BTreeMap::new() };
-    text.lines()
-        .skip(1)
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Some(((f.first()?.parse().ok()?, f.get(1)?.parse().ok()?), f.get(2)?.to_string()))
-        })
-        .collect()
 }
 
 pub(crate) fn register_font() {
@@ -187,21 +131,7 @@ fn draw_top(path: &Path, title: &str, ep: &Episode, evader: &[usize], s: &Scenar
 /// each, `arena<A>-episode<E>.png` (x, y, z against time) and `arena<A>-episode<E>-top.png`.
 /// Returns the files written.
 pub fn plot_run(run_dir: &Path, max_episodes: usize) -> Result<Vec<PathBuf>, PlotError> {
-    let scenario_path = run_dir.join("scenario.toml");
-    let s = Scenario::load(&scenario_path).map_err(|e| input(&scenario_path, e.to_string()))?;
-    let recording = run_dir.join("trajectory.csv");
-    if !recording.is_file() {
-        return Err(input(&recording, "no recording (the scenario has run.record = false)"));
-    }
-    // Every pipeline's recording, pipeline 0's first.
-    let mut episodes = Vec::new();
-    for pipeline in 0..s.scale.pipelines {
-        let file = run_dir.join(pipeline_file("trajectory.csv", pipeline));
-        if episodes.len() < max_episodes && file.is_file() {
-            episodes.extend(read_episodes(&file, f64::from(s.physics.control_hz), s.uavs_per_arena() as usize, max_episodes - episodes.len())?);
-        }
-    }
-    let outcomes = read_outcomes(&run_dir.join("episodes.csv"));
+    let Recording { scenario: s, episodes, outcomes } = Recording::read(run_dir, max_episodes)?;
     let evader: Vec<usize> = s.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).map(|(i, _)| i).collect();
     let out = run_dir.join("plots");
     std::fs::create_dir_all(&out).map_err(|e| input(&out, format!("cannot create: {e}")))?;

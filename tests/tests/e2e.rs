@@ -43,6 +43,13 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
             assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "episode {episode}{suffix}: {} bytes", png.len());
         }
     }
+    // The phase table of the same recording: the capture's approach, and the one timeout in
+    // which the pursuer never came within 0.5 m (episode 2's least distance is 0.86 m).
+    let phases = orchestrator(&["phases", dir.to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&phases.stdout);
+    assert!(phases.status.success(), "{}", String::from_utf8_lossy(&phases.stderr));
+    let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| capture") || l.starts_with("| timeout")).collect();
+    assert_eq!(rows, ["| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 |", "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 |"], "{table}");
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
 }
@@ -80,12 +87,17 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
 }
 
 #[test]
-fn plotting_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
+fn plot_or_phases_of_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
     let empty = scratch("e2e-plot-empty");
-    let out = orchestrator(&["plot", empty.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("scenario.toml"), "{stderr}");
+    for command in ["plot", "phases"] {
+        let out = orchestrator(&[command, empty.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{command}: {stderr}");
+        assert!(stderr.contains("scenario.toml"), "{command}: {stderr}");
+    }
+    let out = orchestrator(&["phases", empty.to_str().unwrap(), "--within", "0.5,-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--within: -1"), "{}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(&empty);
 }
 
