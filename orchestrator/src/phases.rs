@@ -1,7 +1,8 @@
 //! Where an episode's time goes, from recorded runs (`orchestrator phases`): for each outcome,
-//! when the nearest pursuer first came within each of some distances of the evader, and for the
-//! captures, how long the capture took from the closest of those approaches and where the
-//! evader was caught (its height over the floor and its distances from the two nearest walls).
+//! when the nearest pursuer first came within each of some distances of the evader and how low
+//! the evader flew, and for the captures, how long the capture took from the closest of those
+//! approaches and where the evader was caught (its height over the floor and its distances from
+//! the two nearest walls).
 //! Written for the controller issue's question of what a capture waits for; any recorded run
 //! with one evader reads.
 
@@ -25,6 +26,8 @@ pub struct EpisodePhases {
     pub first_within: Vec<Option<f64>>,
     /// The episode's last recorded second.
     pub end_s: f64,
+    /// The evader's least height over the floor in the episode.
+    pub evader_lowest: f64,
     /// Where the evader was at the episode's last recorded state: height over the floor, then
     /// its distances from the nearest and the second-nearest of the side walls.
     pub evader_at_end: [f64; 3],
@@ -35,8 +38,11 @@ pub struct EpisodePhases {
 pub fn episode_phases(ep: &Episode, outcome: &str, evader: usize, within: &[f64], bounds: ([f64; 3], [f64; 3])) -> Option<EpisodePhases> {
     let path = ep.uavs.get(evader)?;
     let &(end_s, at) = path.last()?;
+    let (lo, hi) = bounds;
     let mut first_within = vec![None; within.len()];
+    let mut evader_lowest = f64::INFINITY;
     for (k, &(t, e)) in path.iter().enumerate() {
+        evader_lowest = evader_lowest.min(e[2] - lo[2]);
         // Every UAV has a state at every recorded tick, in the same order.
         let nearest = (0..ep.uavs.len())
             .filter(|&i| i != evader)
@@ -49,11 +55,15 @@ pub fn episode_phases(ep: &Episode, outcome: &str, evader: usize, within: &[f64]
             }
         }
     }
-    let (lo, hi) = bounds;
     let mut walls = [at[0] - lo[0], hi[0] - at[0], at[1] - lo[1], hi[1] - at[1]];
     walls.sort_by(f64::total_cmp);
-    Some(EpisodePhases { outcome: outcome.to_string(), first_within, end_s, evader_at_end: [at[2] - lo[2], walls[0], walls[1]] })
+    Some(EpisodePhases { outcome: outcome.to_string(), first_within, end_s, evader_lowest, evader_at_end: [at[2] - lo[2], walls[0], walls[1]] })
 }
+
+/// Decimals of the table's seconds and metres (the recording's tick is 1/48 s; an airframe's
+/// radius is a few centimetres).
+const SECONDS: usize = 1;
+const METRES: usize = 2;
 
 /// The `q` quantile of `values` (linear between the nearest ranks); `None` when empty.
 fn quantile(values: &[f64], q: f64) -> Option<f64> {
@@ -65,10 +75,10 @@ fn quantile(values: &[f64], q: f64) -> Option<f64> {
     Some(v[i] + (v[(i + 1).min(last)] - v[i]) * frac)
 }
 
-/// "median (lower–upper quartile)" of `values`, or a dash.
-fn spread(values: &[f64]) -> String {
+/// "median (lower–upper quartile)" of `values` to `digits` decimals, or a dash.
+fn spread(values: &[f64], digits: usize) -> String {
     match (quantile(values, 0.25), quantile(values, 0.5), quantile(values, 0.75)) {
-        (Some(q1), Some(m), Some(q3)) => format!("{m:.1} ({q1:.1}–{q3:.1})"),
+        (Some(q1), Some(m), Some(q3)) => format!("{m:.digits$} ({q1:.digits$}–{q3:.digits$})"),
         _ => "–".to_string(),
     }
 }
@@ -86,8 +96,9 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
     for d in within {
         let _ = write!(out, " first within {d} m | never |");
     }
-    out.push_str("\n|---|---:|");
+    out.push_str(" evader's lowest (m) |\n|---|---:|");
     out.push_str(&"---|---:|".repeat(within.len()));
+    out.push_str("---|");
     out.push('\n');
     // The outcomes in `Outcome::ALL`'s order, then the unfinished.
     let mut by_outcome: BTreeMap<(usize, &str), Vec<&EpisodePhases>> = BTreeMap::new();
@@ -99,9 +110,10 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
         let _ = write!(out, "| {name} | {} |", eps.len());
         for k in 0..within.len() {
             let times: Vec<f64> = eps.iter().filter_map(|e| e.first_within[k]).collect();
-            let _ = write!(out, " {} | {} |", spread(&times), eps.len() - times.len());
+            let _ = write!(out, " {} | {} |", spread(&times, SECONDS), eps.len() - times.len());
         }
-        out.push('\n');
+        let lowest: Vec<f64> = eps.iter().map(|e| e.evader_lowest).collect();
+        let _ = writeln!(out, " {} |", spread(&lowest, METRES));
     }
     let capture = (Outcome::ALL.iter().position(|o| matches!(o, Outcome::Capture)).expect("listed"), Outcome::Capture.as_str());
     let captures = by_outcome.get(&capture).map_or(&[][..], Vec::as_slice);
@@ -113,10 +125,10 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
             out,
             "\nCaptures: {} s after the first approach within {closest} m.\n\
              The evader, where it was caught: {} m over the floor, {} m from the nearest wall and {} m from the second-nearest.\n",
-            spread(&after),
-            spread(&column(0)),
-            spread(&column(1)),
-            spread(&column(2)),
+            spread(&after, SECONDS),
+            spread(&column(0), METRES),
+            spread(&column(1), METRES),
+            spread(&column(2), METRES),
         );
     }
     out
@@ -169,6 +181,7 @@ mod tests {
         assert!((p.first_within[0].unwrap() - 1.7).abs() < 1e-9, "{p:?}");
         assert!((p.first_within[1].unwrap() - 2.9).abs() < 1e-9, "{p:?}");
         assert_eq!(p.end_s, 3.8);
+        assert!((p.evader_lowest - 0.2).abs() < 1e-9, "{p:?}");
         // 0.2 m up, 0.5 m from the wall at x = 3, 2 m from the one at y = -3.
         for (got, want) in p.evader_at_end.iter().zip([0.2, 0.5, 2.0]) {
             assert!((got - want).abs() < 1e-9, "{p:?}");
@@ -198,9 +211,13 @@ mod tests {
         let timeout = episode_phases(&approach([0.0, 0.0, 1.0], 1.0), "timeout", 1, &within, BOUNDS).unwrap();
         let table = phase_table("test", &[timeout, capture(3.9), capture(4.1), capture(4.3)], &within);
         let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| outcome")).collect();
-        assert_eq!(rows, ["| capture | 3 | 1.7 (1.7–1.7) | 0 | 2.9 (2.9–2.9) | 0 |", "| timeout | 1 | – | 1 | – | 1 |"], "{table}");
+        assert_eq!(
+            rows,
+            ["| capture | 3 | 1.7 (1.7–1.7) | 0 | 2.9 (2.9–2.9) | 0 | 0.20 (0.20–0.20) |", "| timeout | 1 | – | 1 | – | 1 | 1.00 (1.00–1.00) |"],
+            "{table}"
+        );
         // Caught 1.0, 1.2 and 1.4 s after coming within 0.25 m, 0.2 m up, 0.5 and 2 m from the walls.
         assert!(table.contains("Captures: 1.2 (1.1–1.3) s after the first approach within 0.25 m"), "{table}");
-        assert!(table.contains("0.2 (0.2–0.2) m over the floor, 0.5 (0.5–0.5) m from the nearest wall and 2.0 (2.0–2.0) m"), "{table}");
+        assert!(table.contains("0.20 (0.20–0.20) m over the floor, 0.50 (0.50–0.50) m from the nearest wall and 2.00 (2.00–2.00) m"), "{table}");
     }
 }

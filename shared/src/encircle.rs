@@ -55,9 +55,10 @@
 //! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
 //! captures 74 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
-//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them). In the episodes that
-//! time out the evader mostly runs along a wall faster than the striker behind it and seldom gets
-//! down to the floor: the ring, kept off the walls, cannot get ahead of it there
+//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them). The captures come late
+//! (the first approach within 0.3 m at about 13 s, `orchestrator phases`); in the episodes that
+//! time out the evader gets as low and as close, as late, and breaks away along a wall faster than
+//! the striker behind it: the ring, kept off the walls, cannot get ahead of it there
 //! (`scripts/controller-sweep.sh` varies each value the layout reads). The corner scenario sets
 //! `intercept_distance = 0.5` (15 at the default 0.1 m, in `docs/results/controller.md` at
 //! c7921e4), the floor scenario about the same. The cap layout captures 30 of 100

@@ -49,7 +49,8 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     let table = String::from_utf8_lossy(&phases.stdout);
     assert!(phases.status.success(), "{}", String::from_utf8_lossy(&phases.stderr));
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| capture") || l.starts_with("| timeout")).collect();
-    assert_eq!(rows, ["| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 |", "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 |"], "{table}");
+    let want = ["| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 | 1.69 (1.69–1.69) |", "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 | 1.98 (1.86–2.11) |"];
+    assert_eq!(rows, want, "{table}");
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
 }
