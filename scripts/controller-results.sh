@@ -5,6 +5,8 @@
 # of trial 1, else its first episode) in docs/results/plots/. Each scenario is also flown
 # kinematically (`--flight kinematic`: every UAV at its commanded velocity), which separates what
 # a strategy does from what the airframes let it do; its captures are the summary's last column.
+# Each scenario's section ends with `orchestrator phases` of its trial 1: when the pursuers came
+# close, how low the evader flew, and where the captures happened.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
@@ -46,6 +48,9 @@ for name in "${scenarios[@]}"; do
         sed 's/^# /## /' "$dir/eval.md"
         echo
         echo "Trial 1, episode $episode: ![x, y, z against time](plots/$name.png) ![top view](plots/$name-top.png)"
+        echo
+        # Where trial 1's time went: `orchestrator phases` of its recording.
+        ./target/release/orchestrator phases "$dir/trial-1" | sed 's/^# /### /'
     } >> "$out/controller.md.body"
 done
 cat "$out/controller.md.head" "$out/controller.md.body" > "$out/controller.md"
