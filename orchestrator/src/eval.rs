@@ -45,9 +45,9 @@ impl Trial {
     }
 }
 
-/// The arena's evaders as bits of its UAV indices, as `EpisodeEnd::touched` numbers them.
+/// The arena's evader as a bit of its UAV index, as `EpisodeEnd::touched` numbers them.
 pub fn evader_bits(s: &Scenario) -> u64 {
-    s.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).fold(0, |bits, (i, _)| bits | 1 << i)
+    1 << s.evader_uav()
 }
 
 /// The scenario of trial `trial`: its own seed, `episodes` episodes, learning (and so

@@ -4,16 +4,15 @@
 //! approaches and where the evader was caught (its height over the floor and its distances from
 //! the two nearest walls).
 //! Written for the controller issue's question of what a capture waits for; any recorded run
-//! with one evader reads.
+//! reads.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 use boidspe_shared::messages::Outcome;
-use boidspe_shared::scenario::Role;
 
-use crate::recording::{Episode, InputError, Recording, input};
+use crate::recording::{Episode, InputError, Recording};
 
 /// What an episode that `episodes.csv` does not list (the recording's last, cut short) counts as.
 const UNFINISHED: &str = "unfinished";
@@ -117,8 +116,7 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
     }
     let capture = (Outcome::ALL.iter().position(|o| matches!(o, Outcome::Capture)).expect("listed"), Outcome::Capture.as_str());
     let captures = by_outcome.get(&capture).map_or(&[][..], Vec::as_slice);
-    if let (Some(&closest), false) = (within.iter().min_by(|a, b| a.total_cmp(b)), captures.is_empty()) {
-        let k = within.iter().position(|&d| d == closest).expect("the closest is one of them");
+    if let (Some((k, &closest)), false) = (within.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)), captures.is_empty()) {
         let after: Vec<f64> = captures.iter().filter_map(|e| e.first_within[k].map(|t| e.end_s - t)).collect();
         let column = |c: usize| captures.iter().map(|e| e.evader_at_end[c]).collect::<Vec<_>>();
         let _ = write!(
@@ -140,11 +138,7 @@ pub fn phases_of_runs(run_dirs: &[&Path], within: &[f64]) -> Result<String, Inpu
     let mut names: Vec<String> = Vec::new();
     for dir in run_dirs {
         let Recording { scenario, episodes: recorded, outcomes } = Recording::read(dir, usize::MAX)?;
-        let mut evaders = scenario.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).map(|(i, _)| i);
-        let evader = match (evaders.next(), evaders.next()) {
-            (Some(i), None) => i,
-            _ => return Err(input(&dir.join("scenario.toml"), "the phase table needs exactly one evader")),
-        };
+        let evader = scenario.evader_uav();
         let bounds = (scenario.arena.bounds_min, scenario.arena.bounds_max);
         for ep in &recorded {
             let outcome = outcomes.get(&(ep.arena, ep.episode)).map_or(UNFINISHED, String::as_str);

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use boidspe_shared::scenario::{Role, Scenario};
+use boidspe_shared::scenario::Scenario;
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -56,14 +56,13 @@ where
 }
 
 /// x, y, z against time, one panel each.
-fn draw_axes(path: &Path, title: &str, ep: &Episode, evader: &[usize], s: &Scenario) -> Result<(), PlotError> {
+fn draw_axes(path: &Path, title: &str, ep: &Episode, ev: usize, s: &Scenario) -> Result<(), PlotError> {
     let e = draw_err(path);
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(|x| e(&x))?;
     let panels = root.split_evenly((3, 1));
     let t_max = ep.uavs.iter().filter_map(|p| p.last()).map(|(t, _)| *t).fold(0.0, f64::max).max(1e-3);
-    let ev = evader.first().copied().unwrap_or(usize::MAX);
     for (axis, panel) in panels.iter().enumerate() {
         let (lo, hi) = (s.arena.bounds_min[axis], s.arena.bounds_max[axis]);
         let mut chart = ChartBuilder::on(panel)
@@ -96,11 +95,10 @@ fn draw_axes(path: &Path, title: &str, ep: &Episode, evader: &[usize], s: &Scena
 }
 
 /// The paths seen from above (x–y), start marked with a circle, end with a cross.
-fn draw_top(path: &Path, title: &str, ep: &Episode, evader: &[usize], s: &Scenario) -> Result<(), PlotError> {
+fn draw_top(path: &Path, title: &str, ep: &Episode, ev: usize, s: &Scenario) -> Result<(), PlotError> {
     let e = draw_err(path);
     let root = BitMapBackend::new(path, (SIZE.1, SIZE.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let ev = evader.first().copied().unwrap_or(usize::MAX);
     let [x0, y0, _] = s.arena.bounds_min;
     let [x1, y1, _] = s.arena.bounds_max;
     let mut chart = ChartBuilder::on(&root)
@@ -132,7 +130,7 @@ fn draw_top(path: &Path, title: &str, ep: &Episode, evader: &[usize], s: &Scenar
 /// Returns the files written.
 pub fn plot_run(run_dir: &Path, max_episodes: usize) -> Result<Vec<PathBuf>, PlotError> {
     let Recording { scenario: s, episodes, outcomes } = Recording::read(run_dir, max_episodes)?;
-    let evader: Vec<usize> = s.uav_teams().enumerate().filter(|(_, t)| t.role == Role::Evader).map(|(i, _)| i).collect();
+    let evader = s.evader_uav();
     let out = run_dir.join("plots");
     std::fs::create_dir_all(&out).map_err(|e| input(&out, format!("cannot create: {e}")))?;
     register_font();
@@ -142,9 +140,9 @@ pub fn plot_run(run_dir: &Path, max_episodes: usize) -> Result<Vec<PathBuf>, Plo
         let title = format!("{}: arena {}, episode {}{outcome}", s.name, ep.arena, ep.episode);
         let stem = format!("arena{}-episode{}", ep.arena, ep.episode);
         let axes = out.join(format!("{stem}.png"));
-        draw_axes(&axes, &title, ep, &evader, &s)?;
+        draw_axes(&axes, &title, ep, evader, &s)?;
         let top = out.join(format!("{stem}-top.png"));
-        draw_top(&top, &format!("{title}, top view"), ep, &evader, &s)?;
+        draw_top(&top, &format!("{title}, top view"), ep, evader, &s)?;
         written.extend([axes, top]);
     }
     Ok(written)

@@ -650,6 +650,11 @@ impl Scenario {
         self.teams.iter().flat_map(|t| std::iter::repeat_n(t, t.count as usize))
     }
 
+    /// The arena's UAV index of its evader (a validated scenario has exactly one).
+    pub fn evader_uav(&self) -> usize {
+        self.uav_teams().position(|t| t.role == Role::Evader).expect("a validated scenario has one evader")
+    }
+
     /// Whether any team learns (the run then has a learner process).
     pub fn learns(&self) -> bool {
         self.teams.iter().any(|t| t.learn)

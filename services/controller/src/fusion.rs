@@ -44,7 +44,7 @@ impl Fusion {
         }
         let teams: Vec<_> = s.uav_teams().collect();
         let pursuers: Vec<usize> = (0..teams.len()).filter(|&i| teams[i].role == Role::Pursuer).collect();
-        let evader = teams.iter().position(|t| t.role == Role::Evader).expect("a validated scenario has one evader");
+        let evader = s.evader_uav();
         let pursuer_speeds: Vec<f64> = pursuers.iter().map(|&i| teams[i].max_speed).collect();
         let boids = pursuer_speeds
             .iter()
