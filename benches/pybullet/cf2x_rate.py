@@ -212,6 +212,11 @@ def check():
     return worst
 
 
+def matches_reference(worst):
+    """Whether `check`'s errors are all within the limits."""
+    return all(r <= CHECK_RPM and e <= CHECK_POSITION_M for r, e in worst.values())
+
+
 def grid(n):
     """benches/benches/physics.rs's layout."""
     return [[(i % 4) - 1.5, ((i // 4) % 4) - 1.5, 0.5 + 0.5 * (i // 16)] for i in range(n)]
@@ -259,7 +264,7 @@ def main():
     worst = check()
     for name, (rpm_error, position_error) in worst.items():
         print(f"{name}: largest RPM error {rpm_error:.1e}, largest position error open loop {position_error:.1e} m", file=sys.stderr)
-    if any(r > CHECK_RPM or e > CHECK_POSITION_M for r, e in worst.values()):
+    if not matches_reference(worst):
         print(f"cf2x_rate: off the reference by more than {CHECK_RPM} RPM or {CHECK_POSITION_M} m; nothing timed", file=sys.stderr)
         return 1
     if args.mode == "rate":
