@@ -7,7 +7,7 @@ itself against data/pybullet first, with ground effect, drag and downwash), reco
 the data/pybullet format, then flies that file's commands closed loop in ours (`physics fly
 --mode pyb-gnd-drag-dw`), and prints the peak and RMS horizontal speed of each.
 
-    python reversal.py [--physics target/release/physics] [--speed 0.65] [--half-periods 0.3,0.5,1.0] [--seconds 6]
+    python reversal.py [--physics target/release/physics] [--speed 0.65] [--half-periods 0.3,0.45,0.6,0.8,1.0] [--seconds 6]
 """
 
 import argparse
@@ -56,7 +56,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--physics", default="target/release/physics", help="our physics binary")
     parser.add_argument("--speed", type=float, default=0.65, help="the command's speed, m/s (the fast evader's)")
-    parser.add_argument("--half-periods", default="0.3,0.5,1.0", help="seconds between reversals")
+    parser.add_argument("--half-periods", default="0.3,0.45,0.6,0.8,1.0", help="seconds between reversals")
     parser.add_argument("--seconds", type=float, default=6.0)
     args = parser.parse_args()
     worst = cf2x_rate.check()
