@@ -22,6 +22,9 @@ pub struct Trial {
     pub crashes: u32,
     /// The crashes in which the evader touched something (a face, an obstacle, a UAV).
     pub evader_crashes: u32,
+    /// Of those, the ones in which the evader touched a face or an obstacle (the rest: it touched
+    /// only UAVs, and the crash was another's).
+    pub evader_face_crashes: u32,
     pub out_of_bounds: u32,
     /// Mean simulated time to capture over the captured episodes; NaN when none was.
     pub mean_capture_s: f64,
@@ -33,12 +36,14 @@ impl Trial {
         let captured: Vec<f64> =
             episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).map(|e| f64::from(e.capture_s)).collect();
         let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o as u32).count() as u32;
+        let evader_crashes = || episodes.iter().filter(|e| e.outcome == Outcome::Crash as u32 && e.touched & evaders != 0);
         Self {
             episodes: episodes.len() as u32,
             captures: captured.len() as u32,
             timeouts: count(Outcome::Timeout),
             crashes: count(Outcome::Crash),
-            evader_crashes: episodes.iter().filter(|e| e.outcome == Outcome::Crash as u32 && e.touched & evaders != 0).count() as u32,
+            evader_crashes: evader_crashes().count() as u32,
+            evader_face_crashes: evader_crashes().filter(|e| e.touched_faces & evaders != 0).count() as u32,
             out_of_bounds: count(Outcome::OutOfBounds),
             mean_capture_s: if captured.is_empty() { f64::NAN } else { captured.iter().sum::<f64>() / captured.len() as f64 },
         }
@@ -121,19 +126,20 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let _ = writeln!(out, "| Number of tests/Test episode | Duration of each test | Number of successful captures |");
     let _ = writeln!(out, "|---|---|---|");
     let _ = writeln!(out, "| {}/{episodes} | {} s | {} ({min}~{max}) |\n", trials.len(), s.episode.max_s, captures.join(", "));
-    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Evader crashes | Out of bounds |");
-    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Evader crashes | of them into a face | Out of bounds |");
+    let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (i, t) in trials.iter().enumerate() {
         let mean = if t.mean_capture_s.is_nan() { "–".to_string() } else { format!("{:.2}", t.mean_capture_s) };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {mean} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {mean} | {} | {} | {} | {} | {} |",
             i + 1,
             t.episodes,
             t.captures,
             t.timeouts,
             t.crashes,
             t.evader_crashes,
+            t.evader_face_crashes,
             t.out_of_bounds
         );
     }
@@ -153,7 +159,8 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let _ = writeln!(
         out,
         "- Crash (the episode ends, not a capture): a UAV collision with {}; evader crashes: those in which the evader \
-         touched something; leaving the arena ends it: {}.",
+         touched something, of them into a face: those in which it touched a face or an obstacle, not only UAVs; \
+         leaving the arena ends it: {}.",
         classes.join(", "),
         e.end_on_out_of_bounds
     );
@@ -203,14 +210,22 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn a_crash_is_the_evaders_when_the_evader_touched_something() {
-        let end = |outcome: Outcome, touched: u64| EpisodeEnd { outcome: outcome as u32, touched, ..EpisodeEnd::default() };
+    fn a_crash_is_the_evaders_when_the_evader_touched_something_and_its_contacts_say_into_what() {
+        let end = |outcome: Outcome, touched: u64, touched_faces: u64| EpisodeEnd { outcome: outcome as u32, touched, touched_faces, ..EpisodeEnd::default() };
         let teams = "[[team]]\nrole = \"pursuer\"\ncount = 2\n[[team]]\nrole = \"evader\"\n";
         let evaders = evader_bits(&Scenario::parse(teams, Path::new("t.toml")).unwrap());
         assert_eq!(evaders, 0b100);
-        let episodes = [end(Outcome::Crash, 0b100), end(Outcome::Crash, 0b011), end(Outcome::Crash, 0b101), end(Outcome::Timeout, 0b100)];
+        let episodes = [
+            // The evader into a face; pursuers into each other; pursuer 0 into the evader, which
+            // then fell; pursuer 1 into the evader and into a face; a timeout.
+            end(Outcome::Crash, 0b100, 0b100),
+            end(Outcome::Crash, 0b011, 0),
+            end(Outcome::Crash, 0b101, 0b100),
+            end(Outcome::Crash, 0b110, 0b010),
+            end(Outcome::Timeout, 0b100, 0b100),
+        ];
         let t = Trial::from_episodes(&episodes, evaders);
-        assert_eq!((t.crashes, t.evader_crashes, t.timeouts), (3, 2, 1));
+        assert_eq!((t.crashes, t.evader_crashes, t.evader_face_crashes, t.timeouts), (4, 3, 2, 1));
     }
 
     #[test]

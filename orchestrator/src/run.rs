@@ -21,7 +21,7 @@ use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
 pub const EPISODES_HEADER: &str =
-    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return,touched_uavs";
+    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return,touched_uavs,touched_faces";
 
 /// A fresh run id: the scenario name, the wall-clock second and the process id.
 pub fn new_run_id(name: &str) -> String {
@@ -36,16 +36,18 @@ pub fn episode_row(e: &EpisodeEnd, control_hz: u32) -> String {
     let duration = f64::from(e.ticks) / f64::from(control_hz);
     let capture = if e.capture_s.is_nan() { String::new() } else { format!("{:.4}", e.capture_s) };
     let [uu, uf, uw, uo] = e.collisions;
-    // The UAVs that touched something, by their index in the arena, `;` between them.
-    let touched: Vec<String> = (0..u64::BITS).filter(|i| e.touched >> i & 1 == 1).map(|i| i.to_string()).collect();
+    // The UAVs that touched something, and a face or an obstacle, by their index in the arena,
+    // `;` between them.
+    let uavs = |bits: u64| (0..u64::BITS).filter(|i| bits >> i & 1 == 1).map(|i| i.to_string()).collect::<Vec<_>>().join(";");
     format!(
-        "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4},{}",
+        "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4},{},{}",
         e.arena,
         e.episode,
         e.min_distance,
         e.pursuer_return,
         e.evader_return,
-        touched.join(";")
+        uavs(e.touched),
+        uavs(e.touched_faces)
     )
 }
 
@@ -59,6 +61,11 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
     let real = |i: usize| f[i].parse::<f32>().ok();
     let count = |i: usize| f[i].parse::<u32>().ok();
     let outcome = Outcome::ALL.into_iter().find(|o| o.as_str() == f[2])?;
+    let uavs = |i: usize| {
+        f[i].split(';')
+            .filter(|i| !i.is_empty())
+            .try_fold(0u64, |bits, i| i.parse::<u32>().ok().filter(|&i| i < u64::BITS).map(|i| bits | 1 << i))
+    };
     let duration: f64 = f[3].parse().ok()?;
     Some(EpisodeEnd {
         arena: count(0)?,
@@ -72,10 +79,8 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
         last: 0,
         pursuer_return: real(10)?,
         evader_return: real(11)?,
-        touched: f[12]
-            .split(';')
-            .filter(|i| !i.is_empty())
-            .try_fold(0u64, |bits, i| i.parse::<u32>().ok().filter(|&i| i < u64::BITS).map(|i| bits | 1 << i))?,
+        touched: uavs(12)?,
+        touched_faces: uavs(13)?,
     })
 }
 
@@ -500,11 +505,12 @@ mod tests {
             let e = parse_episode_row(line, 48).unwrap_or_else(|| panic!("{line}"));
             assert_eq!(episode_row(&e, 48), line);
         }
-        assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0,", 48), None, "an unknown outcome");
-        let crashed = "0,1,crash,1.0000,,0.1000,1,0,1,0,1.0000,-1.0000,0;4";
+        assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0,,", 48), None, "an unknown outcome");
+        let crashed = "0,1,crash,1.0000,,0.1000,1,0,1,0,1.0000,-1.0000,0;1;4,1";
         let e = parse_episode_row(crashed, 48).unwrap();
-        assert_eq!((e.touched, episode_row(&e, 48).as_str()), (0b10001, crashed), "the UAVs that touched something");
-        assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,64", 48), None, "a UAV index past 63");
+        assert_eq!((e.touched, e.touched_faces, episode_row(&e, 48).as_str()), (0b10011, 0b10, crashed), "the UAVs that touched something, a face");
+        assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,64,", 48), None, "a UAV index past 63");
+        assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,1,x", 48), None, "a face column that is not a list");
         assert_eq!(parse_episode_row("0,1,timeout,1.0", 48), None, "a short row");
     }
 }

@@ -97,7 +97,7 @@ impl Outcome {
 /// One finished episode, published by physics.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.EpisodeEnd.v3")]
+#[type_name("boidspe.EpisodeEnd.v4")]
 pub struct EpisodeEnd {
     pub arena: u32,
     pub episode: u32,
@@ -112,7 +112,7 @@ pub struct EpisodeEnd {
     pub capture_s: f32,
     /// Smallest pursuer–evader distance over the episode, m.
     pub min_distance: f32,
-    /// Collisions per class: UAV–UAV, UAV–floor, UAV–wall, UAV–obstacle.
+    /// Collisions per class, in `CollisionClass` order: UAV–UAV, UAV–floor, UAV–wall, UAV–obstacle.
     pub collisions: [u32; 4],
     /// Non-zero on the last episode of the run's budget: physics stops after it.
     pub last: u32,
@@ -122,6 +122,8 @@ pub struct EpisodeEnd {
     /// The UAVs that touched a face, an obstacle or another UAV over the episode: bit i is the
     /// arena's UAV i (which of them crashed, where `collisions` only counts the contacts).
     pub touched: u64,
+    /// Of those, the ones that touched a face or an obstacle.
+    pub touched_faces: u64,
 }
 
 /// What a process tells the orchestrator about itself.

@@ -142,6 +142,15 @@ pub struct CollisionCounts {
     pub uav_obstacle: u32,
 }
 
+/// Which UAVs touched something since the episode started: bit i is UAV i.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Touched {
+    /// A face, an obstacle or another UAV.
+    pub any: u64,
+    /// A face or an obstacle.
+    pub faces: u64,
+}
+
 /// Contact between two UAVs' airframes over one tick, as rapier's contact manifold reports it
 /// (its points within the prediction distance; `min_dist` < 0 is penetration).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -186,23 +195,25 @@ const KIND_OBSTACLE: u128 = 3;
 #[derive(Default)]
 struct CollisionLog {
     counts: [AtomicU32; 4],
-    /// Bit i: UAV i touched something this episode.
+    /// Bit i: UAV i touched something this episode; a face or an obstacle.
     touched: AtomicU64,
+    touched_faces: AtomicU64,
 }
 
 impl CollisionLog {
-    fn read(&self) -> (CollisionCounts, u64) {
+    fn read(&self) -> (CollisionCounts, Touched) {
         let c = |k: usize| self.counts[k].load(Ordering::Relaxed);
         (
             CollisionCounts { uav_uav: c(0), uav_floor: c(1), uav_wall: c(2), uav_obstacle: c(3) },
-            self.touched.load(Ordering::Relaxed),
+            Touched { any: self.touched.load(Ordering::Relaxed), faces: self.touched_faces.load(Ordering::Relaxed) },
         )
     }
-    fn write(&self, counts: CollisionCounts, touched: u64) {
+    fn write(&self, counts: CollisionCounts, touched: Touched) {
         for (slot, value) in self.counts.iter().zip([counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle]) {
             slot.store(value, Ordering::Relaxed);
         }
-        self.touched.store(touched, Ordering::Relaxed);
+        self.touched.store(touched.any, Ordering::Relaxed);
+        self.touched_faces.store(touched.faces, Ordering::Relaxed);
     }
 }
 
@@ -220,6 +231,9 @@ impl EventHandler for CollisionLog {
         };
         self.counts[class].fetch_add(1, Ordering::Relaxed);
         self.touched.fetch_or(uav_bit(a) | uav_bit(b), Ordering::Relaxed);
+        if class != 0 {
+            self.touched_faces.fetch_or(uav_bit(a) | uav_bit(b), Ordering::Relaxed);
+        }
     }
 
     fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, _: Real) {}
@@ -266,7 +280,7 @@ struct Uav {
 pub struct ArenaSnapshot {
     world: World,
     uavs: Vec<Uav>,
-    collisions: (CollisionCounts, u64),
+    collisions: (CollisionCounts, Touched),
     tick: u64,
 }
 
@@ -388,7 +402,7 @@ impl Arena {
             // Like PyBullet after a reset, the cached link frame is the initial pose.
             uav.lagged = quat_to_f64(*body.rotation());
         }
-        self.collisions.write(CollisionCounts::default(), 0);
+        self.collisions.write(CollisionCounts::default(), Touched::default());
         self.tick = 0;
         Ok(())
     }
@@ -568,8 +582,8 @@ impl Arena {
         UavState { body: body_state(&self.world.bodies[u.body]), rpm: u.rpm }
     }
 
-    /// Collisions counted since the last reset, and a bit mask of the UAVs involved.
-    pub fn collisions(&self) -> (CollisionCounts, u64) {
+    /// Collisions counted since the last reset, and which UAVs were involved.
+    pub fn collisions(&self) -> (CollisionCounts, Touched) {
         self.collisions.read()
     }
 

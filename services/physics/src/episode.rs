@@ -5,7 +5,7 @@
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::scenario::{CollisionClass, Role, Scenario};
 
-use crate::arena::{Arena, CollisionCounts};
+use crate::arena::Arena;
 use crate::math::DVec3;
 
 /// The scenario's episode rules in ticks.
@@ -89,7 +89,7 @@ impl Judge {
     /// The message for an episode that ended with `outcome`.
     pub fn summary(&self, rules: &Rules, arena: &Arena, arena_index: u32, episode: u32, outcome: Outcome, end_tick: u64) -> EpisodeEnd {
         let ticks = arena.tick() as u32;
-        let (counts, touched): (CollisionCounts, u64) = arena.collisions();
+        let (counts, touched) = arena.collisions();
         EpisodeEnd {
             arena: arena_index,
             episode,
@@ -103,7 +103,8 @@ impl Judge {
             last: 0,
             pursuer_return: 0.0,
             evader_return: 0.0,
-            touched,
+            touched: touched.any,
+            touched_faces: touched.faces,
         }
     }
 }

@@ -25,7 +25,7 @@ fn two_drones_flying_into_each_other_collide() {
     let (counts, touched) = arena.collisions();
     assert_eq!(counts.uav_uav, 1);
     assert_eq!((counts.uav_floor, counts.uav_wall, counts.uav_obstacle), (0, 0, 0), "{counts:?}");
-    assert_eq!(touched, 0b11);
+    assert_eq!((touched.any, touched.faces), (0b11, 0));
 }
 
 #[test]
@@ -40,7 +40,7 @@ fn floor_wall_and_obstacle_contacts_are_classified() {
     let (counts, touched) = arena.collisions();
     assert!(counts.uav_floor >= 1 && counts.uav_wall >= 1 && counts.uav_obstacle >= 1, "{counts:?}");
     assert_eq!(counts.uav_uav, 0);
-    assert_eq!(touched, 0b111);
+    assert_eq!((touched.any, touched.faces), (0b111, 0b111));
     // A wall stops the drone: it never leaves the box.
     assert_eq!(arena.out_of_bounds(), 0);
     assert!(arena.uav_state(1).body.position.x < 3.0);
