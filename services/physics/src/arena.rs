@@ -195,7 +195,8 @@ const KIND_OBSTACLE: u128 = 3;
 #[derive(Default)]
 struct CollisionLog {
     counts: [AtomicU32; 4],
-    /// Bit i: UAV i touched something this episode; a face or an obstacle.
+    /// Bit i: UAV i touched something this episode ([`Touched::any`]); a face or an obstacle
+    /// ([`Touched::faces`]).
     touched: AtomicU64,
     touched_faces: AtomicU64,
 }
@@ -229,10 +230,11 @@ impl EventHandler for CollisionLog {
             (KIND_UAV, other) | (other, KIND_UAV) => other as usize,
             _ => return,
         };
+        let uavs = uav_bit(a) | uav_bit(b);
         self.counts[class].fetch_add(1, Ordering::Relaxed);
-        self.touched.fetch_or(uav_bit(a) | uav_bit(b), Ordering::Relaxed);
+        self.touched.fetch_or(uavs, Ordering::Relaxed);
         if class != 0 {
-            self.touched_faces.fetch_or(uav_bit(a) | uav_bit(b), Ordering::Relaxed);
+            self.touched_faces.fetch_or(uavs, Ordering::Relaxed);
         }
     }
 
