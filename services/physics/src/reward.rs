@@ -1,6 +1,7 @@
 //! Rewards, computed where the ground truth is (`[reward]` in the scenario; the paper's Sec. 3.6).
 //!
-//! One pursuer (Eq. 3): r = k (d_{t−1} − d_t) − R·[d_t > D_f] + R_f·[d_t < D_n], the evader −r.
+//! One pursuer (Eq. 3): `r = k (d_{t−1} − d_t) − R·[d_t > D_f] + R_f·[d_t < D_n]` (a bracket is 1
+//! where its condition holds), the evader −r.
 //! Several (Eqs. 4–7): pursuer i gets r_i + r_g with
 //! r_i = Σ_{j≠i} k_1 r_1(d_ij) + k_2 r_2(d_ie), r_1(d) = −R_r if d ≤ x_1 else −a·d,
 //! r_2(d) = β / (d + α), r_g = ρ / (d_ce + γ) (d_ce: the pursuers' centroid to the evader); the

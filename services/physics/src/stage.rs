@@ -77,7 +77,7 @@ fn write_error(e: std::io::Error) -> StageError {
 }
 
 /// Entry `index` of the frame: UAV `index % n` of arena `index / n`, in its message form,
-/// without the reward fields (see [`Physics::publish_frame`]).
+/// without the reward fields (`Physics::publish_frame` adds them).
 pub fn frame_entry(arenas: &Arenas, index: usize) -> UavState {
     let n = arenas.uavs_per_arena();
     let arena = arenas.arena(index / n);
