@@ -61,10 +61,11 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
     let real = |i: usize| f[i].parse::<f32>().ok();
     let count = |i: usize| f[i].parse::<u32>().ok();
     let outcome = Outcome::ALL.into_iter().find(|o| o.as_str() == f[2])?;
-    let uavs = |i: usize| {
-        f[i].split(';')
-            .filter(|i| !i.is_empty())
-            .try_fold(0u64, |bits, i| i.parse::<u32>().ok().filter(|&i| i < u64::BITS).map(|i| bits | 1 << i))
+    let uavs = |column: usize| {
+        f[column]
+            .split(';')
+            .filter(|uav| !uav.is_empty())
+            .try_fold(0u64, |bits, uav| uav.parse::<u32>().ok().filter(|&uav| uav < u64::BITS).map(|uav| bits | 1 << uav))
     };
     let duration: f64 = f[3].parse().ok()?;
     Some(EpisodeEnd {

@@ -226,14 +226,14 @@ impl EventHandler for CollisionLog {
         let (kind_a, kind_b) = (a & 0xff, b & 0xff);
         let uav_bit = |data: u128| if data & 0xff == KIND_UAV { 1u64 << (data >> 8) } else { 0 };
         let class = match (kind_a, kind_b) {
-            (KIND_UAV, KIND_UAV) => 0,
+            // The class is the kind of what the UAV touched: `counts` is in kind order.
             (KIND_UAV, other) | (other, KIND_UAV) => other as usize,
             _ => return,
         };
         let uavs = uav_bit(a) | uav_bit(b);
         self.counts[class].fetch_add(1, Ordering::Relaxed);
         self.touched.fetch_or(uavs, Ordering::Relaxed);
-        if class != 0 {
+        if class != KIND_UAV as usize {
             self.touched_faces.fetch_or(uavs, Ordering::Relaxed);
         }
     }
