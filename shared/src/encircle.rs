@@ -96,6 +96,18 @@ const DIVE_HEIGHT: f64 = 0.45;
 const DIVE_SPEED: f64 = 0.3;
 const DIVE_LIFT: f64 = 0.3;
 
+/// Floor herding: while a pursuer strikes, an evader within `WALL_BLOCK_NEAR` (m) of a wall that
+/// runs along it faster than `WALL_BLOCK_SPEED` (m/s) is blocked ahead: the ring gate nearest the
+/// point `WALL_BLOCK_AHEAD` (m) ahead of it along the wall (no farther than the corner),
+/// `WALL_BLOCK_OFFSET` (m) off the wall and `ring_height` above the evader moves there, not kept
+/// `corner_inset` off the walls, and the nearest pursuer other than the striker takes it. Traced
+/// in `4v1-fast-evader-boids`: the episodes that timed out ended with the evader running along a
+/// wall at full speed, 0.3 m off it, with the ring (kept off the walls) and the striker trailing.
+const WALL_BLOCK_NEAR: f64 = 0.6;
+const WALL_BLOCK_SPEED: f64 = 0.3;
+const WALL_BLOCK_AHEAD: f64 = 0.6;
+const WALL_BLOCK_OFFSET: f64 = 0.3;
+
 /// Half-angle of the cap's ring of gates around the direction away from the corner (10°): nearly
 /// all on the far side; in the kinematic model wider caps let the evader out sideways.
 pub const CAP_HALF_ANGLE: f64 = std::f64::consts::PI / 18.0;
@@ -266,6 +278,31 @@ impl Encirclement {
         DVec3::from_array(std::array::from_fn(|a| if at[a] - lo[a] <= hi[a] - at[a] { lo[a] + inset } else { hi[a] - inset }))
     }
 
+    /// Floor herding's block ahead of an evader that runs along a wall (see `WALL_BLOCK_NEAR`),
+    /// if it does.
+    fn wall_block(&self, evader: Boid) -> Option<DVec3> {
+        let (e, lo, hi) = (evader.position, self.bounds_min, self.bounds_max);
+        // The nearest wall: its axis, the evader's distance to it and the block's line beside it.
+        let (wall_axis, distance, line) = [
+            (0, e.x - lo.x, lo.x + WALL_BLOCK_OFFSET),
+            (0, hi.x - e.x, hi.x - WALL_BLOCK_OFFSET),
+            (1, e.y - lo.y, lo.y + WALL_BLOCK_OFFSET),
+            (1, hi.y - e.y, hi.y - WALL_BLOCK_OFFSET),
+        ]
+        .into_iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        let along = 1 - wall_axis;
+        let speed = evader.velocity[along];
+        if distance >= WALL_BLOCK_NEAR || speed.abs() <= WALL_BLOCK_SPEED {
+            return None;
+        }
+        let ahead = e[along] + WALL_BLOCK_AHEAD * speed.signum();
+        let mut block = e + DVec3::Z * self.params.ring_height;
+        block[wall_axis] = line;
+        block[along] = if speed > 0.0 { ahead.min(hi[along] - WALL_BLOCK_OFFSET) } else { ahead.max(lo[along] + WALL_BLOCK_OFFSET) };
+        Some(block)
+    }
+
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
     /// written to `out`. `speeds[i]` is pursuer i's maximum speed, `evader_speed` the evader's.
     pub fn steer(&mut self, evader: Boid, evader_speed: f64, pursuers: &[Boid], speeds: &[f64], out: &mut [DVec3]) -> Plan {
@@ -285,6 +322,7 @@ impl Encirclement {
         };
 
         self.gates.clear();
+        let mut block_gate = None;
         match p.herding {
             Herding::Corner => {
                 // The gates stand on rays from the corner, farther out than the evader, so that it
@@ -303,6 +341,11 @@ impl Encirclement {
                     let t = phase + std::f64::consts::TAU * m as f64 / n as f64;
                     e + DVec3::new(t.cos() * p.ring_radius, t.sin() * p.ring_radius, p.ring_height)
                 }));
+                if let Some(block) = striker.and_then(|_| self.wall_block(evader)) {
+                    let m = (0..n).min_by(|&a, &b| self.gates[a].distance(block).total_cmp(&self.gates[b].distance(block))).expect("a gate per pursuer");
+                    self.gates[m] = block;
+                    block_gate = Some(m);
+                }
             }
             Herding::Cap => {
                 // A cap `ring_radius` out on the side away from the corner, evenly spaced between
@@ -322,14 +365,24 @@ impl Encirclement {
 
         // Each pursuer takes the free slot nearest it, nearest pairs first. A layout with a gate
         // per pursuer keeps one for the striker to return to; with one fewer (the cap's, spread
-        // over the others), the striker takes none.
+        // over the others), the striker takes none. A wall block goes first, to the nearest
+        // pursuer that does not strike.
         let slots = self.gates.len();
         self.slot_of.clear();
         self.slot_of.resize(n, usize::MAX);
         self.taken.clear();
         self.taken.resize(slots, false);
         let gated = |i: usize| slots == n || Some(i) != striker;
-        for _ in 0..slots {
+        let mut assigned = 0;
+        if let Some(m) = block_gate {
+            let distance = |i: usize| pursuers[i].position.distance(self.gates[m]);
+            if let Some(i) = (0..n).filter(|&i| Some(i) != striker).min_by(|&a, &b| distance(a).total_cmp(&distance(b))) {
+                self.slot_of[i] = m;
+                self.taken[m] = true;
+                assigned = 1;
+            }
+        }
+        for _ in assigned..slots {
             let mut best = (f64::INFINITY, usize::MAX, 0);
             for i in (0..n).filter(|&i| self.slot_of[i] == usize::MAX && gated(i)) {
                 for m in (0..slots).filter(|&m| !self.taken[m]) {
@@ -372,11 +425,12 @@ impl Encirclement {
             } else {
                 self.gates[self.slot_of[i]]
             };
-            // No target inside a face; gates no nearer than `corner_inset` to the faces of the
-            // layout's gate axes.
+            // No target inside a face; gates (but a wall block) no nearer than `corner_inset` to
+            // the faces of the layout's gate axes.
             let gate_inset = p.corner_inset.max(TARGET_INSET);
+            let kept_off = !striking && block_gate.is_none_or(|m| self.slot_of[i] != m);
             let inset = DVec3::from_array(std::array::from_fn(|a| {
-                if !striking && p.herding.gate_inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
+                if kept_off && p.herding.gate_inset_axes().contains(&a) { gate_inset } else { TARGET_INSET }
             }));
             let target = target.clamp(self.bounds_min + inset, self.bounds_max - inset);
             out[i] = lead + (target - at) / p.approach_radius;
@@ -580,6 +634,38 @@ mod tests {
         // Low but sinking slowly, or falling fast but high: straight above at the strike distance.
         assert!(place_for(&mut a, &mut out, 0.3, 0.2).distance(above) < 1e-9);
         assert!(place_for(&mut a, &mut out, 0.6, 0.5).distance(above) < 1e-9);
+    }
+
+    #[test]
+    fn a_ring_pursuer_blocks_an_evader_that_runs_along_a_wall_while_another_strikes() {
+        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, ring_height: 0.25, corner_inset: 1.0, strike_coverage: 0.0, ..PARAMS };
+        // Low, 0.3 m off the −y wall, running +x along it; the striker just above, the others
+        // trailing on the open side.
+        let running = Boid { position: DVec3::new(0.0, -2.7, 0.3), velocity: DVec3::new(0.6, 0.05, 0.0) };
+        let pursuers = [[0.05, -2.7, 0.45], [-0.8, -2.0, 0.6], [-0.3, -1.5, 0.6], [-1.2, -1.8, 0.6]]
+            .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });
+        let targets = |evader: Boid| {
+            let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+            let mut out = [DVec3::ZERO; 4];
+            let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+            assert_eq!(plan.striker, Some(0), "{plan:?}");
+            (1..4).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>()
+        };
+        // The block: WALL_BLOCK_AHEAD ahead, WALL_BLOCK_OFFSET off the wall (not corner_inset),
+        // ring_height above the evader; the nearest non-striker (pursuer 2) takes it.
+        let block = DVec3::new(WALL_BLOCK_AHEAD, -3.0 + WALL_BLOCK_OFFSET, 0.3 + 0.25);
+        let t = targets(running);
+        assert!(t[1].distance(block) < 1e-9, "{t:?}");
+        assert!([t[0], t[2]].iter().all(|g| g.y >= -2.0 - 1e-9), "the others stay corner_inset off: {t:?}");
+        // Near the corner the block stops WALL_BLOCK_OFFSET short of the other wall.
+        let cornered = Boid { position: DVec3::new(2.5, -2.7, 0.3), ..running };
+        assert!((targets(cornered)[1].x - (3.0 - WALL_BLOCK_OFFSET)).abs() < 1e-9);
+        // Slower than WALL_BLOCK_SPEED along the wall, or farther than WALL_BLOCK_NEAR from it:
+        // no block, every ring gate stays corner_inset off the walls.
+        for evader in [Boid { velocity: DVec3::new(0.2, 0.5, 0.0), ..running }, Boid { position: DVec3::new(0.0, -2.3, 0.3), ..running }] {
+            let t = targets(evader);
+            assert!(t.iter().all(|g| g.y >= -2.0 - 1e-9), "{evader:?}: {t:?}");
+        }
     }
 
     /// Where pursuer `i` (maximum speed 0.5 m/s) heads: its steering, less the evader's velocity
