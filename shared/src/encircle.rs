@@ -97,11 +97,13 @@ const DIVE_SPEED: f64 = 0.3;
 const DIVE_LIFT: f64 = 0.3;
 
 /// Floor herding: while a pursuer strikes, an evader within `WALL_BLOCK_NEAR` (m) of a wall that
-/// runs along it faster than `WALL_BLOCK_SPEED` (m/s) is blocked ahead: the ring gate nearest the
-/// point `WALL_BLOCK_AHEAD` (m) ahead of it along the wall (no farther than the corner),
-/// `WALL_BLOCK_OFFSET` (m) off the wall and `ring_height` above the evader moves there, not kept
-/// `corner_inset` off the walls, and the nearest pursuer other than the striker takes it. Traced
-/// in `4v1-fast-evader-boids`: the episodes that timed out ended with the evader running along a
+/// runs along it faster than `WALL_BLOCK_SPEED` (m/s) is blocked ahead. On the line
+/// `WALL_BLOCK_OFFSET` (m) off the wall and `ring_height` above the evader, the block is where the
+/// first pursuer other than the striker can meet the evader's run (the line's nearest point on
+/// that pursuer's Apollonius boundary), or `WALL_BLOCK_AHEAD` (m) ahead of the evader when none
+/// can; no farther than the corner. The ring gate nearest it moves there, not kept `corner_inset`
+/// off the walls, and the nearest pursuer other than the striker takes it. Traced in
+/// `4v1-fast-evader-boids`: the episodes that timed out ended with the evader running along a
 /// wall at full speed, 0.3 m off it, with the ring (kept off the walls) and the striker trailing.
 const WALL_BLOCK_NEAR: f64 = 0.6;
 const WALL_BLOCK_SPEED: f64 = 0.3;
@@ -279,8 +281,8 @@ impl Encirclement {
     }
 
     /// Floor herding's block ahead of an evader that runs along a wall (see `WALL_BLOCK_NEAR`),
-    /// if it does.
-    fn wall_block(&self, evader: Boid) -> Option<DVec3> {
+    /// if it does; `ratio(i)` is pursuer i's speed ratio, and `striker` takes no part.
+    fn wall_block(&self, evader: Boid, pursuers: &[Boid], ratio: impl Fn(usize) -> f64, striker: usize) -> Option<DVec3> {
         let (e, lo, hi) = (evader.position, self.bounds_min, self.bounds_max);
         // The nearest wall: its axis, the evader's distance to it and the block's line beside it.
         let (wall_axis, distance, line) = [
@@ -296,11 +298,16 @@ impl Encirclement {
         if distance >= WALL_BLOCK_NEAR || speed.abs() <= WALL_BLOCK_SPEED {
             return None;
         }
-        let ahead = e[along] + WALL_BLOCK_AHEAD * speed.signum();
-        let mut block = e + DVec3::Z * self.params.ring_height;
-        block[wall_axis] = line;
-        block[along] = if speed > 0.0 { ahead.min(hi[along] - WALL_BLOCK_OFFSET) } else { ahead.max(lo[along] + WALL_BLOCK_OFFSET) };
-        Some(block)
+        let mut start = e + DVec3::Z * self.params.ring_height;
+        start[wall_axis] = line;
+        let mut run = DVec3::ZERO;
+        run[along] = speed.signum();
+        let met = (0..pursuers.len())
+            .filter(|&i| i != striker)
+            .filter_map(|i| ray_to_boundary(pursuers[i].position, start, run, ratio(i)))
+            .min_by(f64::total_cmp);
+        let corner = if speed > 0.0 { hi[along] - WALL_BLOCK_OFFSET } else { lo[along] + WALL_BLOCK_OFFSET };
+        Some(start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min((corner - start[along]) * run[along]))
     }
 
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
@@ -341,7 +348,7 @@ impl Encirclement {
                     let t = phase + std::f64::consts::TAU * m as f64 / n as f64;
                     e + DVec3::new(t.cos() * p.ring_radius, t.sin() * p.ring_radius, p.ring_height)
                 }));
-                if let Some(block) = striker.and_then(|_| self.wall_block(evader)) {
+                if let Some(block) = striker.and_then(|s| self.wall_block(evader, pursuers, ratio, s)) {
                     let m = (0..n).min_by(|&a, &b| self.gates[a].distance(block).total_cmp(&self.gates[b].distance(block))).expect("a gate per pursuer");
                     self.gates[m] = block;
                     block_gate = Some(m);
@@ -660,6 +667,18 @@ mod tests {
         // Near the corner the block stops WALL_BLOCK_OFFSET short of the other wall.
         let cornered = Boid { position: DVec3::new(2.5, -2.7, 0.3), ..running };
         assert!((targets(cornered)[1].x - (3.0 - WALL_BLOCK_OFFSET)).abs() < 1e-9);
+        // A pursuer ahead that can cut the run off: the block is where it meets the evader on the
+        // block's line, on its Apollonius circle (1.3 times as far from the line's start as from it).
+        let ahead = DVec3::new(1.5, -2.2, 0.6);
+        let mut cut_off = pursuers;
+        cut_off[3].position = ahead;
+        let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut out = [DVec3::ZERO; 4];
+        a.steer(running, 0.65, &cut_off, &[0.5; 4], &mut out);
+        let met = heading(&cut_off, &out, 3, running);
+        let start = DVec3::new(0.0, -3.0 + WALL_BLOCK_OFFSET, 0.3 + 0.25);
+        assert!(met.with_x(0.0).distance(start) < 1e-9 && met.x > 0.0 && met.x < ahead.x, "{met}");
+        assert!((met.distance(start) - 1.3 * met.distance(ahead)).abs() < 1e-9, "{met}");
         // Slower than WALL_BLOCK_SPEED along the wall, or farther than WALL_BLOCK_NEAR from it:
         // no block, every ring gate stays corner_inset off the walls.
         for evader in [Boid { velocity: DVec3::new(0.2, 0.5, 0.0), ..running }, Boid { position: DVec3::new(0.0, -2.3, 0.3), ..running }] {
