@@ -22,7 +22,9 @@
 //!   straight above it at `strike_distance`. Pinned between the striker and the floor, the
 //!   evader's escape is mostly up and down, which leaves it less speed along the floor than the
 //!   striker has: this is how most of the corner layout's few captures of the faster evader
-//!   happened (with the evader at the floor, not in a corner), made the plan.
+//!   happened (with the evader at the floor, not in a corner), made the plan. While it strikes,
+//!   an evader that runs along a wall is blocked ahead, where a ring pursuer can cut it off
+//!   (see `WALL_BLOCK_NEAR`).
 //! - **cap**. The herding corner is the nearest of all eight, inset by `corner_inset`. The gates
 //!   stand on a cap `ring_radius` out from the evader on the side away from the corner, each
 //!   [`CAP_HALF_ANGLE`] off that direction: nearly closed, it presses the evader straight in,
@@ -54,16 +56,18 @@
 //! (`4v1-fast-evader-corner.toml`): the evader keeps low, well under the ceiling corner the gates
 //! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
-//! captures 74 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
-//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them). The captures come late
-//! (the first approach within 0.3 m at about 13 s, `orchestrator phases`); in the episodes that
-//! time out the evader gets as low and as close, as late, and breaks away along a wall faster than
-//! the striker behind it: the ring, kept off the walls, cannot get ahead of it there
-//! (`scripts/controller-sweep.sh` varies each value the layout reads). The corner scenario sets
+//! captures 72 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
+//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them), 460 of 600 over the
+//! README's six seeds. The captures come late (the first approach within 0.3 m at about 13 s,
+//! `orchestrator phases`); in the episodes that timed out the evader got as low and as close, as
+//! late, and ran along a wall faster than the striker behind it, which the ring, kept off the
+//! walls, could not get ahead of: the wall block took the six seeds from 430 to 460, and twelve
+//! other seeds from 774 to 912 of 1200 (`scripts/controller-sweep.sh` varies each value the layout
+//! reads). The corner scenario sets
 //! `intercept_distance = 0.5` (15 at the default 0.1 m, in `docs/results/controller.md` at
 //! c7921e4), the floor scenario about the same. The cap layout captures 30 of 100
 //! (`4v1-fast-evader-cap.toml`). Flown kinematically (`orchestrator eval --flight kinematic`: each
-//! UAV at its commanded velocity) the cap captures 98, the corner layout 42, the floor layout 0 and
+//! UAV at its commanded velocity) the cap captures 98, the corner layout 42, the floor layout 1 and
 //! pure pursuit 18: in a corner the kinematic evader's field turns it
 //! back and forth in place, while the flown one, its velocity lagging its command, circles there
 //! faster than the striker; and only the flown evader is slowed by the downwash of a pursuer
