@@ -105,7 +105,8 @@ const DIVE_LIFT: f64 = 0.3;
 /// `WALL_BLOCK_OFFSET` (m) off the wall and `ring_height` above the evader, the block is where the
 /// first pursuer other than the striker can meet the evader's run (the line's nearest point on
 /// that pursuer's Apollonius boundary), or `WALL_BLOCK_AHEAD` (m) ahead of the evader when none
-/// can; no farther than the corner. The ring gate nearest it moves there, not kept `corner_inset`
+/// can; no farther than the corner, and none once the evader is past the corner's line (the end
+/// wall blocks it). The ring gate nearest it moves there, not kept `corner_inset`
 /// off the walls, and the nearest pursuer other than the striker takes it. Traced in
 /// `4v1-fast-evader-boids`: the episodes that timed out ended with the evader running along a
 /// wall at full speed, 0.3 m off it, with the ring (kept off the walls) and the striker trailing.
@@ -310,8 +311,11 @@ impl Encirclement {
             .filter(|&i| i != striker)
             .filter_map(|i| ray_to_boundary(pursuers[i].position, start, run, ratio(i)))
             .min_by(f64::total_cmp);
+        // An evader already within WALL_BLOCK_OFFSET of the wall it runs toward is blocked by
+        // that wall; a block short of the corner would then stand behind it.
         let corner = if speed > 0.0 { hi[along] - WALL_BLOCK_OFFSET } else { lo[along] + WALL_BLOCK_OFFSET };
-        Some(start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min((corner - start[along]) * run[along]))
+        let room = (corner - start[along]) * run[along];
+        (room > 0.0).then(|| start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min(room))
     }
 
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
@@ -688,6 +692,25 @@ mod tests {
         for evader in [Boid { velocity: DVec3::new(0.2, 0.5, 0.0), ..running }, Boid { position: DVec3::new(0.0, -2.3, 0.3), ..running }] {
             let t = targets(evader);
             assert!(t.iter().all(|g| g.y >= -2.0 - 1e-9), "{evader:?}: {t:?}");
+        }
+    }
+
+    #[test]
+    fn no_wall_block_stands_behind_an_evader_already_at_the_corner_it_runs_toward() {
+        // Regression: the block stopped WALL_BLOCK_OFFSET short of the end wall even when the
+        // evader was nearer to it than that, which put the block behind the evader. Captures of
+        // 4v1-fast-evader-boids, seeds 13,7,14,8,3,21: 460 of 600 with it, 472 without.
+        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, ring_height: 0.25, corner_inset: 1.0, strike_coverage: 0.0, ..PARAMS };
+        // 0.2 m off the −y wall, running +x along it, 0.25 m from the +x wall.
+        let pursuers = [[2.75, -2.8, 0.45], [2.0, -2.0, 0.6], [1.5, -1.8, 0.6], [1.8, -1.2, 0.6]]
+            .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });
+        let cornered = Boid { position: DVec3::new(2.75, -2.8, 0.3), velocity: DVec3::new(0.6, 0.05, 0.0) };
+        let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut out = [DVec3::ZERO; 4];
+        assert_eq!(a.steer(cornered, 0.65, &pursuers, &[0.5; 4], &mut out).striker, Some(0));
+        for i in 1..4 {
+            let t = heading(&pursuers, &out, i, cornered);
+            assert!(t.y >= -2.0 - 1e-9 && t.x <= 2.0 + 1e-9, "pursuer {i} stays corner_inset off: {t}");
         }
     }
 
