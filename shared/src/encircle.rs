@@ -56,13 +56,13 @@
 //! (`4v1-fast-evader-corner.toml`): the evader keeps low, well under the ceiling corner the gates
 //! stand on, so the striker closes in mostly alone, and an evader held against the faces at full
 //! commanded speed chatters and mostly breaks away, or hits a face, before 0.5 s. The floor layout
-//! captures 72 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
-//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them), 460 of 600 over the
+//! captures 74 of 100 (pure pursuit 0) with the values `scripts/controller-search.py` found for
+//! `4v1-fast-evader-boids.toml` (61 with the hand-set ones before them), 472 of 600 over the
 //! README's six seeds. The captures come late (the first approach within 0.3 m at about 13 s,
 //! `orchestrator phases`); in the episodes that timed out the evader got as low and as close, as
 //! late, and ran along a wall faster than the striker behind it, which the ring, kept off the
-//! walls, could not get ahead of: the wall block took the six seeds from 430 to 460, and twelve
-//! other seeds from 774 to 912 of 1200 (`scripts/controller-sweep.sh` varies each value the layout
+//! walls, could not get ahead of: the wall block took the six seeds from 430 to 472, and twelve
+//! other seeds from 774 to 918 of 1200 (`scripts/controller-sweep.sh` varies each value the layout
 //! reads). The corner scenario sets
 //! `intercept_distance = 0.5` (15 at the default 0.1 m, in `docs/results/controller.md` at
 //! c7921e4), the floor scenario about the same. The cap layout captures 30 of 100
