@@ -300,7 +300,12 @@ impl Encirclement {
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
         let along = 1 - wall_axis;
         let speed = evader.velocity[along];
-        if distance >= WALL_BLOCK_NEAR || speed.abs() <= WALL_BLOCK_SPEED {
+        // How far the block may stand ahead: no farther than WALL_BLOCK_OFFSET short of the wall
+        // the evader runs toward. An evader already nearer that wall is blocked by it; a block
+        // would then stand behind it.
+        let corner = if speed > 0.0 { hi[along] - WALL_BLOCK_OFFSET } else { lo[along] + WALL_BLOCK_OFFSET };
+        let room = (corner - e[along]) * speed.signum();
+        if distance >= WALL_BLOCK_NEAR || speed.abs() <= WALL_BLOCK_SPEED || room <= 0.0 {
             return None;
         }
         let mut start = e + DVec3::Z * self.params.ring_height;
@@ -311,11 +316,7 @@ impl Encirclement {
             .filter(|&i| i != striker)
             .filter_map(|i| ray_to_boundary(pursuers[i].position, start, run, ratio(i)))
             .min_by(f64::total_cmp);
-        // An evader already within WALL_BLOCK_OFFSET of the wall it runs toward is blocked by
-        // that wall; a block short of the corner would then stand behind it.
-        let corner = if speed > 0.0 { hi[along] - WALL_BLOCK_OFFSET } else { lo[along] + WALL_BLOCK_OFFSET };
-        let room = (corner - start[along]) * run[along];
-        (room > 0.0).then(|| start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min(room))
+        Some(start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min(room))
     }
 
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
