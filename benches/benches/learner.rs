@@ -9,7 +9,8 @@
 
 use std::time::Instant;
 
-use boidspe_learner::algorithm::{Algorithm, build};
+use boidspe_learner::algorithm::Algorithm;
+use boidspe_learner::build;
 use boidspe_learner::replay::{Batch, Replay, row_len};
 use boidspe_shared::actor::FlatActor;
 use boidspe_shared::scenario::Scenario;

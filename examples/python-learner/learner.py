@@ -29,12 +29,12 @@ from pathlib import Path
 import iceoryx2 as iox2
 import numpy as np
 
-PROTOCOL_VERSION = "3"
+PROTOCOL_VERSION = "4"
 LEARNER_SLOT = 2 + 64  # ProcessSlot::Learner: after every possible policy
 HEALTH_READY, HEALTH_IDLE = 1, 2
 CONTROL_STOP, CONTROL_START = 1, 2
 UAV_FEATURES = 13
-ACTION_DIM = 4
+ACTION_DIM = 4  # the paper's action ([learner] action = "paper")
 IDLE_REPORT_S = 0.25
 # Transitions the fit looks back over, in ticks of every arena.
 HISTORY_TICKS = 960
@@ -52,7 +52,7 @@ class TransitionHeader(ctypes.Structure):
 
     @staticmethod
     def type_name():
-        return "boidspe.TransitionHeader.v1"
+        return "boidspe.TransitionHeader.v2"
 
 
 class WeightsHeader(ctypes.Structure):
@@ -170,15 +170,18 @@ def ridge(x, y, strength):
     return np.linalg.solve(x.T @ x + strength * np.eye(x.shape[1]), x.T @ y)
 
 
-def returns_and_advantages(obs, rewards, dones, next_obs, gamma, value):
-    """Per arena sequence [ticks, arenas]: the discounted reward-to-go, cut at episode ends and
-    bootstrapped with the baseline at the history's end; then the baseline refitted and the
+def returns_and_advantages(obs, rewards, terminated, truncated, next_obs, gamma, value):
+    """Per arena sequence [ticks, arenas]: the discounted reward-to-go, cut at episode ends
+    (bootstrapped with the baseline of the final state where the time limit cut the episode off)
+    and bootstrapped with the baseline at the history's end; then the baseline refitted and the
     advantages. Returns (advantages, new value weights)."""
     ticks = rewards.shape[0]
     running = value_features(next_obs[-1]) @ value
     togo = np.zeros_like(rewards)
     for t in range(ticks - 1, -1, -1):
-        running = rewards[t] + gamma * running * (1.0 - dones[t])
+        cut_off = value_features(next_obs[t]) @ value
+        going_on = (1.0 - terminated[t]) * (1.0 - truncated[t])
+        running = rewards[t] + gamma * (going_on * running + truncated[t] * cut_off)
         togo[t] = running
     psi = value_features(obs).reshape(-1, value.shape[0])
     value = ridge(psi, togo.reshape(-1), VALUE_RIDGE)
@@ -205,6 +208,8 @@ def main():
     gamma = learner["gamma"]
     if learner["mode"] != "deterministic":
         sys.exit("learner.py speaks the deterministic mode only")
+    if learner["action"] != "paper":
+        sys.exit('learner.py fits the paper\'s action: the scenario needs [learner] action = "paper"')
     if learner["exploration"] == "ou":
         # The Ornstein–Uhlenbeck noise's stationary σ: what the ε of a transition is spread by.
         theta = learner["ou_theta"]
@@ -213,7 +218,7 @@ def main():
     roles = sorted({0 if teams[i]["role"] == "pursuer" else 1 for i in agents})
     if roles != [0]:
         sys.exit("learner.py trains the pursuers' actor only")
-    row = 2 * obs_dim + ACTION_DIM + 2
+    row = 2 * obs_dim + ACTION_DIM + 3  # o, a, r, o', terminated, truncated
 
     config = iox2.config.default()
     config.global_cfg.prefix = iox2.FileName.new(f"bpe_{fnv1a(a.run_id.encode()):016x}_")
@@ -312,10 +317,10 @@ def main():
                     act = w[..., obs_dim:obs_dim + ACTION_DIM]
                     rew = w[..., obs_dim + ACTION_DIM]
                     next_obs = w[..., obs_dim + ACTION_DIM + 1:2 * obs_dim + ACTION_DIM + 1]
-                    done = w[..., -1]
+                    terminated, truncated = w[..., -2], w[..., -1]
                     ticks = w.shape[0]
                     flat = (ticks, -1)
-                    adv, value = returns_and_advantages(obs.reshape(ticks, -1, obs_dim), rew.reshape(flat), done.reshape(flat),
+                    adv, value = returns_and_advantages(obs.reshape(ticks, -1, obs_dim), rew.reshape(flat), terminated.reshape(flat), truncated.reshape(flat),
                                                         next_obs.reshape(ticks, -1, obs_dim), gamma, value)
                     policy.fit(features(obs.reshape(-1, obs_dim)), act.reshape(-1, ACTION_DIM), adv)
                     updates += 1

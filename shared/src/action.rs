@@ -4,6 +4,8 @@
 
 use glam::DVec3;
 
+use crate::scenario::ActionSpace;
+
 /// The action as a velocity in units of the team's maximum speed (‖·‖ ≤ 1). Components outside
 /// [−1, 1] are clipped and non-finite ones read as zero, so the result is always finite.
 pub fn action_velocity(action: [f32; 4]) -> DVec3 {
@@ -25,6 +27,15 @@ pub fn velocity_action(velocity: DVec3) -> [f32; 4] {
     }
 }
 
+/// The paper's four numbers for a learned actor's outputs `a` under `[learner] action`.
+pub fn flown_action(space: ActionSpace, a: &[f32]) -> [f32; 4] {
+    match space {
+        // velocity_action caps the length at full speed and keeps a zero velocity a hover.
+        ActionSpace::Velocity => velocity_action(DVec3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]))),
+        ActionSpace::Paper => [a[0], a[1], a[2], a[3]],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -43,5 +54,16 @@ mod tests {
         assert_eq!(velocity_action(DVec3::splat(f64::NAN)), [0.0; 4]);
         let a = [0.6f32, 0.0, -0.8, 0.25];
         assert!(near(velocity_action(action_velocity(a)), a));
+    }
+
+    #[test]
+    fn a_velocity_action_flies_its_outputs_capped_at_full_speed() {
+        let close = |a: [f32; 4], v: DVec3| (action_velocity(a) - v).length() < 1e-6;
+        assert!(close(flown_action(ActionSpace::Velocity, &[0.3, -0.4, 0.0]), DVec3::new(0.3, -0.4, 0.0)));
+        assert!(close(flown_action(ActionSpace::Velocity, &[1.0, 1.0, 0.0]), DVec3::new(1.0, 1.0, 0.0).normalize()));
+        assert!(close(flown_action(ActionSpace::Velocity, &[0.0, 0.0, 0.0]), DVec3::ZERO));
+        // Small outputs fly small velocities: no flat spot where an actor starts.
+        assert!(close(flown_action(ActionSpace::Velocity, &[0.008, 0.0, 0.0]), DVec3::new(0.008, 0.0, 0.0)));
+        assert_eq!(flown_action(ActionSpace::Paper, &[0.6, 0.0, -0.8, 0.25]), [0.6, 0.0, -0.8, 0.25]);
     }
 }

@@ -11,6 +11,7 @@ pub mod apollonius;
 pub mod boids;
 pub mod bus;
 pub mod encircle;
+pub mod exploration;
 pub mod endpoint;
 pub mod messages;
 pub mod observation;

@@ -6,7 +6,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a payload layout or a topic's meaning changes; carried as a service attribute,
 /// so that a process of another version cannot attach.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// One UAV in a frame: the paper's state (position, orientation, angular and linear velocity),
 /// the RPMs last applied, where its arena's episode stands, and the reward of the tick that led
@@ -30,18 +30,42 @@ pub struct UavState {
     /// This UAV's reward for the tick that led to this frame (`[reward]`; 0 on the run's first).
     pub reward: f32,
     /// Non-zero when that tick ended the previous episode: its [`Outcome`] as a `u32`. The state
-    /// is then already the next episode's first, so a learner must not bootstrap from it.
+    /// is then already the next episode's first; the episode's last state follows the arenas in
+    /// the frame ([`FrameHeader::ended_arenas`]).
     pub ended: u32,
 }
 
-/// Header of a frame: the slice holds `arenas × uavs_per_arena` [`UavState`]s, arena by arena.
+/// Header of a frame: the slice holds `arenas × uavs_per_arena` [`UavState`]s, arena by arena,
+/// then, for each of the `ended_arenas` arenas whose episode the tick ended (in arena order, the
+/// ones whose states say `ended`), the `uavs_per_arena` states its episode ended in: a learner's
+/// o' of the episode's last transition (Gymnasium's `final_obs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.FrameHeader.v1")]
+#[type_name("boidspe.FrameHeader.v2")]
 pub struct FrameHeader {
     pub tick: u64,
     pub arenas: u32,
     pub uavs_per_arena: u32,
+    pub ended_arenas: u32,
+    pub reserved: u32,
+}
+
+impl FrameHeader {
+    /// UAV states in a frame of this header.
+    pub fn len(&self) -> usize {
+        (self.arenas + self.ended_arenas) as usize * self.uavs_per_arena as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Whether an episode that ended with `outcome` (a [`UavState::ended`] value) was cut off by its
+/// time limit (truncated: a learner bootstraps from its last state), not ended by what happened
+/// in it (terminated).
+pub fn truncated(outcome: u32) -> bool {
+    outcome == Outcome::Timeout as u32
 }
 
 /// Header of one agent's actions for a tick: the slice holds one `[f32; 4]` per arena.
@@ -224,12 +248,14 @@ pub enum ControlCommand {
 }
 
 /// Header of one agent's transitions for a tick: the slice holds `count` rows of
-/// `2·obs_dim + action_dim + 2` floats each, one per arena that had a previous step:
-/// o (obs_dim), a (action_dim), r, o' (obs_dim), done (1.0 or 0.0). Published every tick, with
-/// `count = 0` when no arena has one, so that the learner sees each tick of each agent.
+/// [`transition_row_len`] floats each, one per arena that had a previous step, in arena order:
+/// o (obs_dim), a (action_dim, the actor's own action), r, o' (obs_dim), terminated, truncated
+/// (1.0 or 0.0 each, as Gymnasium's). o' of an episode's last transition is the state it ended
+/// in, so a truncated one can be bootstrapped from. Published every tick, with `count = 0` when
+/// no arena has one, so that the learner sees each tick of each agent.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.TransitionHeader.v1")]
+#[type_name("boidspe.TransitionHeader.v2")]
 pub struct TransitionHeader {
     /// The tick of o'.
     pub tick: u64,
@@ -237,6 +263,11 @@ pub struct TransitionHeader {
     pub count: u32,
     pub obs_dim: u32,
     pub action_dim: u32,
+}
+
+/// Floats in one transition row: o, a, r, o', terminated, truncated.
+pub fn transition_row_len(obs_dim: usize, action_dim: usize) -> usize {
+    2 * obs_dim + action_dim + 3
 }
 
 /// Header of an actor's weights: the slice holds them in the flat format of

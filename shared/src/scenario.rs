@@ -461,6 +461,9 @@ impl Controller {
 pub enum AlgorithmKind {
     Ddpg,
     Td3,
+    /// Soft Actor-Critic (Haarnoja et al. 2018): twin critics, a squashed Gaussian actor and an
+    /// entropy temperature tuned toward −action_dim; the policies run its mean.
+    Sac,
 }
 
 /// How the learner meets the loop.
@@ -472,6 +475,28 @@ pub enum LearnMode {
     Deterministic,
     /// The learner trains without pause; policies take new weights whenever they arrive.
     Throughput,
+}
+
+/// What a learned actor's outputs mean.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActionSpace {
+    /// a ∈ [−1, 1]³, the velocity max_speed · a with its length capped at max_speed: every output
+    /// moves the flown velocity from the start (ours; the policy turns it into the paper's four
+    /// numbers before it leaves, so the controller and physics see what they always do).
+    Velocity,
+    /// The paper's [v_x, v_y, v_z, v_m] ∈ [−1, 1]⁴, max_speed · |v_m| · v/‖v‖ (Sec. 3.5).
+    Paper,
+}
+
+impl ActionSpace {
+    /// Outputs of the actor.
+    pub fn dim(self) -> u32 {
+        match self {
+            Self::Velocity => 3,
+            Self::Paper => 4,
+        }
+    }
 }
 
 /// Exploration noise added to a learning actor's action.
@@ -505,13 +530,19 @@ pub struct Learner {
     pub actor_lr: f64,
     pub critic_lr: f64,
     pub adam_epsilon: f64,
-    /// Transitions gathered (with uniformly random actions) before the first update.
+    pub action: ActionSpace,
+    /// Transitions gathered with random velocities before the first update (all agents and
+    /// arenas together).
     pub warmup_steps: u32,
+    /// s: the warm-up holds each random velocity for a time drawn uniformly from this range, so
+    /// that the airframe flies it (its velocity lags a command by about 0.135 s).
+    pub warmup_hold_s: [f64; 2],
     /// M: ticks between the meetings of the loop and the learner (deterministic mode), and
     /// between weight publications (throughput mode counts updates instead: `updates_per_sync`).
     pub sync_ticks: u32,
-    /// N: updates per meeting.
-    pub updates_per_sync: u32,
+    /// Gradient updates per transition taken (all agents and arenas together; fractions carry
+    /// over from one meeting to the next).
+    pub updates_per_transition: f64,
     pub exploration: Exploration,
     /// σ of the exploration noise, in action units.
     pub exploration_sigma: f64,
@@ -665,7 +696,7 @@ impl Scenario {
         crate::actor::ActorLayout {
             obs_dim: crate::observation::obs_dim(self.uavs_per_arena()),
             hidden: self.learner.hidden,
-            action_dim: 4,
+            action_dim: self.learner.action.dim(),
         }
     }
 
@@ -759,9 +790,11 @@ struct RawLearner {
     actor_lr: Option<S<f64>>,
     critic_lr: Option<S<f64>>,
     adam_epsilon: Option<S<f64>>,
+    action: Option<S<ActionSpace>>,
     warmup_steps: Option<S<u32>>,
+    warmup_hold_s: Option<S<[f64; 2]>>,
     sync_ticks: Option<S<u32>>,
-    updates_per_sync: Option<S<u32>>,
+    updates_per_transition: Option<S<f64>>,
     exploration: Option<S<Exploration>>,
     exploration_sigma: Option<S<f64>>,
     ou_theta: Option<S<f64>>,
@@ -1419,6 +1452,12 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
     {
         return Err(source.error(Some(h.span()), &key("hidden"), ErrorKind::OutOfRange, format!("{hidden:?}: each width must be in [1, 4096]")));
     }
+    let warmup_hold_s = opt(&raw.warmup_hold_s, [0.5, 1.0]);
+    if let Some(h) = &raw.warmup_hold_s
+        && !(warmup_hold_s[0] > 0.0 && warmup_hold_s[0] <= warmup_hold_s[1] && warmup_hold_s[1] <= 3600.0)
+    {
+        return Err(source.error(Some(h.span()), &key("warmup_hold_s"), ErrorKind::OutOfRange, format!("{warmup_hold_s:?}: [shortest, longest] with 0 < shortest ≤ longest ≤ 3600")));
+    }
     let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
     if let Some(c) = &raw.command
         && c.get_ref().first().is_none_or(|program| program.is_empty())
@@ -1434,15 +1473,17 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         batch_size: count(&raw.batch_size, "batch_size", 256, 1..=65_536)?,
         gamma: number(&raw.gamma, "gamma", 0.99, 0.0..=1.0)?,
         tau: number(&raw.tau, "tau", 0.005, 0.0..=1.0)?,
-        actor_lr: number(&raw.actor_lr, "actor_lr", 1e-4, 0.0..=1.0)?,
-        critic_lr: number(&raw.critic_lr, "critic_lr", 1e-3, 0.0..=1.0)?,
+        actor_lr: number(&raw.actor_lr, "actor_lr", 3e-4, 0.0..=1.0)?,
+        critic_lr: number(&raw.critic_lr, "critic_lr", 3e-4, 0.0..=1.0)?,
         adam_epsilon: number(&raw.adam_epsilon, "adam_epsilon", 1e-8, 0.0..=1.0)?,
-        warmup_steps: count(&raw.warmup_steps, "warmup_steps", 1_000, 0..=u32::MAX)?,
+        action: opt(&raw.action, ActionSpace::Velocity),
+        warmup_steps: count(&raw.warmup_steps, "warmup_steps", 10_000, 0..=u32::MAX)?,
+        warmup_hold_s,
         sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=(crate::messages::TRANSITION.buffer as u32 - 2))?,
-        updates_per_sync: count(&raw.updates_per_sync, "updates_per_sync", 48, 0..=100_000)?,
-        exploration: opt(&raw.exploration, Exploration::Gaussian),
+        updates_per_transition: number(&raw.updates_per_transition, "updates_per_transition", 0.25, 0.0..=1_000.0)?,
+        exploration: opt(&raw.exploration, Exploration::Ou),
         exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.1, 0.0..=10.0)?,
-        ou_theta: number(&raw.ou_theta, "ou_theta", 0.15, 0.0..=1.0)?,
+        ou_theta: number(&raw.ou_theta, "ou_theta", 0.05, 0.0..=1.0)?,
         action_penalty: number(&raw.action_penalty, "action_penalty", 0.0, 0.0..=1e6)?,
         policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
         target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,

@@ -109,14 +109,17 @@ fn read_frame<S: Service>(
         return Err(StageError::Failure(format!("the actions of tick {tick} arrived and its frame did not")));
     };
     let header = *frame.user_header();
-    if header.tick != tick || frame.payload().len() != states.len() {
+    // The states of the episodes that ended follow the arenas' (`FrameHeader`); fusion needs only
+    // the arenas'.
+    let current = header.len() - header.ended_arenas as usize * header.uavs_per_arena as usize;
+    if header.tick != tick || frame.payload().len() != header.len() || current != states.len() {
         return Err(StageError::Failure(format!(
-            "frame of tick {} with {} UAV states, expected tick {tick} with {}",
+            "frame of tick {} with {} UAV states ({current} of the arenas), expected tick {tick} with {} of the arenas",
             header.tick,
             frame.payload().len(),
             states.len()
         )));
     }
-    states.copy_from_slice(frame.payload());
+    states.copy_from_slice(&frame.payload()[..current]);
     Ok(())
 }

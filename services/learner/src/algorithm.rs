@@ -1,12 +1,12 @@
 //! The seam between the learner process and its algorithm: anything that trains an actor from
 //! batches of transitions, exports its weights in the flat format, and saves and loads itself.
-//! `[learner] algorithm` picks the implementation; `tests/conformance.rs` holds every
-//! implementation to the same contract.
+//! `[learner] algorithm` picks the implementation ([`crate::build`]); `tests/conformance.rs`
+//! holds every implementation to the same contract.
 
 use std::path::Path;
 
 use boidspe_shared::actor::ActorLayout;
-use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use boidspe_shared::scenario::AlgorithmKind;
 
 use crate::replay::Batch;
 
@@ -49,12 +49,4 @@ pub trait Algorithm: Send {
 
     /// Restores what [`Algorithm::save`] wrote; training then goes on exactly as it would have.
     fn load(&mut self, dir: &Path) -> Result<(), CheckpointError>;
-}
-
-/// The algorithm `config` names, for actors of `layout`, its random streams seeded by `seed`.
-pub fn build(config: &Learner, layout: ActorLayout, seed: u64) -> Box<dyn Algorithm> {
-    match config.algorithm {
-        AlgorithmKind::Ddpg => Box::new(crate::ddpg::Ddpg::new(config, layout, seed)),
-        AlgorithmKind::Td3 => Box::new(crate::td3::Td3::new(config, layout, seed)),
-    }
 }

@@ -5,6 +5,8 @@ use std::path::Path;
 
 use burn::module::Module;
 use burn::optim::ModuleOptimizer;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 use crate::algorithm::CheckpointError;
 
@@ -48,4 +50,29 @@ pub fn load_counters(path: &Path, expect: &[(&str, u64)], keys: &[&str]) -> Resu
         }
     }
     keys.iter().map(|k| value(k).ok_or_else(|| mismatch(format!("{k} is missing")))).collect()
+}
+
+/// The counter keys of a random stream's state ([`stream_counters`]).
+pub const STREAM_KEYS: [&str; 7] = ["noise_key0", "noise_key1", "noise_key2", "noise_key3", "noise_stream", "noise_pos_low", "noise_pos_high"];
+
+/// A random stream's whole state as counters (its key, stream and word position), so that a
+/// checkpoint resumes the stream wherever it was, whatever seed the loading side was built with.
+pub fn stream_counters(rng: &ChaCha8Rng) -> [(&'static str, u64); 7] {
+    let key = rng.get_seed();
+    let word = |i: usize| u64::from_le_bytes(key[8 * i..8 * i + 8].try_into().expect("8 bytes"));
+    let position = rng.get_word_pos();
+    let values = [word(0), word(1), word(2), word(3), rng.get_stream(), position as u64, (position >> 64) as u64];
+    std::array::from_fn(|i| (STREAM_KEYS[i], values[i]))
+}
+
+/// The stream [`stream_counters`] described, from the values of [`STREAM_KEYS`] in order.
+pub fn stream_from(values: &[u64]) -> ChaCha8Rng {
+    let mut key = [0u8; 32];
+    for (chunk, word) in key.chunks_exact_mut(8).zip(values) {
+        chunk.copy_from_slice(&word.to_le_bytes());
+    }
+    let mut rng = ChaCha8Rng::from_seed(key);
+    rng.set_stream(values[4]);
+    rng.set_word_pos(u128::from(values[5]) | u128::from(values[6]) << 64);
+    rng
 }

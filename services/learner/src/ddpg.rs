@@ -10,64 +10,14 @@ use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{AlgorithmKind, Learner};
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::{Device, Tensor};
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::Device;
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer};
-use crate::nets::{Actor, Critic, matrix, values};
+use crate::nets::{Actor, Critic, values};
 use crate::replay::Batch;
-
-/// The devices: training on autodiff over Flex, targets and exports on plain Flex.
-pub fn devices() -> (Device, Device) {
-    (Device::flex().autodiff(), Device::flex())
-}
-
-/// Adam with the scenario's ε (burn's default is 1e-5, PyTorch's 1e-8).
-pub fn adam(config: &Learner) -> ModuleOptimizer {
-    AdamConfig::new().with_epsilon(config.adam_epsilon as f32).init()
-}
-
-/// A batch's columns as tensors: (o, a) on the training device, (r, o', done) on the plain one.
-pub struct BatchTensors {
-    pub obs: Tensor<2>,
-    pub actions: Tensor<2>,
-    pub rewards: Tensor<2>,
-    pub next_obs: Tensor<2>,
-    pub dones: Tensor<2>,
-}
-
-impl BatchTensors {
-    pub fn new(batch: &Batch, layout: &ActorLayout, train: &Device, plain: &Device) -> Self {
-        let (n, od, ad) = (batch.size, layout.obs_dim as usize, layout.action_dim as usize);
-        Self {
-            obs: matrix(&batch.obs, n, od, train),
-            actions: matrix(&batch.actions, n, ad, train),
-            rewards: matrix(&batch.rewards, n, 1, plain),
-            next_obs: matrix(&batch.next_obs, n, od, plain),
-            dones: matrix(&batch.dones, n, 1, plain),
-        }
-    }
-
-    /// y = r + γ (1 − done) q', moved onto the training device as a constant.
-    pub fn target(&self, next_q: Tensor<2>, gamma: f32, train: &Device) -> Tensor<2> {
-        let n = next_q.dims()[0];
-        let not_done = self.dones.clone().neg().add_scalar(1.0);
-        let y = self.rewards.clone().add(not_done.mul(next_q).mul_scalar(gamma));
-        matrix(&values(y), n, 1, train)
-    }
-}
-
-/// λ · mean ‖a‖²: keeps the actor's action small unless the critic says it pays, as residual
-/// policy learning does when the action adds to another controller's command.
-pub fn action_penalty(action: Tensor<2>, lambda: f64) -> Tensor<1> {
-    action.powi_scalar(2).sum_dim(1).mean().mul_scalar(lambda as f32)
-}
-
-/// Mean squared error of `q` against the constant `y`.
-pub fn mse(q: Tensor<2>, y: Tensor<2>) -> Tensor<1> {
-    q.sub(y).powi_scalar(2).mean()
-}
+use crate::training::{BatchTensors, action_penalty, adam, devices, mse};
 
 pub struct Ddpg {
     config: Learner,
@@ -129,7 +79,7 @@ impl Algorithm for Ddpg {
         self.critic = self.critic_optimizer.step(self.config.critic_lr, self.critic.clone(), grads);
 
         let action = self.actor.forward(t.obs.clone());
-        let actor_loss = self.critic.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty));
+        let actor_loss = self.critic.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

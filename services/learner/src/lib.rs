@@ -1,6 +1,6 @@
 //! The learner process: owns the replay buffer and the training algorithm, turns the policies'
 //! transitions into actor weights. The algorithm sits behind [`algorithm::Algorithm`] (DDPG and
-//! TD3 here); the process boundary is documented in `docs/learner-protocol.md`, so that another
+//! TD3 and SAC here); the process boundary is documented in `docs/learner-protocol.md`, so that another
 //! program can take this process's place.
 //!
 //! Backend: burn 0.22.1 on Flex (CPU, rayon threads and SIMD). Measured with a prototype on this
@@ -12,5 +12,21 @@ pub mod checkpoint;
 pub mod ddpg;
 pub mod nets;
 pub mod replay;
+pub mod sac;
 pub mod stage;
 pub mod td3;
+pub mod training;
+
+use boidspe_shared::actor::ActorLayout;
+use boidspe_shared::scenario::{AlgorithmKind, Learner};
+
+use crate::algorithm::Algorithm;
+
+/// The algorithm `config` names, for actors of `layout`, its random streams seeded by `seed`.
+pub fn build(config: &Learner, layout: ActorLayout, seed: u64) -> Box<dyn Algorithm> {
+    match config.algorithm {
+        AlgorithmKind::Ddpg => Box::new(ddpg::Ddpg::new(config, layout, seed)),
+        AlgorithmKind::Td3 => Box::new(td3::Td3::new(config, layout, seed)),
+        AlgorithmKind::Sac => Box::new(sac::Sac::new(config, layout, seed)),
+    }
+}

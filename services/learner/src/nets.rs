@@ -12,11 +12,11 @@ use rand_chacha::ChaCha8Rng;
 
 /// Range of the output layer's initial weights (DDPG, Lillicrap et al. 2016, Sec. 7): near-zero
 /// actions and values at the start.
-const FINAL_INIT: f32 = 3e-3;
+pub(crate) const FINAL_INIT: f32 = 3e-3;
 
 /// A dense layer of `fan_in → fan_out`, weights and biases uniform in ±`bound`
 /// (±1/√fan_in, PyTorch's default, unless given).
-fn dense(rng: &mut ChaCha8Rng, fan_in: usize, fan_out: usize, bound: Option<f32>, device: &Device) -> Linear {
+pub(crate) fn dense(rng: &mut ChaCha8Rng, fan_in: usize, fan_out: usize, bound: Option<f32>, device: &Device) -> Linear {
     let bound = bound.unwrap_or(1.0 / (fan_in as f32).sqrt());
     let mut draw = |n: usize| (0..n).map(|_| rng.random_range(-bound..=bound)).collect::<Vec<f32>>();
     let weight = draw(fan_in * fan_out);
@@ -29,7 +29,7 @@ fn dense(rng: &mut ChaCha8Rng, fan_in: usize, fan_out: usize, bound: Option<f32>
 
 /// θ' ← τθ + (1 − τ)θ' for one layer; `online` must be off the autodiff device (see
 /// [`Actor::soft_update`]).
-fn polyak(target: &Linear, online: &Linear, tau: f32) -> Linear {
+pub(crate) fn polyak(target: &Linear, online: &Linear, tau: f32) -> Linear {
     let mix = |t: Tensor<2>, o: Tensor<2>| t.mul_scalar(1.0 - tau).add(o.mul_scalar(tau));
     let mix1 = |t: Tensor<1>, o: Tensor<1>| t.mul_scalar(1.0 - tau).add(o.mul_scalar(tau));
     let bias = match (&target.bias, &online.bias) {
@@ -40,7 +40,7 @@ fn polyak(target: &Linear, online: &Linear, tau: f32) -> Linear {
 }
 
 /// A layer's weights in the flat format: `[in][out]` row-major (burn's own), then the biases.
-fn export(layer: &Linear, out: &mut Vec<f32>) {
+pub(crate) fn export(layer: &Linear, out: &mut Vec<f32>) {
     out.extend(values(layer.weight.val()));
     out.extend(values(layer.bias.as_ref().expect("layers have biases").val()));
 }

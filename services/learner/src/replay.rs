@@ -1,4 +1,4 @@
-//! The replay buffer: a ring of transitions (o, a, r, o', done) stored as flat rows in one memory
+//! The replay buffer: a ring of transitions (o, a, r, o', terminated, truncated) stored as flat rows in one memory
 //! map made at construction (a file of the run, so that it outlives a killed learner), and seeded
 //! uniform sampling into a reusable [`Batch`].
 
@@ -6,14 +6,10 @@ use std::fs::{File, OpenOptions};
 use std::path::Path;
 
 use boidspe_shared::bus::fnv1a;
+pub use boidspe_shared::messages::transition_row_len as row_len;
 use memmap2::MmapMut;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// Floats in one transition row: o, a, r, o', done.
-pub fn row_len(obs_dim: usize, action_dim: usize) -> usize {
-    2 * obs_dim + action_dim + 2
-}
 
 /// A batch of transitions, column by column; its buffers are reused from one sample to the next.
 #[derive(Clone, Debug, Default)]
@@ -23,8 +19,9 @@ pub struct Batch {
     pub actions: Vec<f32>,
     pub rewards: Vec<f32>,
     pub next_obs: Vec<f32>,
-    /// 1 where the episode ended with the transition (no bootstrapping), else 0.
-    pub dones: Vec<f32>,
+    /// 1 where the episode terminated with the transition (no bootstrapping), else 0; a
+    /// transition cut off by the time limit is bootstrapped from its o'.
+    pub terminated: Vec<f32>,
 }
 
 impl Batch {
@@ -35,13 +32,13 @@ impl Batch {
             actions: Vec::with_capacity(size * action_dim),
             rewards: Vec::with_capacity(size),
             next_obs: Vec::with_capacity(size * obs_dim),
-            dones: Vec::with_capacity(size),
+            terminated: Vec::with_capacity(size),
         }
     }
 
     fn clear(&mut self) {
         self.size = 0;
-        for v in [&mut self.obs, &mut self.actions, &mut self.rewards, &mut self.next_obs, &mut self.dones] {
+        for v in [&mut self.obs, &mut self.actions, &mut self.rewards, &mut self.next_obs, &mut self.terminated] {
             v.clear();
         }
     }
@@ -51,12 +48,12 @@ impl Batch {
         let (o, rest) = row.split_at(obs_dim);
         let (a, rest) = rest.split_at(action_dim);
         let (r, rest) = rest.split_at(1);
-        let (o2, d) = rest.split_at(obs_dim);
+        let (o2, ends) = rest.split_at(obs_dim);
         self.obs.extend_from_slice(o);
         self.actions.extend_from_slice(a);
         self.rewards.extend_from_slice(r);
         self.next_obs.extend_from_slice(o2);
-        self.dones.extend_from_slice(d);
+        self.terminated.push(ends[0]);
         self.size += 1;
     }
 }
@@ -68,7 +65,7 @@ impl Batch {
 const HEADER_WORDS: usize = 16;
 const HEADER_BYTES: usize = HEADER_WORDS * 8;
 /// The first 8 bytes of a replay file.
-pub const REPLAY_MAGIC: &[u8; 8] = b"BPEREPL2";
+pub const REPLAY_MAGIC: &[u8; 8] = b"BPEREPL3";
 const CAPACITY: usize = 1;
 const OBS_DIM: usize = 2;
 const ACTION_DIM: usize = 3;
@@ -384,8 +381,8 @@ mod tests {
     #[test]
     fn a_row_splits_into_its_columns() {
         let mut batch = Batch::default();
-        batch.push_row(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], 2, 1);
+        batch.push_row(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], 2, 1);
         assert_eq!((batch.obs.as_slice(), batch.actions.as_slice(), batch.rewards.as_slice()), (&[1.0, 2.0][..], &[3.0][..], &[4.0][..]));
-        assert_eq!((batch.next_obs.as_slice(), batch.dones.as_slice()), (&[5.0, 6.0][..], &[7.0][..]));
+        assert_eq!((batch.next_obs.as_slice(), batch.terminated.as_slice()), (&[5.0, 6.0][..], &[7.0][..]), "truncated (8) is not a column");
     }
 }

@@ -4,14 +4,19 @@
 //! It serves every rollout pipeline (`[scale] pipelines`): one input per learning agent per
 //! pipeline, taken pipeline by pipeline, agent by agent, into the role's one replay buffer.
 //!
+//! Updates are owed by the transitions: once the buffer holds a batch and the warm-up, a role owes
+//! ⌊`updates_per_transition` · (transitions pushed − that threshold)⌋ updates in all, and trains
+//! what it owes (from its counters alone, so a resumed run owes what the uninterrupted one did).
+//!
 //! Deterministic mode: transitions are taken tick by tick, input by input, only once every input
-//! has delivered the tick; after tick k·M (M = `sync_ticks`) the learner runs N =
-//! `updates_per_sync` updates and publishes version k, which the policies of every pipeline wait
-//! for before acting on that tick. A pipeline that has played its share of the episodes stops
+//! has delivered the tick; after tick k·M (M = `sync_ticks`) the learner runs the updates owed
+//! and publishes version k, which the policies of every pipeline wait for before acting on that
+//! tick. A pipeline that has played its share of the episodes stops
 //! delivering: its last episode (the learner reads the episodes too) says after which tick, and
 //! the others go on without it. Arrival order never matters, so a seed gives one result.
-//! Throughput mode: transitions go in as they come, and the learner publishes a new version after
-//! every N updates, as fast as it can.
+//! Throughput mode: transitions go in as they come, and the learner trains what they owe (at most
+//! a meeting's worth at a time, so that it keeps taking inputs) and publishes a new version after
+//! each such burst, as fast as it can.
 //!
 //! On stop it writes each role's final actor (`<role>.weights`) and a checkpoint of the
 //! algorithm and its replay buffer (`checkpoint/<role>/`) into the run directory, and
@@ -36,14 +41,18 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use rand_chacha::ChaCha8Rng;
 
-use crate::algorithm::{Algorithm, TrainStats, build};
+use crate::algorithm::{Algorithm, TrainStats};
+use crate::build;
 use crate::replay::{Batch, Replay, Restored, row_len};
 
 /// `inputs.csv`'s header: one row per input per segment.
 pub const INPUTS_HEADER: &str = "segment,pipeline,agent,role,ticks,transitions,missed,non_finite";
 
 /// `learning.csv`'s header.
-pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss";
+/// `learning.csv`'s header. `actor_mean_abs` and `actor_saturated` describe the actor's outputs
+/// on the last batch's observations (mean |a|, and the share with |a| > 0.99): an actor stuck at
+/// zero or at its bounds shows there.
+pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss,actor_mean_abs,actor_saturated";
 
 /// One learning role.
 struct RoleLearner<S: Service> {
@@ -60,16 +69,48 @@ struct RoleLearner<S: Service> {
     last: TrainStats,
 }
 
+/// When a role's updates start and how many its transitions owe.
+#[derive(Clone, Copy, Debug)]
+struct UpdateSchedule {
+    /// Transitions pushed before the first update: a batch and the warm-up.
+    threshold: u64,
+    per_transition: f64,
+    batch_size: usize,
+}
+
+impl UpdateSchedule {
+    /// Updates owed in all once `pushed` transitions have been pushed.
+    fn owed(&self, pushed: u64) -> u64 {
+        if pushed < self.threshold { 0 } else { (self.per_transition * (pushed - self.threshold) as f64).floor() as u64 }
+    }
+}
+
 impl<S: Service> RoleLearner<S> {
-    fn ready(&self, batch_size: usize, warmup: usize) -> bool {
-        self.replay.len() >= batch_size.max(warmup)
+    /// Trains the updates the transitions owe, at most `most`; returns how many it ran.
+    fn train_owed(&mut self, schedule: &UpdateSchedule, most: u64) -> u64 {
+        let updates = schedule.owed(self.replay.pushed()).saturating_sub(self.algorithm.updates()).min(most);
+        self.train(updates, schedule.batch_size);
+        updates
     }
 
-    fn train(&mut self, updates: u32, batch_size: usize) {
+    fn train(&mut self, updates: u64, batch_size: usize) {
         for _ in 0..updates {
             self.replay.sample(&mut self.sampling, batch_size, &mut self.batch);
             self.last = self.algorithm.train(&self.batch);
         }
+    }
+
+    /// (mean |a|, share of |a| > 0.99) of the actor's outputs on the last batch's observations;
+    /// empty before the first update.
+    fn actor_outputs(&self) -> (String, String) {
+        if self.batch.size == 0 {
+            return (String::new(), String::new());
+        }
+        let outputs = self.algorithm.act(&self.batch.obs, self.batch.size);
+        let n = outputs.len() as f64;
+        let mean_abs = outputs.iter().map(|a| f64::from(a.abs())).sum::<f64>() / n;
+        let saturated = outputs.iter().filter(|a| a.abs() > 0.99).count() as f64 / n;
+        (format!("{mean_abs:.4}"), format!("{saturated:.4}"))
     }
 
     fn publish(&mut self, version: u64) -> Result<(), StageError> {
@@ -240,8 +281,14 @@ where
     if new {
         writeln!(log, "{LEARNING_HEADER}").map_err(write_error)?;
     }
-    let (batch_size, warmup) = (l.batch_size as usize, l.warmup_steps as usize);
+    let schedule = UpdateSchedule {
+        threshold: u64::from(l.batch_size.max(l.warmup_steps)),
+        per_transition: l.updates_per_transition,
+        batch_size: l.batch_size as usize,
+    };
     let sync_ticks = u64::from(l.sync_ticks);
+    // Throughput mode's burst: what one meeting's transitions owe (at least one update).
+    let burst = ((l.updates_per_transition * (sync_ticks * u64::from(s.arena.count) * inputs.len() as u64) as f64).ceil() as u64).max(1);
     let deterministic = l.mode == LearnMode::Deterministic;
     let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
     let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
@@ -253,7 +300,9 @@ where
         r.publish(version)?;
         let actor = r.last.actor_loss.map_or(String::new(), |a| a.to_string());
         let name = r.role.name();
-        writeln!(log, "{name},{version},{},{},{},{actor}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss).map_err(write_error)?;
+        let (mean_abs, saturated) = r.actor_outputs();
+        writeln!(log, "{name},{version},{},{},{},{actor},{mean_abs},{saturated}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss)
+            .map_err(write_error)?;
         r.publications += 1;
         if r.publications.is_multiple_of(u64::from(l.checkpoint_every)) {
             log.flush().map_err(write_error)?;
@@ -316,9 +365,7 @@ where
                 }
                 if tick > 0 && tick.is_multiple_of(sync_ticks) {
                     for role in 0..roles.len() {
-                        if roles[role].ready(batch_size, warmup) {
-                            roles[role].train(l.updates_per_sync, batch_size);
-                        }
+                        roles[role].train_owed(&schedule, u64::MAX);
                         publish(roles, log, role, tick / sync_ticks)?;
                     }
                 }
@@ -329,8 +376,7 @@ where
                 while take(input, roles).is_some() {}
             }
             for role in 0..roles.len() {
-                if roles[role].ready(batch_size, warmup) {
-                    roles[role].train(l.updates_per_sync, batch_size);
+                if roles[role].train_owed(&schedule, burst) > 0 {
                     let next = roles[role].version + 1;
                     publish(roles, log, role, next)?;
                     progress += 1;

@@ -14,28 +14,14 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
-use crate::checkpoint::{load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer};
-use crate::ddpg::{BatchTensors, action_penalty, adam, devices, mse};
+use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
 use crate::nets::{Actor, Critic, matrix, values};
 use crate::replay::Batch;
-
-/// Both critics as one module, so that one optimiser steps them together.
-#[derive(Module, Debug)]
-pub struct TwinCritic {
-    q1: Critic,
-    q2: Critic,
-}
-
-impl TwinCritic {
-    fn soft_update(&self, online: &TwinCritic, tau: f32) -> Self {
-        Self { q1: self.q1.soft_update(&online.q1, tau), q2: self.q2.soft_update(&online.q2, tau) }
-    }
-}
+use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, mse};
 
 pub struct Td3 {
     config: Learner,
     layout: ActorLayout,
-    seed: u64,
     train_device: Device,
     plain_device: Device,
     actor: Actor,
@@ -67,7 +53,6 @@ impl Td3 {
             noise_values: Vec::new(),
             config: config.clone(),
             layout,
-            seed,
             train_device,
             plain_device,
             updates: 0,
@@ -117,7 +102,7 @@ impl Algorithm for Td3 {
             return TrainStats { critic_loss: critic_loss_value, actor_loss: None };
         }
         let action = self.actor.forward(t.obs.clone());
-        let actor_loss = self.critics.q1.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty));
+        let actor_loss = self.critics.q1.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);
@@ -148,13 +133,14 @@ impl Algorithm for Td3 {
         save_optimizer(&self.critic_optimizer, &dir.join("critic_adam.bpk"))?;
         let mut pairs = self.counters().to_vec();
         pairs.push(("updates", self.updates));
-        // The smoothing noise resumes where it was: its position in the seeded stream.
-        pairs.push(("noise_word_pos", self.noise.get_word_pos() as u64));
+        // The smoothing noise resumes where it was.
+        pairs.extend(stream_counters(&self.noise));
         save_counters(&dir.join("algorithm.txt"), &pairs)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
-        let restored = load_counters(&dir.join("algorithm.txt"), &self.counters(), &["updates", "noise_word_pos"])?;
+        let keys: Vec<&str> = std::iter::once("updates").chain(STREAM_KEYS).collect();
+        let restored = load_counters(&dir.join("algorithm.txt"), &self.counters(), &keys)?;
         self.actor = load_module(&self.actor, &dir.join("actor.bpk"))?;
         self.critics = load_module(&self.critics, &dir.join("critics.bpk"))?;
         self.actor_target = load_module(&self.actor_target, &dir.join("actor_target.bpk"))?;
@@ -162,8 +148,7 @@ impl Algorithm for Td3 {
         self.actor_optimizer = load_optimizer(&self.actor_optimizer, &dir.join("actor_adam.bpk"))?;
         self.critic_optimizer = load_optimizer(&self.critic_optimizer, &dir.join("critic_adam.bpk"))?;
         self.updates = restored[0];
-        self.noise = rng::stream(self.seed, Stream::Learner, LearnerDraw::TargetNoise as u64, 0);
-        self.noise.set_word_pos(u128::from(restored[1]));
+        self.noise = stream_from(&restored[1..]);
         Ok(())
     }
 }

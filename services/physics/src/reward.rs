@@ -10,8 +10,8 @@
 //! target_gain·(d^T_{t−1} − d^T_t) for closing on it, and +target_reward on reaching it (−it to
 //! every pursuer).
 //! On top, for both cases: +capture_reward to every pursuer on a capture (−it to the evader), and
-//! −crash_penalty to every UAV of the arena when a collision ends the episode (an arena counts
-//! collisions by class, not by UAV).
+//! −crash_penalty to each UAV that touched something in the episode when a collision ends it (a
+//! pursuer is not charged for the evader's crash into a wall, nor the other way round).
 
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::{Reward, Role, Scenario};
@@ -79,10 +79,11 @@ impl Rewards {
     /// how the episode ended with it, if it did.
     pub fn step(&mut self, index: usize, arena: &Arena, outcome: Option<Outcome>, out: &mut [f32]) {
         self.load(arena);
-        self.step_at(index, outcome, out);
+        self.step_at(index, outcome, arena.collisions().1.any, out);
     }
 
-    fn step_at(&mut self, index: usize, outcome: Option<Outcome>, out: &mut [f32]) {
+    /// `touched`: bit i set when UAV i touched something in the episode.
+    fn step_at(&mut self, index: usize, outcome: Option<Outcome>, touched: u64, out: &mut [f32]) {
         let p = &self.params;
         let evader = self.positions[self.evader];
         let mut pursuer_sum = 0.0;
@@ -121,18 +122,20 @@ impl Rewards {
             self.last_target_distance[index] = d;
         }
         out[self.evader] = (evader_own - pursuer_mean) as f32;
-        let (pursuer_bonus, all_bonus) = match outcome {
-            Some(Outcome::Capture) => (p.capture_reward, 0.0),
-            Some(Outcome::Reached) => (-p.target_reward, 0.0),
-            Some(Outcome::Crash) => (0.0, -p.crash_penalty),
-            _ => (0.0, 0.0),
+        let pursuer_bonus = match outcome {
+            Some(Outcome::Capture) => p.capture_reward,
+            Some(Outcome::Reached) => -p.target_reward,
+            _ => 0.0,
         };
+        let crash = |i: usize| if outcome == Some(Outcome::Crash) && touched & (1 << i) != 0 { -p.crash_penalty } else { 0.0 };
+        let mut pursuer_crashes = 0.0;
         for &i in &self.pursuers {
-            out[i] += (pursuer_bonus + all_bonus) as f32;
+            out[i] += (pursuer_bonus + crash(i)) as f32;
+            pursuer_crashes += crash(i);
         }
-        out[self.evader] += (all_bonus - pursuer_bonus) as f32;
+        out[self.evader] += (crash(self.evader) - pursuer_bonus) as f32;
         let returns = &mut self.returns[index];
-        returns[0] += pursuer_mean + pursuer_bonus + all_bonus;
+        returns[0] += pursuer_mean + pursuer_bonus + pursuer_crashes / self.pursuers.len() as f64;
         returns[1] += f64::from(out[self.evader]);
     }
 }
@@ -154,11 +157,11 @@ mod tests {
         r.start_at(0);
         r.positions[0] = DVec3::new(0.1, 0.0, 0.0);
         let mut out = [0.0; 2];
-        r.step_at(0, None, &mut out);
+        r.step_at(0, None, 0, &mut out);
         // k·(2.0 − 1.9) = 1.0; 1.9 m is neither beyond D_f (3 m) nor within D_n (0.2 m).
         assert!((out[0] - 1.0).abs() < 1e-5 && out[1] == -out[0], "{out:?}");
         r.positions[0] = DVec3::new(1.85, 0.0, 0.0);
-        r.step_at(0, Some(Outcome::Capture), &mut out);
+        r.step_at(0, Some(Outcome::Capture), 0, &mut out);
         // 10·(1.9 − 0.15) + R_f 0.1 + capture 10.
         assert!((out[0] - (17.5 + 0.1 + 10.0)).abs() < 1e-4, "{out:?}");
         assert!((r.returns(0)[0] - (1.0 + 27.6)).abs() < 1e-4);
@@ -171,14 +174,17 @@ mod tests {
         r.positions = vec![DVec3::new(-0.5, 0.0, 0.0), DVec3::new(0.5, 0.0, 0.0), DVec3::new(0.0, 0.75f64.sqrt(), 0.0)];
         r.start_at(0);
         let mut out = [0.0; 3];
-        r.step_at(0, None, &mut out);
+        r.step_at(0, None, 0, &mut out);
         let expected = -0.01 * 1.0 + 0.1 / (1.0 + 0.1) + 0.1 / (0.75f64.sqrt() + 0.1);
         assert!((f64::from(out[0]) - expected).abs() < 1e-5 && out[0] == out[1], "{out:?} vs {expected}");
         assert_eq!(out[2], -out[0]);
         // Closer than x_1: the repulsion penalty instead.
         r.positions[1] = DVec3::new(-0.4, 0.0, 0.0);
-        r.step_at(0, Some(Outcome::Crash), &mut out);
-        assert!(out[0] < -10.5 && out[2] < -9.0, "the crash costs everyone: {out:?}");
+        r.step_at(0, Some(Outcome::Crash), 0b011, &mut out);
+        assert!(out[0] < -10.5 && out[1] < -10.5, "the crash costs the pursuers that touched: {out:?}");
+        assert!(out[2] > -1.0, "and not the evader, which touched nothing: {out:?}");
+        r.step_at(0, Some(Outcome::Crash), 0b100, &mut out);
+        assert!(out[0] > -1.0 && out[1] > -1.0 && out[2] < -9.0, "the evader's crash is its own: {out:?}");
     }
 
     #[test]
@@ -189,11 +195,11 @@ mod tests {
         r.start_at(0);
         r.positions[1] = DVec3::new(0.1, 0.0, 1.0);
         let mut out = [0.0; 2];
-        r.step_at(0, None, &mut out);
+        r.step_at(0, None, 0, &mut out);
         // The pursuer lost 0.1 m (−1.0 at k = 10); the evader gets that plus 10·0.1 for the target.
         assert!((out[0] + 1.0).abs() < 1e-5 && (out[1] - 2.0).abs() < 1e-5, "{out:?}");
         r.positions[1] = DVec3::new(1.8, 0.0, 1.0);
-        r.step_at(0, Some(Outcome::Reached), &mut out);
+        r.step_at(0, Some(Outcome::Reached), 0, &mut out);
         assert!((out[1] - (17.0 + 17.0 + 10.0)).abs() < 1e-4 && (out[0] - (-17.0 - 10.0)).abs() < 1e-4, "{out:?}");
     }
 }

@@ -104,6 +104,8 @@ struct Physics<S: Service> {
     /// Each UAV's reward for the last tick, and how each arena's episode ended with it (0: not).
     uav_rewards: Vec<f32>,
     ended: Vec<u32>,
+    /// The states the tick's ended episodes ended in, arena after arena (the frame's tail).
+    final_states: Vec<UavState>,
     commands: Vec<[f32; 4]>,
     frames: SliceOutlet<S, FrameHeader, UavState>,
     episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
@@ -118,12 +120,21 @@ struct Physics<S: Service> {
 
 impl<S: Service> Physics<S> {
     fn publish_frame(&self) -> Result<(), StageError> {
-        let header = FrameHeader { tick: self.tick, arenas: self.arenas.len() as u32, uavs_per_arena: self.arenas.uavs_per_arena() as u32 };
         let n = self.arenas.uavs_per_arena();
-        self.frames.publish(header, self.commands.len(), |i| UavState {
-            reward: self.uav_rewards[i],
-            ended: self.ended[i / n],
-            ..frame_entry(&self.arenas, i)
+        let header = FrameHeader {
+            tick: self.tick,
+            arenas: self.arenas.len() as u32,
+            uavs_per_arena: n as u32,
+            ended_arenas: (self.final_states.len() / n) as u32,
+            reserved: 0,
+        };
+        let current = self.commands.len();
+        self.frames.publish(header, header.len(), |i| {
+            if i < current {
+                UavState { reward: self.uav_rewards[i], ended: self.ended[i / n], ..frame_entry(&self.arenas, i) }
+            } else {
+                self.final_states[i - current]
+            }
         })?;
         Ok(())
     }
@@ -138,6 +149,7 @@ impl<S: Service> Physics<S> {
         self.tick += 1;
         let (n, first) = (self.arenas.uavs_per_arena(), self.arenas.first_arena());
         let mut reset = false;
+        self.final_states.clear();
         for a in 0..self.arenas.len() {
             let episode = self.arenas.episode(a) - 1;
             if let Some(r) = &mut self.recorder {
@@ -158,6 +170,7 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
+            self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState { reward: self.uav_rewards[i], ended: self.ended[a], ..frame_entry(&self.arenas, i) }));
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", first + a)))?;
             reset = true;
             self.judges[a] = Judge::default();
@@ -288,8 +301,10 @@ where
         rewards,
         uav_rewards: vec![0.0; total],
         ended: vec![0; arenas.len()],
+        final_states: Vec::with_capacity(total),
         commands: vec![[0.0; 4]; total],
-        frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, total)?,
+        // Every arena may end its episode in the same tick: then the frame holds two states a UAV.
+        frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, 2 * total)?,
         episodes: bus.outlet(&EPISODE)?,
         recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
         trimmed_at: 0,

@@ -1,25 +1,29 @@
 //! The learned brain of one agent across every arena: its observation (`boidspe_shared::
 //! observation`), the actor's flat f32 forward pass, exploration while its team learns, and the
-//! transitions (o, a, r, o', done) it hands the learner.
+//! transitions (o, a, r, o', terminated, truncated) it hands the learner.
+//!
+//! The actor's outputs mean what `[learner] action` says; [`LearnedBrain::act`] turns them into
+//! the paper's four numbers, which is all the controller and physics ever see, and the
+//! transitions carry the outputs themselves, which is what the critic is trained on.
 //!
 //! Inference is the plain forward pass of `boidspe_shared::actor`, not burn: a prototype measured
 //! one observation through this actor at p50 3.4 µs that way against 7.1 µs with burn's Flex
 //! backend (87 µs vs 24–33 µs at a real 48 Hz pace with cold caches), and it keeps burn out of
 //! this process; `benches/run.sh` measures both in this repository.
 
+use boidspe_shared::action::flown_action;
 use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
-use boidspe_shared::messages::UavState;
+use boidspe_shared::exploration::{Explorer, MAX_ACTION_DIM};
+use boidspe_shared::messages::{UavState, transition_row_len, truncated};
 use boidspe_shared::observation::Observer;
 use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::rng::{self, Stream};
-use boidspe_shared::scenario::{Exploration, Scenario};
-use rand::Rng;
+use boidspe_shared::scenario::{ActionSpace, Scenario};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 /// Floats in one transition row of this layout.
 pub fn row_len(layout: &ActorLayout) -> usize {
-    2 * layout.obs_dim as usize + layout.action_dim as usize + 2
+    transition_row_len(layout.obs_dim as usize, layout.action_dim as usize)
 }
 
 #[derive(Clone, Debug)]
@@ -27,18 +31,18 @@ pub struct LearnedBrain {
     actor: FlatActor,
     observer: Observer,
     obs_dim: usize,
+    action_dim: usize,
+    action_space: ActionSpace,
     learn: bool,
-    exploration: Exploration,
-    sigma: f32,
-    theta: f32,
-    /// Ticks of uniformly random actions before the actor takes over (learning only).
+    /// Ticks of warm-up actions before the actor takes over (learning only).
     warmup_ticks: u64,
+    /// Per arena: its exploration and its random stream.
+    explorers: Vec<Explorer>,
     noise: Vec<ChaCha8Rng>,
-    ou: Vec<[f32; 4]>,
-    /// Per arena: this tick's observation, the previous one, and the action taken from it.
+    /// Per arena: this tick's observation, the previous one, and the actor output taken from it.
     current: Vec<f32>,
     previous: Vec<f32>,
-    previous_action: Vec<[f32; 4]>,
+    previous_action: Vec<[f32; MAX_ACTION_DIM]>,
     has_previous: Vec<bool>,
     /// Version of the weights in use; `None` before the first arrive (or a file loads).
     pub version: Option<u64>,
@@ -65,21 +69,20 @@ impl LearnedBrain {
             actor,
             observer: Observer::new(agent as usize, s.arena.bounds_min, s.arena.bounds_max),
             obs_dim,
+            action_dim: layout.action_dim as usize,
+            action_space: l.action,
             learn: team.learn,
-            exploration: l.exploration,
-            sigma: l.exploration_sigma as f32,
-            theta: l.ou_theta as f32,
             // The warm-up counts the steps of the earlier segments too, and of every pipeline: all
             // feed the one learner.
             warmup_ticks: u64::from(l.warmup_steps).saturating_sub(resume.steps_done).div_ceil(u64::from(s.total_arenas())),
+            explorers: vec![Explorer::new(l, s.physics.control_hz); arenas],
             // Each segment draws its own noise, not the first segment's again.
             noise: (0..arenas)
                 .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, first_arena + a as u32), u64::from(resume.segment)))
                 .collect(),
-            ou: vec![[0.0; 4]; arenas],
             current: vec![0.0; arenas * obs_dim],
             previous: vec![0.0; arenas * obs_dim],
-            previous_action: vec![[0.0; 4]; arenas],
+            previous_action: vec![[0.0; MAX_ACTION_DIM]; arenas],
             has_previous: vec![false; arenas],
             version,
         })
@@ -107,89 +110,122 @@ impl LearnedBrain {
     }
 
     /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the arena had a
-    /// previous step, writes its transition into `row` and returns true.
-    pub fn observe(&mut self, arena: usize, states: &[UavState], me: usize, row: &mut [f32]) -> bool {
-        let d = self.obs_dim;
+    /// previous step, writes its transition into `row` and returns true. `final_states` are the
+    /// states the arena's episode ended in when the frame says it ended (o' of its last
+    /// transition; `states` are then the next episode's first).
+    pub fn observe(&mut self, arena: usize, states: &[UavState], final_states: Option<&[UavState]>, me: usize, row: &mut [f32]) -> bool {
+        let (d, ad) = (self.obs_dim, self.action_dim);
         let obs = &mut self.current[arena * d..(arena + 1) * d];
         self.observer.observe(states, obs);
         if states[me].episode_tick == 0 {
-            self.ou[arena] = [0.0; 4];
+            self.explorers[arena].reset();
         }
         if !self.has_previous[arena] {
             return false;
         }
         let (o, rest) = row.split_at_mut(d);
-        let (a, rest) = rest.split_at_mut(4);
+        let (a, rest) = rest.split_at_mut(ad);
         let (r, rest) = rest.split_at_mut(1);
-        let (o2, done) = rest.split_at_mut(d);
+        let (o2, ends) = rest.split_at_mut(d);
         o.copy_from_slice(&self.previous[arena * d..(arena + 1) * d]);
-        a.copy_from_slice(&self.previous_action[arena]);
+        a.copy_from_slice(&self.previous_action[arena][..ad]);
         r[0] = states[me].reward;
-        o2.copy_from_slice(obs);
-        done[0] = if states[me].ended != 0 { 1.0 } else { 0.0 };
+        let ended = states[me].ended;
+        match final_states {
+            Some(last) if ended != 0 => self.observer.observe(last, o2),
+            _ => o2.copy_from_slice(obs),
+        }
+        let cut_off = truncated(ended);
+        ends[0] = if ended != 0 && !cut_off { 1.0 } else { 0.0 };
+        ends[1] = if cut_off { 1.0 } else { 0.0 };
         true
     }
 
-    /// The action for arena `arena` at run tick `tick`, from its last observation.
+    /// The paper's action for arena `arena` at run tick `tick`, from its last observation.
     pub fn act(&mut self, arena: usize, tick: u64) -> [f32; 4] {
-        let d = self.obs_dim;
+        let (d, ad) = (self.obs_dim, self.action_dim);
         let obs = &self.current[arena * d..(arena + 1) * d];
-        let mut action = [0.0; 4];
+        let mut output = [0.0; MAX_ACTION_DIM];
+        let action = &mut output[..ad];
         let rng = &mut self.noise[arena];
         if self.learn && tick < self.warmup_ticks {
-            action = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
+            self.explorers[arena].warm_up(rng, action);
         } else {
-            self.actor.act(obs, &mut action);
+            self.actor.act(obs, action);
             if self.learn {
-                let ou = &mut self.ou[arena];
-                for (k, a) in action.iter_mut().enumerate() {
-                    let n: f32 = StandardNormal.sample(rng);
-                    let noise = match self.exploration {
-                        Exploration::Gaussian => self.sigma * n,
-                        Exploration::Ou => {
-                            ou[k] += -self.theta * ou[k] + self.sigma * n;
-                            ou[k]
-                        }
-                    };
-                    *a = (*a + noise).clamp(-1.0, 1.0);
-                }
+                self.explorers[arena].perturb(rng, action);
             }
         }
         self.previous[arena * d..(arena + 1) * d].copy_from_slice(obs);
-        self.previous_action[arena] = action;
+        self.previous_action[arena] = output;
         self.has_previous[arena] = true;
-        action
+        flown_action(self.action_space, &output[..ad])
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use boidspe_shared::action::action_velocity;
+    use boidspe_shared::scenario::ActionSpace;
+    use boidspe_shared::messages::Outcome;
     use std::path::Path;
 
+    fn brain_of(learner: &str, resume: &ResumePoint) -> LearnedBrain {
+        let text = format!("[learner]\nhidden = [8, 8]\n{learner}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n");
+        LearnedBrain::new(&Scenario::parse(&text, Path::new("l.toml")).unwrap(), 0, 0, resume).unwrap()
+    }
+
     fn brain_at(resume: &ResumePoint) -> LearnedBrain {
-        let text = "[learner]\nhidden = [8, 8]\nwarmup_steps = 100\nexploration_sigma = 0.01\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
-        LearnedBrain::new(&Scenario::parse(text, Path::new("l.toml")).unwrap(), 0, 0, resume).unwrap()
+        brain_of("warmup_steps = 100\nexploration_sigma = 0.01", resume)
     }
 
     fn brain() -> LearnedBrain {
         brain_at(&ResumePoint::fresh(1))
     }
 
+    fn zero_weights(b: &mut LearnedBrain) {
+        let layout = *b.layout();
+        b.load_weights(0, layout.hash(), &vec![0.0; layout.param_count()]).unwrap();
+    }
+
+    /// The speed (in units of the maximum) an action flies.
+    fn speed(action: [f32; 4]) -> f64 {
+        action_velocity(action).length()
+    }
+
     #[test]
     fn the_warm_up_counts_the_steps_of_earlier_segments() {
-        let largest = |resume: &ResumePoint| {
+        let fastest = |resume: &ResumePoint| {
             let mut b = brain_at(resume);
-            let layout = *b.layout();
-            b.load_weights(0, layout.hash(), &vec![0.0; layout.param_count()]).unwrap();
-            (0..50).map(|tick| b.act(0, tick).iter().fold(0.0f32, |m, a| m.max(a.abs()))).fold(0.0, f32::max)
+            zero_weights(&mut b);
+            (0..50).map(|tick| speed(b.act(0, tick))).fold(0.0, f64::max)
         };
-        // Uniform actions during the warm-up; the zero actor and σ = 0.01 noise after it.
-        assert!(largest(&ResumePoint::fresh(1)) > 0.5);
+        // Random actions during the warm-up; the zero actor and σ = 0.01 noise after it.
+        assert!(fastest(&ResumePoint::fresh(1)) > 0.5);
         let past = ResumePoint { segment: 1, arena_episodes: vec![3], steps_done: 100 };
-        assert!(largest(&past) < 0.1, "a segment after 100 steps has no warm-up left");
+        assert!(fastest(&past) < 0.1, "a segment after 100 steps has no warm-up left");
         let partway = ResumePoint { segment: 1, arena_episodes: vec![1], steps_done: 60 };
         assert_eq!(brain_at(&partway).warmup_ticks, 40, "60 of 100 warm-up steps done, one arena");
+    }
+
+    #[test]
+    fn the_warm_up_holds_each_random_velocity_for_half_a_second_to_a_second() {
+        let mut b = brain_of("warmup_steps = 1000", &ResumePoint::fresh(1));
+        let actions: Vec<[f32; 4]> = (0..1000).map(|tick| b.act(0, tick)).collect();
+        let mut runs = vec![1u32];
+        for pair in actions.windows(2) {
+            if pair[0] == pair[1] {
+                *runs.last_mut().unwrap() += 1;
+            } else {
+                runs.push(1);
+            }
+        }
+        // Every complete hold lasts 24–48 ticks at 48 Hz (the last one is cut off by the end).
+        let complete = &runs[..runs.len() - 1];
+        assert!(complete.len() >= 15, "{runs:?}");
+        assert!(complete.iter().all(|r| (24..=48).contains(r)), "{runs:?}");
+        assert!(actions.iter().map(|a| speed(*a)).fold(0.0, f64::max) > 0.9, "full speed is among them");
     }
 
     #[test]
@@ -209,24 +245,51 @@ mod tests {
         assert_eq!((b.version, b.actor.weights()), (Some(3), &good[..]));
     }
 
+    fn uav(x: f32) -> UavState {
+        UavState { position: [x, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0], ..UavState::default() }
+    }
+
     #[test]
     fn a_transition_carries_the_previous_observation_and_action_and_the_frame_s_reward() {
         let mut b = brain();
+        zero_weights(&mut b);
         let layout = *b.layout();
-        b.load_weights(0, layout.hash(), &vec![0.0; layout.param_count()]).unwrap();
-        let uav = |x: f32| UavState { position: [x, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0], ..UavState::default() };
+        assert_eq!(layout.action_dim, 3, "the velocity action by default");
         let mut row = vec![0.0; row_len(&layout)];
-        assert!(!b.observe(0, &[uav(0.0), uav(1.0)], 0, &mut row), "no previous step at the start");
+        assert!(!b.observe(0, &[uav(0.0), uav(1.0)], None, 0, &mut row), "no previous step at the start");
         let action = b.act(0, u64::MAX);
         let mut next = [uav(0.3), uav(1.0)];
         next[0].reward = 2.5;
         next[0].episode_tick = 1;
-        assert!(b.observe(0, &next, 0, &mut row));
+        assert!(b.observe(0, &next, None, 0, &mut row));
         let d = layout.obs_dim as usize;
         assert_eq!(row[0], 0.0, "o: own x from the centre");
-        assert_eq!(row[d..d + 4], action);
-        assert_eq!(row[d + 4], 2.5);
-        assert!((row[d + 5] - 0.1).abs() < 1e-6, "o': 0.3 m / 3 m");
-        assert_eq!(row[2 * d + 5], 0.0, "not done");
+        assert_eq!(flown_action(ActionSpace::Velocity, &row[d..d + 3]), action, "a: the actor's outputs that flew it");
+        assert_eq!(row[d + 3], 2.5);
+        assert!((row[d + 4] - 0.1).abs() < 1e-6, "o': 0.3 m / 3 m");
+        assert_eq!(row[2 * d + 4..], [0.0, 0.0], "neither terminated nor truncated");
+    }
+
+    #[test]
+    fn an_episode_s_last_transition_ends_in_its_final_state_and_says_how_it_ended() {
+        let d = brain().layout().obs_dim as usize;
+        for (outcome, ends) in [(Outcome::Timeout, [0.0, 1.0]), (Outcome::Capture, [1.0, 0.0]), (Outcome::Crash, [1.0, 0.0])] {
+            let mut b = brain();
+            zero_weights(&mut b);
+            let mut row = vec![0.0; row_len(b.layout())];
+            b.observe(0, &[uav(0.0), uav(1.0)], None, 0, &mut row);
+            b.act(0, u64::MAX);
+            // The frame holds the next episode's first state; the episode ended at x = 0.6.
+            let mut next = [uav(-1.5), uav(1.0)];
+            next[0].ended = outcome as u32;
+            assert!(b.observe(0, &next, Some(&[uav(0.6), uav(1.0)]), 0, &mut row));
+            assert!((row[d + 4] - 0.2).abs() < 1e-6, "o' is the final state, not the next episode's: {}", row[d + 4]);
+            assert_eq!(row[2 * d + 4..], ends, "{outcome:?}");
+            b.act(0, u64::MAX);
+            next[0].ended = 0;
+            next[0].episode_tick = 1;
+            b.observe(0, &next, None, 0, &mut row);
+            assert!((row[0] + 0.5).abs() < 1e-6, "the next transition starts from the new episode's first state");
+        }
     }
 }

@@ -102,17 +102,24 @@ where
             while let Some(frame) = frames.receive()? {
                 let header = *frame.user_header();
                 let states = frame.payload();
-                if header.arenas != arenas || header.uavs_per_arena != uavs || states.len() != n * arenas as usize {
+                if header.arenas != arenas || header.uavs_per_arena != uavs || states.len() != header.len() {
                     return Err(StageError::Failure(format!(
-                        "frame of {} arenas × {} UAVs, expected {arenas} × {uavs}",
-                        header.arenas, header.uavs_per_arena
+                        "frame of {} arenas × {} UAVs (+ {} ended) in {} states, expected {arenas} × {uavs}",
+                        header.arenas,
+                        header.uavs_per_arena,
+                        header.ended_arenas,
+                        states.len()
                     )));
                 }
                 tracing::trace!(tick = header.tick, "frame received");
+                let (states, finals) = states.split_at(n * arenas as usize);
                 if let Driver::Learned(brain) = &mut driver {
                     let mut count = 0;
+                    let mut ended = finals.chunks_exact(n);
                     for a in 0..arenas as usize {
-                        if brain.observe(a, &states[a * n..(a + 1) * n], me, &mut rows[count * row..(count + 1) * row]) {
+                        let arena = &states[a * n..(a + 1) * n];
+                        let last = if arena[me].ended != 0 { ended.next() } else { None };
+                        if brain.observe(a, arena, last, me, &mut rows[count * row..(count + 1) * row]) {
                             count += 1;
                         }
                     }
