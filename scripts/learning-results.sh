@@ -1,86 +1,160 @@
 #!/usr/bin/env bash
-# The learning results: trains the 1v1 pursuer with DDPG over the Apollonius module
-# (scenarios/train-1v1-linear.toml) and without it (train-1v1-linear-no-module.toml), each then
-# evaluated 5 x 20 by `up`, beside the scripted baselines of the same setting (pure pursuit,
-# paper-1v1-linear.toml; the module alone, paper-1v1-linear-boids.toml), and the Python learner
-# of examples/python-learner beside pure pursuit in its setting. Writes docs/results/learning.md
-# and the learning curves into docs/results/plots/.
+# The learning results, docs/results/learning.md (the learning issue's tasks):
+# - A: a pursuer learns alone (no module) against the slow linear evader
+#   (scenarios/train-1v1-slow-no-module.toml), with DDPG, TD3 and SAC at the [learner] defaults,
+#   beside pure pursuit in the same setting;
+# - B: alone in the paper's 1v1 linear task (train-1v1-linear-no-module.toml), DDPG;
+# - C: over the Boids/Apollonius module (train-1v1-linear.toml), DDPG, against the module alone;
+# - the Python learner of examples/python-learner beside pure pursuit in its setting.
+# Every arm of a task is evaluated with the paper's protocol (trials of 20 episodes, learning and
+# exploration off) on the same seeds: `orchestrator eval` of the trained weights with the
+# training scenario's seed. Also each run's learning curve, wall time, updates per transition and
+# updates/s, and the actor's mean |a| and saturated share over training (learning.csv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
+orch=./target/release/orchestrator
 out=docs/results
 runs=$(mktemp -d)
-trap 'rm -rf "$runs"' EXIT
+trap 'if [ $? = 0 ]; then rm -rf "$runs"; else echo "runs kept in $runs" >&2; fi' EXIT
 mkdir -p "$out/plots"
-captures() { awk -F, 'NR > 1 { s += $3 } END { print s }' "$1"; }
+run_dir_of() { sed -n 's/^run: //p' | tail -1; }
+captures() { awk -F, 'NR > 1 { s += $3 } END { print s + 0 }' "$1"; }
+now() { date +%s.%N; }
+took() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
+# frozen SCENARIO WEIGHTS OUT: SCENARIO's learning pursuer flown frozen with WEIGHTS.
+frozen() {
+    sed "s|^brain = \"actor\"|brain = \"actor\"\nweights = \"$2\"\nlearn = false|" "$1" > "$3"
+}
+# scripted SCENARIO BRAIN OUT: SCENARIO with its learning pursuer replaced by BRAIN.
+scripted() {
+    sed "s|^brain = \"actor\"|brain = \"$2\"|; /^command = /d" "$1" > "$3"
+}
+# stats RUN_DIR: updates per transition, mean |a| and saturated share over the publications
+# that had trained.
+stats() {
+    awk -F, 'NR > 1 && $7 != "" { n++; a += $7; s += $8; u = $3; t = $4 }
+        END { if (n) printf "%.2f | %.2f | %.2f", u / t, a / n, s / n; else printf "– | – | –" }' "$1/learning.csv"
+}
+# train SCENARIO NAME: trains (and evaluates 5 x 20), copies its curve, prints "dir wall_s".
+train() {
+    local began ended dir
+    began=$(now)
+    dir=$($orch up "$1" --runs-dir "$runs" | run_dir_of)
+    ended=$(now)
+    cp "$dir/learning-curve.png" "$out/plots/$2-curve.png"
+    echo "$dir $(took "$began" "$ended")"
+}
+# evaluate SCENARIO TRIALS: captures of TRIALS x 20.
+evaluate() {
+    captures "$($orch eval "$1" --trials "$2" --episodes 20 --runs-dir "$runs" | run_dir_of)/eval.csv"
+}
+# learned_row LABEL DIR CAPTURES OF: a learned arm's row.
+learned_row() {
+    local dir=$2 updates train_s
+    updates=$(tail -n 1 "$dir/learning.csv" | cut -d, -f3)
+    train_s=$(awk -F, 'END { print $3 }' "$dir/curve.csv")
+    echo "| $1 | $3 of $4 | $(awk -F, 'END { print $1 }' "$dir/curve.csv") | $train_s | $(awk -v u="$updates" -v s="$train_s" 'BEGIN { printf "%.0f", u / s }') | $(stats "$dir") |"
+}
+
 {
     echo "# Learning results"
     echo
     echo "Written by \`scripts/learning-results.sh\` at commit $(git rev-parse --short HEAD) on"
-    echo "$(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'))."
-    echo "Training runs are deterministic (same commit, same weights); their wall times are this"
-    echo "machine's, with nothing else running. Evaluation: 5 trials × 20 episodes, exploration off,"
-    echo "capture 0.2 m held 5 s, 20 s limit."
+    echo "$(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')), in $(date -u +%Y-%m-%d)."
+    echo "Training runs are deterministic (same commit, same weights); wall times are this machine's."
+    echo "Every arm of a task is evaluated on the same seeds (the training scenario's), learning and"
+    echo "exploration off. 5 × 20 episodes give a count of 100; its noise at p = 0.9 is about ±6 (one"
+    echo "standard deviation, ±3 at p = 0.97)."
     echo
-    echo "| pursuer | training wall time (s) | 95% training capture rate (last 20 episodes) reached | captures of 100 in evaluation |"
-    echo "|---|---:|---|---:|"
-} > "$out/learning.md.head"
-: > "$out/learning.md.body"
-for name in paper-1v1-linear paper-1v1-linear-boids; do
-    dir=$(./target/release/orchestrator eval "scenarios/$name.toml" --runs-dir "$runs" | sed -n 's/^run: //p' | tail -1)
-    echo "| scripted: \`$name\` | – | – | $(captures "$dir/eval.csv") |" >> "$out/learning.md.head"
+    echo "Learned actors fly the Cartesian velocity action (\`[learner] action = \"velocity\"\`: a ∈ [−1, 1]³,"
+    echo "max_speed · a capped at max_speed), not the paper's [v_x, v_y, v_z, v_m]; each decision is held"
+    echo "\`action_repeat\` ticks. Both are deviations from the paper (scenarios/README.md says why)."
+    echo
+    echo "Columns of the learned rows: evaluated captures; training episodes; training wall time (s);"
+    echo "updates/s over it; updates per transition; the actor's mean |a| and share of |a| > 0.99 on"
+    echo "the replayed observations, averaged over the run's publications."
+} > "$runs/head.md"
+
+# --- Task A ---------------------------------------------------------------------------------
+task_a=scenarios/train-1v1-slow-no-module.toml
+{
+    echo
+    echo "## A. Alone against the slow linear evader"
+    echo
+    echo "\`$task_a\`: evader 0.25 m/s, pursuer 0.5 m/s, capture 0.2 m held 0.5 s, 10 s limit, 8 arenas,"
+    echo "400 training episodes, \`[learner]\` at the defaults but for the algorithm."
+    echo
+    echo "| pursuer | captures | episodes | wall s | updates/s | updates per transition | mean \\|a\\| | saturated |"
+    echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+} > "$runs/a.md"
+for algorithm in ddpg td3 sac; do
+    scenario=$runs/task-a-$algorithm.toml
+    sed "s/^algorithm = \"ddpg\"/algorithm = \"$algorithm\"/" "$task_a" > "$scenario"
+    read -r dir _ < <(train "$scenario" "task-a-$algorithm")
+    learned_row "learned, $algorithm" "$dir" "$(captures "$dir/eval/eval.csv")" 100 >> "$runs/a.md"
 done
-for name in train-1v1-linear train-1v1-linear-no-module; do
-    began=$(date +%s.%N)
-    log=$(./target/release/orchestrator up "scenarios/$name.toml" --runs-dir "$runs")
-    ended=$(date +%s.%N)
-    dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
-    train_s=$(awk -F, 'END { print $3 }' "$dir/curve.csv")
-    reached=$(echo "$log" | sed -n 's/^95% capture rate over [^:]*: //p')
-    echo "| learned: \`$name\` | $train_s | $reached | $(captures "$dir/eval/eval.csv") |" >> "$out/learning.md.head"
-    cp "$dir/learning-curve.png" "$out/plots/$name-curve.png"
-    {
-        echo
-        echo "## \`$name\`"
-        echo
-        echo "\`orchestrator up scenarios/$name.toml\`: $(awk -v a="$began" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s in all, training and evaluation."
-        echo "Last publication (role, version, updates, transitions, critic loss, actor loss):"
-        echo "\`$(tail -1 "$dir/learning.csv")\`."
-        echo
-        echo "![learning curve](plots/$name-curve.png)"
-        echo
-        sed 's/^# /### /' "$dir/eval/eval.md"
-    } >> "$out/learning.md.body"
+scripted "$task_a" pure-pursuit "$runs/task-a-pure-pursuit.toml"
+echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) of 100 | – | – | – | – | – | – |" >> "$runs/a.md"
+{
+    echo
+    for algorithm in ddpg td3 sac; do
+        echo "![task A, $algorithm](plots/task-a-$algorithm-curve.png)"
+    done
+} >> "$runs/a.md"
+
+# --- Tasks B and C ----------------------------------------------------------------------------
+{
+    echo
+    echo "## B and C. The paper's 1v1 linear task, alone and over the module"
+    echo
+    echo "Evader ≤ 0.5 m/s in uniform linear motion, capture 0.2 m held 5 s, 20 s limit, 16 arenas, 320"
+    echo "training episodes, DDPG. The module alone and pure pursuit are evaluated with the training"
+    echo "scenario's seed (11), so on the same evaluation seeds as the learned actors."
+    echo
+    echo "| pursuer | captures | episodes | wall s | updates/s | updates per transition | mean \\|a\\| | saturated |"
+    echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+} > "$runs/bc.md"
+for name in train-1v1-linear-no-module train-1v1-linear; do
+    read -r dir _ < <(train "scenarios/$name.toml" "$name")
+    frozen "scenarios/$name.toml" "$dir/pursuer.weights" "$runs/$name-frozen.toml"
+    learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 >> "$runs/bc.md"
 done
-# The Python learner (examples/python-learner/train-1v1.toml), beside pure pursuit in its setting.
+# The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
+scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
+sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"
+echo "| scripted: the module alone | $(evaluate "$runs/module-alone.toml" 25) of 500 | – | – | – | – | – | – |" >> "$runs/bc.md"
+scripted scenarios/train-1v1-linear-no-module.toml pure-pursuit "$runs/pure-pursuit.toml"
+echo "| scripted: pure pursuit | $(evaluate "$runs/pure-pursuit.toml" 25) of 500 | – | – | – | – | – | – |" >> "$runs/bc.md"
+{
+    echo
+    echo "![no module](plots/train-1v1-linear-no-module-curve.png)"
+    echo "![over the module](plots/train-1v1-linear-curve.png)"
+} >> "$runs/bc.md"
+
+# --- The Python learner -----------------------------------------------------------------------
 ./scripts/setup.sh > /dev/null
 python_scenario=examples/python-learner/train-1v1.toml
-sed 's/brain = "actor"/brain = "pure-pursuit"/; /^command = /d' "$python_scenario" > "$runs/python-setting-pure-pursuit.toml"
-pursuit=$(./target/release/orchestrator eval "$runs/python-setting-pure-pursuit.toml" --trials 2 --episodes 20 --runs-dir "$runs" | sed -n 's/^run: //p' | tail -1)
-began=$(date +%s.%N)
-log=$(./target/release/orchestrator up "$python_scenario" --runs-dir "$runs")
-ended=$(date +%s.%N)
-dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
-cp "$dir/learning-curve.png" "$out/plots/python-learner-curve.png"
+scripted "$python_scenario" pure-pursuit "$runs/python-setting-pure-pursuit.toml"
+read -r dir wall < <(train "$python_scenario" python-learner)
 rate() { awk -F, -v from="$2" -v to="$3" 'NR > 1 && $1 > from && $1 <= to { n++; c += $5 } END { printf "%d of %d", c, n }' "$1"; }
 episodes=$(($(wc -l < "$dir/curve.csv") - 1))
 {
     echo
     echo "## The Python learner"
     echo
-    echo "\`orchestrator up $python_scenario\` (AWR of a linear policy in numpy, \`learner.py\`): $(awk -v a="$began" -v b="$ended" 'BEGIN { printf "%.0f", b - a }') s in all."
-    echo "The actor alone flies the pursuer (no module) at 0.5 m/s against the linear evader at 0.25 m/s;"
-    echo "capture 0.2 m held 0.5 s, 10 s limit; an untrained actor hovers (its direction outputs start at 0)."
+    echo "\`orchestrator up $python_scenario\` (AWR of a linear policy in numpy, \`learner.py\`, the paper's"
+    echo "action, a decision every tick): $wall s in all. The actor alone flies the pursuer at 0.5 m/s"
+    echo "against the linear evader at 0.25 m/s; capture 0.2 m held 0.5 s, 10 s limit."
     echo
     echo "| | captures |"
     echo "|---|---:|"
     echo "| training, first 40 episodes (exploration on) | $(rate "$dir/curve.csv" 0 40) |"
     echo "| training, last 40 episodes (exploration on) | $(rate "$dir/curve.csv" $((episodes - 40)) "$episodes") |"
     echo "| evaluation of the trained actor, 2 × 20 | $(captures "$dir/eval/eval.csv") of 40 |"
-    echo "| pure pursuit in the same setting, 2 × 20 (\`orchestrator eval\` with \`brain = \"pure-pursuit\"\`) | $(captures "$pursuit/eval.csv") of 40 |"
+    echo "| pure pursuit in the same setting, 2 × 20 | $(evaluate "$runs/python-setting-pure-pursuit.toml" 2) of 40 |"
     echo
     echo "![learning curve](plots/python-learner-curve.png)"
-} >> "$out/learning.md.body"
-cat "$out/learning.md.head" "$out/learning.md.body" > "$out/learning.md"
-rm "$out/learning.md.head" "$out/learning.md.body"
+} > "$runs/python.md"
+cat "$runs/head.md" "$runs/a.md" "$runs/bc.md" "$runs/python.md" > "$out/learning.md"
 echo "wrote $out/learning.md"

@@ -1,6 +1,7 @@
-//! The learner and the actor: updates/s at batch 256 for the paper's networks (DDPG and TD3,
-//! 1v1 observation, actor 26 → 256 → 256 → 4, critic 30 → 256 → 256 → 1), and the latency of one
-//! observation through the actor, the policy's flat f32 forward pass against burn (Flex).
+//! The learner and the actor: updates/s of DDPG, TD3 and SAC at the default network and batch
+//! (1v1 observation, actor 26 → 256 → 256 → 3, critics 29 → 256 → 256 → 1, batch 256), and the
+//! latency of one observation through the actor, the policy's flat f32 forward pass against burn
+//! (Flex). `--hidden N` and `--batch B` measure the updates at other sizes.
 //!
 //! Method: a replay buffer of 10,000 random rows; 20 warm-up updates, then `updates` timed
 //! together. Inference: 200 warm-up calls, then each of `calls` timed on its own, back to back
@@ -17,13 +18,15 @@ use boidspe_shared::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn scenario(algorithm: &str) -> Scenario {
-    let text = format!("[learner]\nalgorithm = \"{algorithm}\"\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n");
+/// A 1v1 scenario of `algorithm`, with `extra` lines in its `[learner]` table.
+fn scenario(algorithm: &str, extra: &str) -> Scenario {
+    let text = format!("[learner]\nalgorithm = \"{algorithm}\"\n{extra}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n");
     Scenario::parse(&text, std::path::Path::new("bench.toml")).expect("a valid scenario")
 }
 
-fn updates_per_s(algorithm: &str, updates: usize) -> f64 {
-    let s = scenario(algorithm);
+fn updates_per_s(algorithm: &str, extra: &str, updates: usize) -> f64 {
+    let s = scenario(algorithm, extra);
+    let size = s.learner.batch_size as usize;
     let layout = s.actor_layout();
     let (od, ad) = (layout.obs_dim as usize, layout.action_dim as usize);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -34,9 +37,9 @@ fn updates_per_s(algorithm: &str, updates: usize) -> f64 {
         replay.push(&row);
     }
     let mut algo = build(&s.learner, layout, 1);
-    let mut batch = Batch::with_capacity(256, od, ad);
+    let mut batch = Batch::with_capacity(size, od, ad);
     let mut step = |algo: &mut Box<dyn Algorithm>| {
-        replay.sample(&mut rng, 256, &mut batch);
+        replay.sample(&mut rng, size, &mut batch);
         algo.train(&batch);
     };
     for _ in 0..20 {
@@ -56,7 +59,7 @@ fn percentiles(mut ns: Vec<u64>) -> (f64, f64) {
 }
 
 fn inference(calls: usize) -> [(f64, f64); 2] {
-    let s = scenario("ddpg");
+    let s = scenario("ddpg", "");
     let layout = s.actor_layout();
     let algo = build(&s.learner, layout, 1);
     let mut weights = Vec::new();
@@ -64,7 +67,7 @@ fn inference(calls: usize) -> [(f64, f64); 2] {
     let mut flat = FlatActor::zeros(layout);
     flat.load(layout.hash(), &weights).expect("exported weights fit");
     let obs: Vec<f32> = (0..layout.obs_dim).map(|i| (i as f32 * 0.37).sin()).collect();
-    let mut out = [0.0; 4];
+    let mut out = vec![0.0; layout.action_dim as usize];
     let time = |f: &mut dyn FnMut()| {
         for _ in 0..200 {
             f();
@@ -86,13 +89,27 @@ fn inference(calls: usize) -> [(f64, f64); 2] {
     [flat_times, burn_times]
 }
 
+/// The value after `flag` on the command line.
+fn option(flag: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1).cloned())
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let (updates, calls) = if quick { (10, 500) } else { (500, 20_000) };
-    let ddpg = updates_per_s("ddpg", updates);
-    let td3 = updates_per_s("td3", updates);
+    let mut extra = String::new();
+    if let Some(h) = option("--hidden") {
+        extra += &format!("hidden = [{h}, {h}]\n");
+    }
+    if let Some(b) = option("--batch") {
+        extra += &format!("batch_size = {b}\n");
+    }
+    let ddpg = updates_per_s("ddpg", &extra, updates);
+    let td3 = updates_per_s("td3", &extra, updates);
+    let sac = updates_per_s("sac", &extra, updates);
     let [(f50, f99), (b50, b99)] = inference(calls);
     println!(
-        "ddpg_updates_per_s={ddpg:.1} td3_updates_per_s={td3:.1} inference_flat_p50_us={f50:.2} inference_flat_p99_us={f99:.2} inference_burn_p50_us={b50:.2} inference_burn_p99_us={b99:.2}"
+        "ddpg_updates_per_s={ddpg:.1} td3_updates_per_s={td3:.1} sac_updates_per_s={sac:.1} inference_flat_p50_us={f50:.2} inference_flat_p99_us={f99:.2} inference_burn_p50_us={b50:.2} inference_burn_p99_us={b99:.2}"
     );
 }

@@ -34,6 +34,8 @@ LEARNER_SLOT = 2 + 64  # ProcessSlot::Learner: after every possible policy
 HEALTH_READY, HEALTH_IDLE = 1, 2
 CONTROL_STOP, CONTROL_START = 1, 2
 UAV_FEATURES = 13
+# After the UAVs: the capture hold's progress and the episode's time (shared/src/observation.rs).
+EPISODE_FEATURES = 2
 ACTION_DIM = 4  # the paper's action ([learner] action = "paper")
 IDLE_REPORT_S = 0.25
 # Transitions the fit looks back over, in ticks of every arena.
@@ -201,7 +203,7 @@ def main():
     teams = [t for t in s["team"] for _ in range(t["count"])]
     uavs = len(teams)
     arenas = s["arena"]["count"]
-    obs_dim = UAV_FEATURES * uavs
+    obs_dim = UAV_FEATURES * uavs + EPISODE_FEATURES
     hidden = learner["hidden"]
     sync_ticks = learner["sync_ticks"]
     sigma = learner["exploration_sigma"]

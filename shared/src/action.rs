@@ -27,6 +27,18 @@ pub fn velocity_action(velocity: DVec3) -> [f32; 4] {
     }
 }
 
+/// A learned actor's outputs `a` as they fly, in place: the velocity action's length capped at
+/// full speed (beyond it every output of a direction flies the same velocity); the paper's as
+/// they are. Transitions carry these, so that the critic learns one value per flown velocity.
+pub fn cap_outputs(space: ActionSpace, a: &mut [f32]) {
+    if space == ActionSpace::Velocity {
+        let length = a.iter().map(|x| x * x).sum::<f32>().sqrt();
+        if length > 1.0 {
+            a.iter_mut().for_each(|x| *x /= length);
+        }
+    }
+}
+
 /// The paper's four numbers for a learned actor's outputs `a` under `[learner] action`.
 pub fn flown_action(space: ActionSpace, a: &[f32]) -> [f32; 4] {
     match space {
@@ -65,5 +77,12 @@ mod tests {
         // Small outputs fly small velocities: no flat spot where an actor starts.
         assert!(close(flown_action(ActionSpace::Velocity, &[0.008, 0.0, 0.0]), DVec3::new(0.008, 0.0, 0.0)));
         assert_eq!(flown_action(ActionSpace::Paper, &[0.6, 0.0, -0.8, 0.25]), [0.6, 0.0, -0.8, 0.25]);
+        let mut beyond = [1.0, 1.0, 0.0];
+        cap_outputs(ActionSpace::Velocity, &mut beyond);
+        assert!(close(flown_action(ActionSpace::Velocity, &beyond), DVec3::new(1.0, 1.0, 0.0).normalize()), "capped outputs fly the same");
+        assert!((beyond[0] - 0.5f32.sqrt()).abs() < 1e-6 && beyond[2] == 0.0, "{beyond:?}");
+        let mut within = [0.3, -0.4, 0.0];
+        cap_outputs(ActionSpace::Velocity, &mut within);
+        assert_eq!(within, [0.3, -0.4, 0.0]);
     }
 }

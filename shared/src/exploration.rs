@@ -18,7 +18,7 @@ pub struct Explorer {
     kind: Exploration,
     sigma: f32,
     theta: f32,
-    /// Ticks a warm-up action is held: the shortest and longest.
+    /// Decisions a warm-up action is held: the shortest and longest.
     hold_ticks: [u32; 2],
     ou: [f32; MAX_ACTION_DIM],
     held: [f32; MAX_ACTION_DIM],
@@ -26,9 +26,10 @@ pub struct Explorer {
 }
 
 impl Explorer {
-    /// For `learner`'s settings at `control_hz` ticks per second.
-    pub fn new(learner: &Learner, control_hz: u32) -> Self {
-        let hz = f64::from(control_hz);
+    /// For `learner`'s settings at `decisions_per_s` decisions a second (a step of the noise and
+    /// of the warm-up's hold each).
+    pub fn new(learner: &Learner, decisions_per_s: f64) -> Self {
+        let hz = decisions_per_s;
         Self {
             kind: learner.exploration,
             sigma: learner.exploration_sigma as f32,

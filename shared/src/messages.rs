@@ -13,7 +13,7 @@ pub const PROTOCOL_VERSION: u32 = 4;
 /// here.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("boidspe.UavState.v2")]
+#[type_name("boidspe.UavState.v3")]
 pub struct UavState {
     pub position: [f32; 3],
     /// Body → world, (x, y, z, w).
@@ -29,6 +29,9 @@ pub struct UavState {
     pub episode_tick: u32,
     /// This UAV's reward for the tick that led to this frame (`[reward]`; 0 on the run's first).
     pub reward: f32,
+    /// How far the arena's capture hold has got: consecutive ticks a pursuer has been within the
+    /// capture radius, over the ticks the hold needs (0 to 1).
+    pub hold: f32,
     /// Non-zero when that tick ended the previous episode: its [`Outcome`] as a `u32`. The state
     /// is then already the next episode's first; the episode's last state follows the arenas in
     /// the frame ([`FrameHeader::ended_arenas`]).

@@ -2,12 +2,19 @@
 //! quaternion, angular velocity, linear velocity; Sec. 3.5), from the agent's own point of view.
 //!
 //! Per UAV, 13 numbers; the agent's own UAV first, then the others in UAV order:
-//! - position: its own relative to the arena's centre, the others' relative to its own, both
-//!   divided by the arena's half extents (so its own lies in [−1, 1], the others' in [−2, 2]) —
-//!   relative positions because what pursuit needs is where the others are from here;
+//! - position: its own relative to the arena's centre divided by the arena's half extents (in
+//!   [−1, 1]); the others' relative to its own in units of [`RELATIVE_SCALE`] — relative
+//!   positions because what pursuit needs is where the others are from here, and in metres
+//!   because a capture is decided at a fifth of one: divided by the half extents, 0.2 m read as
+//!   0.07 beside features of order 1, and the actor learned to ignore them;
 //! - quaternion (x, y, z, w), sign chosen so that w ≥ 0 (q and −q are the same attitude);
 //! - angular velocity (world frame) / [`ANGVEL_SCALE`];
 //! - linear velocity (world frame) / [`VELOCITY_SCALE`].
+//!
+//! Then the episode's own state, which the capture and the time limit depend on (without it the
+//! observation is not Markov: the same positions are worth a capture a few ticks on or nothing):
+//! - the capture hold's progress (`UavState::hold`, 0 to 1);
+//! - the episode's time over its limit (0 to 1).
 
 use crate::messages::UavState;
 
@@ -17,10 +24,15 @@ pub const UAV_FEATURES: usize = 13;
 pub const ANGVEL_SCALE: f32 = 10.0;
 /// m/s that read as 1.
 pub const VELOCITY_SCALE: f32 = 1.0;
+/// m of another UAV's position relative to the agent's own that read as 1.
+pub const RELATIVE_SCALE: f32 = 1.0;
+
+/// Numbers after the UAVs: the hold's progress and the episode's time.
+pub const EPISODE_FEATURES: usize = 2;
 
 /// Observation length for an arena of `uavs` UAVs.
 pub fn obs_dim(uavs: u32) -> u32 {
-    UAV_FEATURES as u32 * uavs
+    UAV_FEATURES as u32 * uavs + EPISODE_FEATURES as u32
 }
 
 /// Builds one agent's observations.
@@ -29,28 +41,35 @@ pub struct Observer {
     me: usize,
     centre: [f32; 3],
     half: [f32; 3],
+    /// Control ticks of the episode's time limit.
+    max_ticks: f32,
 }
 
 impl Observer {
-    /// Agent `me` of an arena with bounds `min`..`max`.
-    pub fn new(me: usize, min: [f64; 3], max: [f64; 3]) -> Self {
+    /// Agent `me` of an arena with bounds `min`..`max`, in episodes of `max_ticks` ticks.
+    pub fn new(me: usize, min: [f64; 3], max: [f64; 3], max_ticks: u32) -> Self {
         Self {
             me,
             centre: std::array::from_fn(|a| ((min[a] + max[a]) / 2.0) as f32),
             half: std::array::from_fn(|a| ((max[a] - min[a]) / 2.0) as f32),
+            max_ticks: max_ticks.max(1) as f32,
         }
     }
 
     /// Writes the observation of `states` (one arena's UAVs) into `out` (length
-    /// `UAV_FEATURES · states.len()`).
+    /// [`obs_dim`] of `states.len()`).
     pub fn observe(&self, states: &[UavState], out: &mut [f32]) {
+        let (uavs, episode) = out.split_at_mut(UAV_FEATURES * states.len());
+        let own = &states[self.me];
+        episode[0] = own.hold;
+        episode[1] = (own.episode_tick as f32 / self.max_ticks).min(1.0);
+        let out = uavs;
         let own = states[self.me].position;
         let order = std::iter::once(self.me).chain((0..states.len()).filter(|&i| i != self.me));
         for (slot, i) in out.chunks_exact_mut(UAV_FEATURES).zip(order) {
             let s = &states[i];
-            let origin = if i == self.me { self.centre } else { own };
             for a in 0..3 {
-                slot[a] = (s.position[a] - origin[a]) / self.half[a];
+                slot[a] = if i == self.me { (s.position[a] - self.centre[a]) / self.half[a] } else { (s.position[a] - own[a]) / RELATIVE_SCALE };
             }
             let sign = if s.orientation[3] < 0.0 { -1.0 } else { 1.0 };
             for k in 0..4 {
@@ -72,9 +91,13 @@ mod tests {
     fn the_agent_comes_first_and_sees_the_others_relative_to_itself() {
         let uav = |x: f32, w: f32| UavState { position: [x, 0.0, 1.5], orientation: [0.0, 0.0, 0.0, w], linvel: [0.5, 0.0, 0.0], ..UavState::default() };
         let states = [uav(1.5, 1.0), uav(-1.5, -1.0)];
-        let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0]);
-        let mut out = [0.0; 26];
+        let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 480);
+        let mut out = [0.0; 28];
+        let mut states = states;
+        states[1].hold = 0.25;
+        states[1].episode_tick = 120;
         observer.observe(&states, &mut out);
+        assert_eq!(out[26..], [0.25, 0.25], "the hold's progress, a quarter of the time limit");
         assert_eq!(out[0..3], [-0.5, 0.0, 0.0], "own position from the centre");
         assert_eq!(out[6], 1.0, "w made non-negative");
         assert_eq!(out[10], 0.5);

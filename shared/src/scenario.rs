@@ -509,8 +509,9 @@ pub enum Exploration {
     Ou,
 }
 
-/// `[learner]`: the algorithm and its hyper-parameters (defaults: the DDPG paper's, Lillicrap et
-/// al. 2016, where the Boids-PE paper names none; Adam's ε is PyTorch's 1e-8, not burn's 1e-5).
+/// `[learner]`: the algorithm and its hyper-parameters (defaults: the published ones, the DDPG
+/// paper's, Lillicrap et al. 2016, and CleanRL's, where the Boids-PE paper names none, except
+/// where scenarios/README.md says why; Adam's ε is PyTorch's 1e-8, not burn's 1e-5).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Learner {
     /// The program that runs as the learner, with its arguments (the stage arguments follow);
@@ -531,6 +532,9 @@ pub struct Learner {
     pub critic_lr: f64,
     pub adam_epsilon: f64,
     pub action: ActionSpace,
+    /// Control ticks each decision of a learned actor is held for: its transitions span them,
+    /// their reward summed, and γ discounts per decision.
+    pub action_repeat: u32,
     /// Transitions gathered with random velocities before the first update (all agents and
     /// arenas together).
     pub warmup_steps: u32,
@@ -686,6 +690,11 @@ impl Scenario {
         self.uav_teams().position(|t| t.role == Role::Evader).expect("a validated scenario has one evader")
     }
 
+    /// Control ticks of an episode's time limit (`[episode] max_s`, at least one).
+    pub fn episode_max_ticks(&self) -> u32 {
+        ((self.episode.max_s * f64::from(self.physics.control_hz)).round() as u32).max(1)
+    }
+
     /// Whether any team learns (the run then has a learner process).
     pub fn learns(&self) -> bool {
         self.teams.iter().any(|t| t.learn)
@@ -791,6 +800,7 @@ struct RawLearner {
     critic_lr: Option<S<f64>>,
     adam_epsilon: Option<S<f64>>,
     action: Option<S<ActionSpace>>,
+    action_repeat: Option<S<u32>>,
     warmup_steps: Option<S<u32>>,
     warmup_hold_s: Option<S<[f64; 2]>>,
     sync_ticks: Option<S<u32>>,
@@ -1446,7 +1456,7 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
     let count = |value: &Option<S<u32>>, k: &str, default: u32, range: std::ops::RangeInclusive<u32>| {
         value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
     };
-    let hidden = opt(&raw.hidden, [256, 256]);
+    let hidden = opt(&raw.hidden, [64, 64]);
     if let Some(h) = &raw.hidden
         && !hidden.iter().all(|w| (1..=4096).contains(w))
     {
@@ -1477,13 +1487,14 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         critic_lr: number(&raw.critic_lr, "critic_lr", 3e-4, 0.0..=1.0)?,
         adam_epsilon: number(&raw.adam_epsilon, "adam_epsilon", 1e-8, 0.0..=1.0)?,
         action: opt(&raw.action, ActionSpace::Velocity),
-        warmup_steps: count(&raw.warmup_steps, "warmup_steps", 10_000, 0..=u32::MAX)?,
+        action_repeat: count(&raw.action_repeat, "action_repeat", 4, 1..=1_000)?,
+        warmup_steps: count(&raw.warmup_steps, "warmup_steps", 2_500, 0..=u32::MAX)?,
         warmup_hold_s,
         sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=(crate::messages::TRANSITION.buffer as u32 - 2))?,
-        updates_per_transition: number(&raw.updates_per_transition, "updates_per_transition", 0.25, 0.0..=1_000.0)?,
+        updates_per_transition: number(&raw.updates_per_transition, "updates_per_transition", 1.0, 0.0..=1_000.0)?,
         exploration: opt(&raw.exploration, Exploration::Ou),
-        exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.1, 0.0..=10.0)?,
-        ou_theta: number(&raw.ou_theta, "ou_theta", 0.05, 0.0..=1.0)?,
+        exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.2, 0.0..=10.0)?,
+        ou_theta: number(&raw.ou_theta, "ou_theta", 0.15, 0.0..=1.0)?,
         action_penalty: number(&raw.action_penalty, "action_penalty", 0.0, 0.0..=1e6)?,
         policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
         target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,

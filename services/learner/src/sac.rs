@@ -27,7 +27,7 @@ use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
 use crate::nets::{Critic, FINAL_INIT, dense, export, matrix, values};
 use crate::replay::Batch;
-use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, mse};
+use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
 
 /// log σ lies in [LOG_STD_MIN, LOG_STD_MAX] (a tanh rescaled, as CleanRL's SAC does).
 const LOG_STD_MIN: f32 = -5.0;
@@ -180,6 +180,7 @@ impl Algorithm for Sac {
 
         let next_noise = self.draw_noise(n, &self.plain_device.clone());
         let (next_action, next_log_prob) = self.actor.valid().sample(t.next_obs.clone(), next_noise);
+        let next_action = flown(next_action, self.config.action);
         let q1 = self.critics_target.q1.forward(t.next_obs.clone(), next_action.clone());
         let q2 = self.critics_target.q2.forward(t.next_obs.clone(), next_action);
         let soft_next = q1.min_pair(q2).sub(next_log_prob.mul_scalar(alpha));
@@ -192,7 +193,8 @@ impl Algorithm for Sac {
 
         let noise = self.draw_noise(n, &self.train_device.clone());
         let (action, log_prob) = self.actor.sample(t.obs.clone(), noise);
-        let q = self.critics.q1.forward(t.obs.clone(), action.clone()).min_pair(self.critics.q2.forward(t.obs, action.clone()));
+        let seen = flown(action.clone(), self.config.action);
+        let q = self.critics.q1.forward(t.obs.clone(), seen.clone()).min_pair(self.critics.q2.forward(t.obs, seen));
         let log_prob_values = values(log_prob.clone().inner());
         let actor_loss = log_prob.mul_scalar(alpha).sub(q).mean().add(action_penalty(action, self.config.action_penalty, self.config.action));
         let actor_loss_value = values(actor_loss.clone().inner())[0];

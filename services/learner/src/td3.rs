@@ -17,7 +17,7 @@ use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
 use crate::nets::{Actor, Critic, matrix, values};
 use crate::replay::Batch;
-use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, mse};
+use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
 
 pub struct Td3 {
     config: Learner,
@@ -63,7 +63,7 @@ impl Td3 {
         [("algorithm_td3", 1), ("layout", self.layout.hash())]
     }
 
-    /// μ'(o') plus clipped smoothing noise, clipped to [−1, 1].
+    /// μ'(o') plus clipped smoothing noise, clipped to [−1, 1], as flown.
     fn smoothed_target_action(&mut self, next_obs: Tensor<2>) -> Tensor<2> {
         let action = self.actor_target.forward(next_obs);
         let [n, d] = action.dims();
@@ -71,7 +71,7 @@ impl Td3 {
         let normal = Normal::new(0.0, self.config.target_noise as f32).expect("a validated σ");
         self.noise_values.clear();
         self.noise_values.extend((0..n * d).map(|_| normal.sample(&mut self.noise).clamp(-clip, clip)));
-        action.add(matrix(&self.noise_values, n, d, &self.plain_device)).clamp(-1.0, 1.0)
+        flown(action.add(matrix(&self.noise_values, n, d, &self.plain_device)).clamp(-1.0, 1.0), self.config.action)
     }
 }
 
@@ -102,7 +102,7 @@ impl Algorithm for Td3 {
             return TrainStats { critic_loss: critic_loss_value, actor_loss: None };
         }
         let action = self.actor.forward(t.obs.clone());
-        let actor_loss = self.critics.q1.forward(t.obs, action.clone()).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
+        let actor_loss = self.critics.q1.forward(t.obs, flown(action.clone(), self.config.action)).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

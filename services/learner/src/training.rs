@@ -52,13 +52,29 @@ impl BatchTensors {
     }
 }
 
+/// The actions as the critics see them: what they fly. The velocity action's length is capped at
+/// full speed (`boidspe_shared::action::flown_action`): beyond the cap every output of a
+/// direction flies the same velocity, so the critics see a / max(1, ‖a‖), and the actor's
+/// gradient through the cap has no part that would push its outputs outward into tanh's
+/// saturation. The paper's action goes as it is.
+pub fn flown(action: Tensor<2>, space: ActionSpace) -> Tensor<2> {
+    match space {
+        ActionSpace::Velocity => {
+            let [n, d] = action.dims();
+            let length = action.clone().powi_scalar(2).sum_dim(1).sqrt().clamp_min(1.0);
+            action.div(length.expand([n, d]))
+        }
+        ActionSpace::Paper => action,
+    }
+}
+
 /// λ · mean ‖v‖², v the velocity the action flies in units of the maximum speed: keeps the
 /// actor's residual small unless the critic says it pays, as residual policy learning does when
-/// the action adds to another controller's command. The velocity action flies a itself (‖a‖²,
-/// exact below the cap at full speed); the paper's flies |v_m| whatever the direction's length.
+/// the action adds to another controller's command. The velocity action flies a capped at unit
+/// length ([`flown`]); the paper's flies |v_m| whatever the direction's length.
 pub fn action_penalty(action: Tensor<2>, lambda: f64, space: ActionSpace) -> Tensor<1> {
     let flown = match space {
-        ActionSpace::Velocity => action,
+        ActionSpace::Velocity => flown(action, space),
         ActionSpace::Paper => {
             let n = action.dims()[0];
             action.slice([0..n, 3..4])

@@ -7,6 +7,7 @@ use boidspe_learner::algorithm::Algorithm;
 use boidspe_learner::build;
 use boidspe_learner::replay::{Batch, Replay, row_len};
 use boidspe_shared::actor::{ActorLayout, FlatActor};
+use boidspe_shared::action::cap_outputs;
 use boidspe_shared::exploration::Explorer;
 use boidspe_shared::scenario::{AlgorithmKind, Learner, Scenario};
 use rand::{Rng, SeedableRng};
@@ -248,7 +249,7 @@ fn chase_reach_rate(algo: &mut dyn Algorithm, config: &Learner, seed: u64, steps
     use chase::{Chase, HZ, OBS, Step};
     let (ad, batch_size, warmup) = (config.action.dim() as usize, 64, 500);
     let space = config.action;
-    let mut explorer = Explorer::new(config, HZ);
+    let mut explorer = Explorer::new(config, f64::from(HZ));
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut replay = Replay::new(steps, OBS, ad);
     let mut batch = Batch::with_capacity(batch_size, OBS, ad);
@@ -265,6 +266,7 @@ fn chase_reach_rate(algo: &mut dyn Algorithm, config: &Learner, seed: u64, steps
             explorer.perturb(&mut rng, &mut a);
         }
         let (reward, how) = env.step(space, &a);
+        cap_outputs(space, &mut a);
         row[..OBS].copy_from_slice(&obs);
         row[OBS..OBS + ad].copy_from_slice(&a);
         row[OBS + ad] = reward;

@@ -32,7 +32,7 @@ impl Rules {
         Self {
             capture_radius: e.capture_radius,
             hold_ticks: (e.hold_s * hz).round() as u32,
-            max_ticks: ((e.max_s * hz).round() as u32).max(1),
+            max_ticks: s.episode_max_ticks(),
             crash_on: [class(CollisionClass::Uav), class(CollisionClass::Floor), class(CollisionClass::Wall), class(CollisionClass::Obstacle)],
             end_on_out_of_bounds: e.end_on_out_of_bounds,
             control_dt: 1.0 / hz,
@@ -84,6 +84,11 @@ impl Judge {
         } else {
             None
         }
+    }
+
+    /// The capture hold's progress: ticks held over the ticks it needs (0 to 1).
+    pub fn hold_progress(&self, rules: &Rules) -> f32 {
+        if rules.hold_ticks == 0 { 0.0 } else { (self.held as f32 / rules.hold_ticks as f32).min(1.0) }
     }
 
     /// The message for an episode that ended with `outcome`.

@@ -92,6 +92,7 @@ pub fn frame_entry(arenas: &Arenas, index: usize) -> UavState {
         episode: (arenas.episode(index / n) - 1) as u32,
         episode_tick: arena.tick() as u32,
         reward: 0.0,
+        hold: 0.0,
         ended: 0,
     }
 }
@@ -131,7 +132,8 @@ impl<S: Service> Physics<S> {
         let current = self.commands.len();
         self.frames.publish(header, header.len(), |i| {
             if i < current {
-                UavState { reward: self.uav_rewards[i], ended: self.ended[i / n], ..frame_entry(&self.arenas, i) }
+                let hold = self.judges[i / n].hold_progress(&self.rules);
+                UavState { reward: self.uav_rewards[i], ended: self.ended[i / n], hold, ..frame_entry(&self.arenas, i) }
             } else {
                 self.final_states[i - current]
             }
@@ -170,7 +172,8 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState { reward: self.uav_rewards[i], ended: self.ended[a], ..frame_entry(&self.arenas, i) }));
+            let hold = self.judges[a].hold_progress(&self.rules);
+            self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState { reward: self.uav_rewards[i], ended: self.ended[a], hold, ..frame_entry(&self.arenas, i) }));
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", first + a)))?;
             reset = true;
             self.judges[a] = Judge::default();

@@ -11,7 +11,7 @@
 //! backend (87 µs vs 24–33 µs at a real 48 Hz pace with cold caches), and it keeps burn out of
 //! this process; `benches/run.sh` measures both in this repository.
 
-use boidspe_shared::action::flown_action;
+use boidspe_shared::action::{cap_outputs, flown_action};
 use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
 use boidspe_shared::exploration::{Explorer, MAX_ACTION_DIM};
 use boidspe_shared::messages::{UavState, transition_row_len, truncated};
@@ -36,14 +36,21 @@ pub struct LearnedBrain {
     learn: bool,
     /// Ticks of warm-up actions before the actor takes over (learning only).
     warmup_ticks: u64,
+    /// Ticks each decision is held for (`[learner] action_repeat`).
+    repeat: u32,
     /// Per arena: its exploration and its random stream.
     explorers: Vec<Explorer>,
     noise: Vec<ChaCha8Rng>,
-    /// Per arena: this tick's observation, the previous one, and the actor output taken from it.
+    /// Per arena: this tick's observation; the observation of the decision being held, its actor
+    /// outputs and the paper's action they fly; whether one is held, for how many ticks so far,
+    /// and the rewards it has earned.
     current: Vec<f32>,
     previous: Vec<f32>,
     previous_action: Vec<[f32; MAX_ACTION_DIM]>,
+    flown: Vec<[f32; 4]>,
     has_previous: Vec<bool>,
+    held_for: Vec<u32>,
+    earned: Vec<f32>,
     /// Version of the weights in use; `None` before the first arrive (or a file loads).
     pub version: Option<u64>,
 }
@@ -67,15 +74,18 @@ impl LearnedBrain {
         let l = &s.learner;
         Ok(Self {
             actor,
-            observer: Observer::new(agent as usize, s.arena.bounds_min, s.arena.bounds_max),
+            observer: Observer::new(agent as usize, s.arena.bounds_min, s.arena.bounds_max, s.episode_max_ticks()),
             obs_dim,
             action_dim: layout.action_dim as usize,
             action_space: l.action,
             learn: team.learn,
             // The warm-up counts the steps of the earlier segments too, and of every pipeline: all
             // feed the one learner.
-            warmup_ticks: u64::from(l.warmup_steps).saturating_sub(resume.steps_done).div_ceil(u64::from(s.total_arenas())),
-            explorers: vec![Explorer::new(l, s.physics.control_hz); arenas],
+            // A warm-up step is a decision: `action_repeat` ticks.
+            warmup_ticks: (u64::from(l.warmup_steps) * u64::from(l.action_repeat)).saturating_sub(resume.steps_done).div_ceil(u64::from(s.total_arenas())),
+            repeat: l.action_repeat,
+            // The explorers step once a decision.
+            explorers: vec![Explorer::new(l, s.physics.control_hz as f64 / f64::from(l.action_repeat)); arenas],
             // Each segment draws its own noise, not the first segment's again.
             noise: (0..arenas)
                 .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, first_arena + a as u32), u64::from(resume.segment)))
@@ -83,7 +93,10 @@ impl LearnedBrain {
             current: vec![0.0; arenas * obs_dim],
             previous: vec![0.0; arenas * obs_dim],
             previous_action: vec![[0.0; MAX_ACTION_DIM]; arenas],
+            flown: vec![[0.0; 4]; arenas],
             has_previous: vec![false; arenas],
+            held_for: vec![0; arenas],
+            earned: vec![0.0; arenas],
             version,
         })
     }
@@ -109,10 +122,11 @@ impl LearnedBrain {
         self.actor.load(hash, weights).map(|()| true)
     }
 
-    /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the arena had a
-    /// previous step, writes its transition into `row` and returns true. `final_states` are the
-    /// states the arena's episode ended in when the frame says it ended (o' of its last
-    /// transition; `states` are then the next episode's first).
+    /// Observes arena `arena` (`me` this agent's UAV in `states`) and, when the decision it holds
+    /// is complete (held for `action_repeat` ticks, or its episode ended), writes its transition
+    /// into `row` and returns true: r is the sum of the rewards of the ticks it was held.
+    /// `final_states` are the states the arena's episode ended in when the frame says it ended
+    /// (o' of its last transition; `states` are then the next episode's first).
     pub fn observe(&mut self, arena: usize, states: &[UavState], final_states: Option<&[UavState]>, me: usize, row: &mut [f32]) -> bool {
         let (d, ad) = (self.obs_dim, self.action_dim);
         let obs = &mut self.current[arena * d..(arena + 1) * d];
@@ -123,14 +137,20 @@ impl LearnedBrain {
         if !self.has_previous[arena] {
             return false;
         }
+        self.earned[arena] += states[me].reward;
+        self.held_for[arena] += 1;
+        let ended = states[me].ended;
+        if ended == 0 && self.held_for[arena] < self.repeat {
+            return false;
+        }
+        self.has_previous[arena] = false;
         let (o, rest) = row.split_at_mut(d);
         let (a, rest) = rest.split_at_mut(ad);
         let (r, rest) = rest.split_at_mut(1);
         let (o2, ends) = rest.split_at_mut(d);
         o.copy_from_slice(&self.previous[arena * d..(arena + 1) * d]);
         a.copy_from_slice(&self.previous_action[arena][..ad]);
-        r[0] = states[me].reward;
-        let ended = states[me].ended;
+        r[0] = self.earned[arena];
         match final_states {
             Some(last) if ended != 0 => self.observer.observe(last, o2),
             _ => o2.copy_from_slice(obs),
@@ -141,8 +161,12 @@ impl LearnedBrain {
         true
     }
 
-    /// The paper's action for arena `arena` at run tick `tick`, from its last observation.
+    /// The paper's action for arena `arena` at run tick `tick`: the decision held, or a new one
+    /// from its last observation.
     pub fn act(&mut self, arena: usize, tick: u64) -> [f32; 4] {
+        if self.has_previous[arena] {
+            return self.flown[arena];
+        }
         let (d, ad) = (self.obs_dim, self.action_dim);
         let obs = &self.current[arena * d..(arena + 1) * d];
         let mut output = [0.0; MAX_ACTION_DIM];
@@ -156,10 +180,14 @@ impl LearnedBrain {
                 self.explorers[arena].perturb(rng, action);
             }
         }
+        cap_outputs(self.action_space, action);
         self.previous[arena * d..(arena + 1) * d].copy_from_slice(obs);
         self.previous_action[arena] = output;
         self.has_previous[arena] = true;
-        flown_action(self.action_space, &output[..ad])
+        self.held_for[arena] = 0;
+        self.earned[arena] = 0.0;
+        self.flown[arena] = flown_action(self.action_space, &output[..ad]);
+        self.flown[arena]
     }
 }
 
@@ -167,8 +195,8 @@ impl LearnedBrain {
 mod tests {
     use super::*;
     use boidspe_shared::action::action_velocity;
-    use boidspe_shared::scenario::ActionSpace;
     use boidspe_shared::messages::Outcome;
+    use boidspe_shared::scenario::ActionSpace;
     use std::path::Path;
 
     fn brain_of(learner: &str, resume: &ResumePoint) -> LearnedBrain {
@@ -177,7 +205,7 @@ mod tests {
     }
 
     fn brain_at(resume: &ResumePoint) -> LearnedBrain {
-        brain_of("warmup_steps = 100\nexploration_sigma = 0.01", resume)
+        brain_of("warmup_steps = 100\nexploration_sigma = 0.01\naction_repeat = 1", resume)
     }
 
     fn brain() -> LearnedBrain {
@@ -194,12 +222,27 @@ mod tests {
         action_velocity(action).length()
     }
 
+    fn uav(x: f32) -> UavState {
+        UavState { position: [x, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0], ..UavState::default() }
+    }
+
+    /// Tick `tick` of arena 0 in an episode that goes on: a frame observed, then the action;
+    /// returns the action and whether a transition completed (into `row`).
+    fn step(b: &mut LearnedBrain, tick: u64, reward: f32, row: &mut [f32]) -> ([f32; 4], bool) {
+        let mut frame = [uav(0.01 * tick as f32), uav(1.0)];
+        frame[0].episode_tick = tick as u32;
+        frame[0].reward = reward;
+        let done = b.observe(0, &frame, None, 0, row);
+        (b.act(0, tick), done)
+    }
+
     #[test]
     fn the_warm_up_counts_the_steps_of_earlier_segments() {
         let fastest = |resume: &ResumePoint| {
             let mut b = brain_at(resume);
             zero_weights(&mut b);
-            (0..50).map(|tick| speed(b.act(0, tick))).fold(0.0, f64::max)
+            let mut row = vec![0.0; row_len(b.layout())];
+            (0..50).map(|tick| speed(step(&mut b, tick, 0.0, &mut row).0)).fold(0.0, f64::max)
         };
         // Random actions during the warm-up; the zero actor and σ = 0.01 noise after it.
         assert!(fastest(&ResumePoint::fresh(1)) > 0.5);
@@ -207,12 +250,15 @@ mod tests {
         assert!(fastest(&past) < 0.1, "a segment after 100 steps has no warm-up left");
         let partway = ResumePoint { segment: 1, arena_episodes: vec![1], steps_done: 60 };
         assert_eq!(brain_at(&partway).warmup_ticks, 40, "60 of 100 warm-up steps done, one arena");
+        let repeated = brain_of("warmup_steps = 100\naction_repeat = 4", &partway);
+        assert_eq!(repeated.warmup_ticks, 340, "100 warm-up decisions of 4 ticks, 60 ticks done");
     }
 
     #[test]
     fn the_warm_up_holds_each_random_velocity_for_half_a_second_to_a_second() {
-        let mut b = brain_of("warmup_steps = 1000", &ResumePoint::fresh(1));
-        let actions: Vec<[f32; 4]> = (0..1000).map(|tick| b.act(0, tick)).collect();
+        let mut b = brain_of("warmup_steps = 1000\naction_repeat = 1", &ResumePoint::fresh(1));
+        let mut row = vec![0.0; row_len(b.layout())];
+        let actions: Vec<[f32; 4]> = (0..1000).map(|tick| step(&mut b, tick, 0.0, &mut row).0).collect();
         let mut runs = vec![1u32];
         for pair in actions.windows(2) {
             if pair[0] == pair[1] {
@@ -226,6 +272,31 @@ mod tests {
         assert!(complete.len() >= 15, "{runs:?}");
         assert!(complete.iter().all(|r| (24..=48).contains(r)), "{runs:?}");
         assert!(actions.iter().map(|a| speed(*a)).fold(0.0, f64::max) > 0.9, "full speed is among them");
+    }
+
+    #[test]
+    fn a_decision_is_held_for_the_repeat_and_its_transition_sums_the_rewards() {
+        let mut b = brain_of("warmup_steps = 0\nexploration_sigma = 0.3\naction_repeat = 4", &ResumePoint::fresh(1));
+        zero_weights(&mut b);
+        let layout = *b.layout();
+        let d = layout.obs_dim as usize;
+        let mut row = vec![0.0; row_len(&layout)];
+        let mut actions = Vec::new();
+        let mut completed = Vec::new();
+        for tick in 0..13 {
+            let (action, done) = step(&mut b, tick, 1.0 + tick as f32, &mut row);
+            actions.push(action);
+            if done {
+                completed.push((tick, row[d + 3], row[0]));
+            }
+        }
+        assert!(actions[0..4].iter().all(|a| *a == actions[0]) && actions[4] != actions[0], "{actions:?}");
+        assert!(actions[4..8].iter().all(|a| *a == actions[4]));
+        // Decisions at ticks 0, 4, 8; the first completes at tick 4 with the rewards of ticks 1–4.
+        let first = completed[0];
+        assert_eq!((first.0, first.1), (4, 2.0 + 3.0 + 4.0 + 5.0), "{completed:?}");
+        assert_eq!(completed.iter().map(|c| c.0).collect::<Vec<_>>(), [4, 8, 12]);
+        assert!((completed[1].2 - 0.04 / 3.0).abs() < 1e-6, "o: the observation of the decision at tick 4");
     }
 
     #[test]
@@ -243,10 +314,6 @@ mod tests {
         assert_eq!(b.version, Some(3), "but their versions arrived: the tick goes on with the old weights");
         assert!(matches!(b.load_weights(2, layout.hash(), &vec![0.02; layout.param_count()]), Ok(false)), "an older version is ignored");
         assert_eq!((b.version, b.actor.weights()), (Some(3), &good[..]));
-    }
-
-    fn uav(x: f32) -> UavState {
-        UavState { position: [x, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0], ..UavState::default() }
     }
 
     #[test]
@@ -274,22 +341,27 @@ mod tests {
     fn an_episode_s_last_transition_ends_in_its_final_state_and_says_how_it_ended() {
         let d = brain().layout().obs_dim as usize;
         for (outcome, ends) in [(Outcome::Timeout, [0.0, 1.0]), (Outcome::Capture, [1.0, 0.0]), (Outcome::Crash, [1.0, 0.0])] {
-            let mut b = brain();
-            zero_weights(&mut b);
-            let mut row = vec![0.0; row_len(b.layout())];
-            b.observe(0, &[uav(0.0), uav(1.0)], None, 0, &mut row);
-            b.act(0, u64::MAX);
-            // The frame holds the next episode's first state; the episode ended at x = 0.6.
-            let mut next = [uav(-1.5), uav(1.0)];
-            next[0].ended = outcome as u32;
-            assert!(b.observe(0, &next, Some(&[uav(0.6), uav(1.0)]), 0, &mut row));
-            assert!((row[d + 4] - 0.2).abs() < 1e-6, "o' is the final state, not the next episode's: {}", row[d + 4]);
-            assert_eq!(row[2 * d + 4..], ends, "{outcome:?}");
-            b.act(0, u64::MAX);
-            next[0].ended = 0;
-            next[0].episode_tick = 1;
-            b.observe(0, &next, None, 0, &mut row);
-            assert!((row[0] + 0.5).abs() < 1e-6, "the next transition starts from the new episode's first state");
+            // With a repeat of 4 too: the episode's end completes the decision early.
+            for repeat in [1, 4] {
+                let mut b = brain_of(&format!("warmup_steps = 0\naction_repeat = {repeat}"), &ResumePoint::fresh(1));
+                zero_weights(&mut b);
+                let mut row = vec![0.0; row_len(b.layout())];
+                b.observe(0, &[uav(0.0), uav(1.0)], None, 0, &mut row);
+                b.act(0, 0);
+                // The frame holds the next episode's first state; the episode ended at x = 0.6.
+                let mut next = [uav(-1.5), uav(1.0)];
+                next[0].ended = outcome as u32;
+                assert!(b.observe(0, &next, Some(&[uav(0.6), uav(1.0)]), 0, &mut row));
+                assert!((row[d + 4] - 0.2).abs() < 1e-6, "o' is the final state, not the next episode's: {}", row[d + 4]);
+                assert_eq!(row[2 * d + 4..], ends, "{outcome:?}");
+                b.act(0, 1);
+                next[0].ended = 0;
+                next[0].episode_tick = 1;
+                for _ in 0..repeat {
+                    b.observe(0, &next, None, 0, &mut row);
+                }
+                assert!((row[0] + 0.5).abs() < 1e-6, "the next transition starts from the new episode's first state");
+            }
         }
     }
 }
