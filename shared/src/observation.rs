@@ -101,6 +101,6 @@ mod tests {
         assert_eq!(out[0..3], [-0.5, 0.0, 0.0], "own position from the centre");
         assert_eq!(out[6], 1.0, "w made non-negative");
         assert_eq!(out[10], 0.5);
-        assert_eq!(out[13..16], [1.0, 0.0, 0.0], "the other is 3 m away along +x: 3 / 3");
+        assert_eq!(out[13..16], [3.0, 0.0, 0.0], "the other is 3 m away along +x, in metres");
     }
 }

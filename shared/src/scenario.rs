@@ -1481,7 +1481,7 @@ fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, Scenari
         hidden,
         replay_capacity: count(&raw.replay_capacity, "replay_capacity", 200_000, 1..=50_000_000)?,
         batch_size: count(&raw.batch_size, "batch_size", 256, 1..=65_536)?,
-        gamma: number(&raw.gamma, "gamma", 0.99, 0.0..=1.0)?,
+        gamma: number(&raw.gamma, "gamma", 0.95, 0.0..=1.0)?,
         tau: number(&raw.tau, "tau", 0.005, 0.0..=1.0)?,
         actor_lr: number(&raw.actor_lr, "actor_lr", 3e-4, 0.0..=1.0)?,
         critic_lr: number(&raw.critic_lr, "critic_lr", 3e-4, 0.0..=1.0)?,
