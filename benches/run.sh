@@ -81,6 +81,7 @@ learner_line=$(cargo bench -q -p boidspe-benches --bench learner -- $bench_flag 
 learner_field() { printf '%s\n' "$learner_line" | sed -n "s/.*$1=\([0-9.]*\).*/\1/p"; }
 ddpg_rate=$(learner_field ddpg_updates_per_s)
 td3_rate=$(learner_field td3_updates_per_s)
+sac_rate=$(learner_field sac_updates_per_s)
 flat_50=$(learner_field inference_flat_p50_us)
 flat_99=$(learner_field inference_flat_p99_us)
 burn_50=$(learner_field inference_burn_p50_us)
@@ -136,6 +137,7 @@ cat > "$results/latest.json" <<EOF
   "pybullet_ticks_per_s": $pybullet_json,
   "learner_updates_per_s_ddpg": $ddpg_rate,
   "learner_updates_per_s_td3": $td3_rate,
+  "learner_updates_per_s_sac": $sac_rate,
   "inference_flat_p50_us": $flat_50,
   "inference_flat_p99_us": $flat_99,
   "inference_burn_p50_us": $burn_50,
@@ -219,13 +221,14 @@ $pybullet_section
 
 ## Learner and actor
 
-The paper's networks for a 1v1 observation (actor 26 → 256 → 256 → 4, critic 30 → 256 → 256 → 1),
-burn 0.22.1 on Flex, batch 256, one update = critic and actor step and both target updates
-(TD3: two critics, the actor every second update). Method in \`benches/benches/learner.rs\`.
+The default networks for a 1v1 observation (actor 28 → 64 → 64 → 3, critics 31 → 64 → 64 → 1),
+burn 0.22.1 on Flex, batch 256, one update = critic and actor step and the target updates (TD3:
+two critics, the actor every second update; SAC: two critics, a Gaussian actor, the temperature).
+Method in \`benches/benches/learner.rs\`; \`--hidden N --batch B\` measures other sizes.
 
-| | DDPG | TD3 |
-|---|---:|---:|
-| updates/s | $ddpg_rate | $td3_rate |
+| | DDPG | TD3 | SAC |
+|---|---:|---:|---:|
+| updates/s | $ddpg_rate | $td3_rate | $sac_rate |
 
 One observation through the actor (warm caches), µs:
 

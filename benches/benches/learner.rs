@@ -1,5 +1,5 @@
 //! The learner and the actor: updates/s of DDPG, TD3 and SAC at the default network and batch
-//! (1v1 observation, actor 26 → 256 → 256 → 3, critics 29 → 256 → 256 → 1, batch 256), and the
+//! (1v1 observation, actor 28 → 64 → 64 → 3, critics 31 → 64 → 64 → 1, batch 256), and the
 //! latency of one observation through the actor, the policy's flat f32 forward pass against burn
 //! (Flex). `--hidden N` and `--batch B` measure the updates at other sizes.
 //!
