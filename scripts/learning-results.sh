@@ -36,25 +36,27 @@ stats() {
     awk -F, 'NR > 1 && $7 != "" { n++; a += $7; s += $8; u = $3; t = $4 }
         END { if (n) printf "%.2f | %.2f | %.2f", u / t, a / n, s / n; else printf "– | – | –" }' "$1/learning.csv"
 }
-# train SCENARIO NAME: trains (and evaluates 5 x 20), copies its curve, prints "dir wall_s".
+# train SCENARIO NAME: trains (and evaluates 5 x 20), copies its curve, keeps when the training
+# capture rate first reached 95% in $runs/NAME.reached, prints "dir wall_s".
 train() {
-    local began ended dir
+    local began ended log
     began=$(now)
-    dir=$($orch up "$1" --runs-dir "$runs" | run_dir_of)
+    log=$($orch up "$1" --runs-dir "$runs")
     ended=$(now)
-    cp "$dir/learning-curve.png" "$out/plots/$2-curve.png"
-    echo "$dir $(took "$began" "$ended")"
+    echo "$log" | sed -n 's/^95% capture rate over [^:]*: //p' > "$runs/$2.reached"
+    cp "$(echo "$log" | run_dir_of)/learning-curve.png" "$out/plots/$2-curve.png"
+    echo "$(echo "$log" | run_dir_of) $(took "$began" "$ended")"
 }
 # evaluate SCENARIO TRIALS: captures of TRIALS x 20.
 evaluate() {
     captures "$($orch eval "$1" --trials "$2" --episodes 20 --runs-dir "$runs" | run_dir_of)/eval.csv"
 }
-# learned_row LABEL DIR CAPTURES OF: a learned arm's row.
+# learned_row LABEL DIR CAPTURES OF NAME: a learned arm's row (NAME as given to train).
 learned_row() {
     local dir=$2 updates train_s
     updates=$(tail -n 1 "$dir/learning.csv" | cut -d, -f3)
     train_s=$(awk -F, 'END { print $3 }' "$dir/curve.csv")
-    echo "| $1 | $3 of $4 | $(awk -F, 'END { print $1 }' "$dir/curve.csv") | $train_s | $(awk -v u="$updates" -v s="$train_s" 'BEGIN { printf "%.0f", u / s }') | $(stats "$dir") |"
+    echo "| $1 | $3 of $4 | $(awk -F, 'END { print $1 }' "$dir/curve.csv") | $train_s | $(cat "$runs/$5.reached") | $(awk -v u="$updates" -v s="$train_s" 'BEGIN { printf "%.0f", u / s }') | $(stats "$dir") |"
 }
 
 {
@@ -72,8 +74,9 @@ learned_row() {
     echo "\`action_repeat\` ticks. Both are deviations from the paper (scenarios/README.md says why)."
     echo
     echo "Columns of the learned rows: evaluated captures; training episodes; training wall time (s);"
-    echo "updates/s over it; updates per transition; the actor's mean |a| and share of |a| > 0.99 on"
-    echo "the replayed observations, averaged over the run's publications."
+    echo "when the training capture rate over 20 episodes (exploration on) first reached 95%;"
+    echo "updates/s over the training; updates per transition; the actor's mean |a| and share of"
+    echo "|a| > 0.99 on the replayed observations, averaged over the run's publications."
 } > "$runs/head.md"
 
 # --- Task A ---------------------------------------------------------------------------------
@@ -85,17 +88,17 @@ task_a=scenarios/train-1v1-slow-no-module.toml
     echo "\`$task_a\`: evader 0.25 m/s, pursuer 0.5 m/s, capture 0.2 m held 0.5 s, 10 s limit, 8 arenas,"
     echo "400 training episodes, \`[learner]\` at the defaults but for the algorithm."
     echo
-    echo "| pursuer | captures | episodes | wall s | updates/s | updates per transition | mean \\|a\\| | saturated |"
-    echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+    echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
+    echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
 } > "$runs/a.md"
 for algorithm in ddpg td3 sac; do
     scenario=$runs/task-a-$algorithm.toml
     sed "s/^algorithm = \"ddpg\"/algorithm = \"$algorithm\"/" "$task_a" > "$scenario"
     read -r dir _ < <(train "$scenario" "task-a-$algorithm")
-    learned_row "learned, $algorithm" "$dir" "$(captures "$dir/eval/eval.csv")" 100 >> "$runs/a.md"
+    learned_row "learned, $algorithm" "$dir" "$(captures "$dir/eval/eval.csv")" 100 "task-a-$algorithm" >> "$runs/a.md"
 done
 scripted "$task_a" pure-pursuit "$runs/task-a-pure-pursuit.toml"
-echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) of 100 | – | – | – | – | – | – |" >> "$runs/a.md"
+echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) of 100 | – | – | – | – | – | – | – |" >> "$runs/a.md"
 {
     echo
     for algorithm in ddpg td3 sac; do
@@ -112,20 +115,20 @@ echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) 
     echo "training episodes, DDPG. The module alone and pure pursuit are evaluated with the training"
     echo "scenario's seed (11), so on the same evaluation seeds as the learned actors."
     echo
-    echo "| pursuer | captures | episodes | wall s | updates/s | updates per transition | mean \\|a\\| | saturated |"
-    echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+    echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
+    echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
 } > "$runs/bc.md"
 for name in train-1v1-linear-no-module train-1v1-linear; do
     read -r dir _ < <(train "scenarios/$name.toml" "$name")
     frozen "scenarios/$name.toml" "$dir/pursuer.weights" "$runs/$name-frozen.toml"
-    learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 >> "$runs/bc.md"
+    learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 "$name" >> "$runs/bc.md"
 done
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
 sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"
-echo "| scripted: the module alone | $(evaluate "$runs/module-alone.toml" 25) of 500 | – | – | – | – | – | – |" >> "$runs/bc.md"
+echo "| scripted: the module alone | $(evaluate "$runs/module-alone.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 scripted scenarios/train-1v1-linear-no-module.toml pure-pursuit "$runs/pure-pursuit.toml"
-echo "| scripted: pure pursuit | $(evaluate "$runs/pure-pursuit.toml" 25) of 500 | – | – | – | – | – | – |" >> "$runs/bc.md"
+echo "| scripted: pure pursuit | $(evaluate "$runs/pure-pursuit.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 {
     echo
     echo "![no module](plots/train-1v1-linear-no-module-curve.png)"
