@@ -48,7 +48,6 @@ use crate::replay::{Batch, Replay, Restored, row_len};
 /// `inputs.csv`'s header: one row per input per segment.
 pub const INPUTS_HEADER: &str = "segment,pipeline,agent,role,ticks,transitions,missed,non_finite";
 
-/// `learning.csv`'s header.
 /// `learning.csv`'s header. `actor_mean_abs` and `actor_saturated` describe the actor's outputs
 /// on the last batch's observations (mean |a|, and the share with |a| > 0.99): an actor stuck at
 /// zero or at its bounds shows there.
@@ -433,4 +432,21 @@ where
         tracing::info!(role = name, updates, transitions, replay_checksum = r.replay.checksum(), "final weights and checkpoint written");
     }
     Ok(ended)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn updates_are_owed_from_the_threshold_on_and_fractions_carry_over() {
+        let schedule = UpdateSchedule { threshold: 100, per_transition: 0.25, batch_size: 32 };
+        assert_eq!(schedule.owed(99), 0, "none before the warm-up and a batch");
+        assert_eq!(schedule.owed(100), 0);
+        assert_eq!(schedule.owed(103), 0, "three transitions owe three quarters of one");
+        assert_eq!(schedule.owed(104), 1);
+        assert_eq!(schedule.owed(500), 100);
+        let often = UpdateSchedule { per_transition: 2.0, ..schedule };
+        assert_eq!(often.owed(110), 20);
+    }
 }
