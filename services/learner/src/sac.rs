@@ -25,7 +25,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
-use crate::nets::{Critic, FINAL_INIT, dense, export, matrix, values};
+use crate::nets::{FINAL_INIT, dense, export, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
 
@@ -127,7 +127,7 @@ impl Sac {
         let (train_device, plain_device) = devices();
         let mut init = rng::stream(seed, Stream::Learner, LearnerDraw::Init as u64, 0);
         let actor = GaussianActor::new(&layout, &mut init, &train_device);
-        let critics = TwinCritic { q1: Critic::new(&layout, &mut init, &train_device), q2: Critic::new(&layout, &mut init, &train_device) };
+        let critics = TwinCritic::new(&layout, &mut init, &train_device);
         Self {
             critics_target: critics.valid(),
             actor,

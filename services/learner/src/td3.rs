@@ -15,7 +15,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
-use crate::nets::{Actor, Critic, matrix, values};
+use crate::nets::{Actor, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
 
@@ -41,7 +41,7 @@ impl Td3 {
         let (train_device, plain_device) = devices();
         let mut init = rng::stream(seed, Stream::Learner, LearnerDraw::Init as u64, 0);
         let actor = Actor::new(&layout, &mut init, &train_device);
-        let critics = TwinCritic { q1: Critic::new(&layout, &mut init, &train_device), q2: Critic::new(&layout, &mut init, &train_device) };
+        let critics = TwinCritic::new(&layout, &mut init, &train_device);
         Self {
             actor_target: actor.valid(),
             critics_target: critics.valid(),

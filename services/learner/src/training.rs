@@ -6,6 +6,7 @@ use boidspe_shared::scenario::{ActionSpace, Learner};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
+use rand_chacha::ChaCha8Rng;
 
 use crate::nets::{Critic, matrix, values};
 use crate::replay::Batch;
@@ -96,6 +97,12 @@ pub struct TwinCritic {
 }
 
 impl TwinCritic {
+    /// Two critics for `layout`, drawn one after the other from `rng`.
+    pub fn new(layout: &ActorLayout, rng: &mut ChaCha8Rng, device: &Device) -> Self {
+        let q1 = Critic::new(layout, rng, device);
+        Self { q1, q2: Critic::new(layout, rng, device) }
+    }
+
     pub fn soft_update(&self, online: &TwinCritic, tau: f32) -> Self {
         Self { q1: self.q1.soft_update(&online.q1, tau), q2: self.q2.soft_update(&online.q2, tau) }
     }
