@@ -5,7 +5,7 @@
 # of trial 1, else its first episode) in docs/results/plots/. Each scenario is also flown
 # kinematically (`--flight kinematic`: every UAV at its commanded velocity), which separates what
 # a strategy does from what the airframes let it do; its captures are the summary's last column.
-# Each scenario's section ends with `orchestrator phases` of its trial 1: when the pursuers came
+# Each scenario's section ends with `orchestrator approach` of its trial 1: when the pursuers came
 # close, how low the evader flew, and where the captures happened.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -49,8 +49,8 @@ for name in "${scenarios[@]}"; do
         echo
         echo "Trial 1, episode $episode: ![x, y, z against time](plots/$name.png) ![top view](plots/$name-top.png)"
         echo
-        # Where trial 1's time went: `orchestrator phases` of its recording.
-        ./target/release/orchestrator phases "$dir/trial-1" | sed 's/^# /### /'
+        # Where trial 1's time went: `orchestrator approach` of its recording.
+        ./target/release/orchestrator approach "$dir/trial-1" | sed 's/^# /### /'
     } >> "$out/controller.md.body"
 done
 cat "$out/controller.md.head" "$out/controller.md.body" > "$out/controller.md"

@@ -29,7 +29,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ORCHESTRATOR = os.path.join(ROOT, "target", "release", "orchestrator")
 
-# The values the floor layout reads (shared/src/encircle.rs), each over a range around the
+# The values the floor layout reads (services/controller/src/encircle/floor.rs), each over a range around the
 # values that capture at all in docs/results/controller-sweep-4v1-fast-evader-boids.md.
 RANGES = {
     "ring_radius": (0.7, 1.9),

@@ -6,7 +6,6 @@
 # self-play-trained evader) beside the scripted baselines; trains the 1-D self-play
 # (scenarios/self-play-1d.toml) for the paper's Figs. 7–8; writes docs/reproduction.md (with the
 # paper's published figures beside ours) and trajectory plots into docs/results/plots/.
-# About 40 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins

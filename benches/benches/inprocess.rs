@@ -15,7 +15,7 @@ use boidspe_physics::stage::frame_entry;
 use boidspe_policy::brains::{AgentBrain, ArenaView};
 use boidspe_shared::alloc_count::CountingAllocator;
 use boidspe_shared::messages::UavState;
-use boidspe_shared::scenario::{Control, Scenario};
+use boidspe_shared::scenario::{CommandKind, Scenario};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
@@ -28,7 +28,7 @@ struct Loop {
     uav_rewards: Vec<f32>,
     view: ArenaView,
     brains: Vec<Vec<AgentBrain>>,
-    controls: Vec<Control>,
+    controls: Vec<CommandKind>,
     frame: Vec<UavState>,
     commands: Vec<[f32; 4]>,
 }

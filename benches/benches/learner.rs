@@ -13,7 +13,7 @@ use std::time::Instant;
 use boidspe_learner::algorithm::Algorithm;
 use boidspe_learner::build;
 use boidspe_learner::replay::{Batch, Replay, row_len};
-use boidspe_shared::actor::FlatActor;
+use boidspe_shared::actor::{ActorLayout, FlatActor};
 use boidspe_shared::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,7 +27,7 @@ fn scenario(algorithm: &str, extra: &str) -> Scenario {
 fn updates_per_s(algorithm: &str, extra: &str, updates: usize) -> f64 {
     let s = scenario(algorithm, extra);
     let size = s.learner.batch_size as usize;
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(&s);
     let (od, ad) = (layout.obs_dim as usize, layout.action_dim as usize);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut replay = Replay::new(10_000, od, ad);
@@ -60,7 +60,7 @@ fn percentiles(mut ns: Vec<u64>) -> (f64, f64) {
 
 fn inference(calls: usize) -> [(f64, f64); 2] {
     let s = scenario("ddpg", "");
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(&s);
     let algo = build(&s.learner, layout, 1);
     let mut weights = Vec::new();
     algo.export_actor(&mut weights);

@@ -38,7 +38,7 @@ import pybullet_data
 HERE = Path(__file__).resolve().parent
 REFERENCE = HERE.parent.parent / "data" / "pybullet"
 
-# cf2x and the aerodynamic coefficients: data/pybullet/README.md, ../shared/reference/flight-model.md.
+# cf2x and the aerodynamic coefficients: data/pybullet/README.md, docs/flight-model.md.
 MASS, GRAVITY = 0.027, 9.8
 KF, KM = 3.16e-10, 7.94e-12
 PROP_RADIUS = 0.0231348

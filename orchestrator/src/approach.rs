@@ -1,4 +1,4 @@
-//! Where an episode's time goes, from recorded runs (`orchestrator phases`): for each outcome,
+//! Where an episode's time goes, from recorded runs (`orchestrator approach`): for each outcome,
 //! when the nearest pursuer first came within each of some distances of the evader and how low
 //! the evader flew, and for the captures, how long the capture took from the closest of those
 //! approaches and where the evader was caught (its height over the floor and its distances from
@@ -19,7 +19,7 @@ const UNFINISHED: &str = "unfinished";
 
 /// What one episode shows.
 #[derive(Clone, Debug, PartialEq)]
-pub struct EpisodePhases {
+pub struct EpisodeApproach {
     pub outcome: String,
     /// Seconds into the episode at which the nearest pursuer first came within each distance.
     pub first_within: Vec<Option<f64>>,
@@ -32,9 +32,9 @@ pub struct EpisodePhases {
     pub evader_at_end: [f64; 3],
 }
 
-/// The phases of one recorded episode: `evader` is its UAV index, `within` the distances (m),
+/// The approach of one recorded episode: `evader` is its UAV index, `within` the distances (m),
 /// `bounds` the arena's box. `None` for an episode without states.
-pub fn episode_phases(ep: &Episode, outcome: &str, evader: usize, within: &[f64], bounds: ([f64; 3], [f64; 3])) -> Option<EpisodePhases> {
+pub fn episode_approach(ep: &Episode, outcome: &str, evader: usize, within: &[f64], bounds: ([f64; 3], [f64; 3])) -> Option<EpisodeApproach> {
     let path = ep.uavs.get(evader)?;
     let &(end_s, at) = path.last()?;
     let (lo, hi) = bounds;
@@ -56,7 +56,7 @@ pub fn episode_phases(ep: &Episode, outcome: &str, evader: usize, within: &[f64]
     }
     let mut walls = [at[0] - lo[0], hi[0] - at[0], at[1] - lo[1], hi[1] - at[1]];
     walls.sort_by(f64::total_cmp);
-    Some(EpisodePhases { outcome: outcome.to_string(), first_within, end_s, evader_lowest, evader_at_end: [at[2] - lo[2], walls[0], walls[1]] })
+    Some(EpisodeApproach { outcome: outcome.to_string(), first_within, end_s, evader_lowest, evader_at_end: [at[2] - lo[2], walls[0], walls[1]] })
 }
 
 /// Decimals of the table's seconds and metres (the recording's tick is 1/48 s; an airframe's
@@ -82,9 +82,9 @@ fn spread(values: &[f64], digits: usize) -> String {
     }
 }
 
-/// The phase table of `episodes` (each from [`episode_phases`] with the same `within`).
-pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> String {
-    let mut out = format!("# Phases: {title}\n\n");
+/// The approach table of `episodes` (each from [`episode_approach`] with the same `within`).
+pub fn approach_table(title: &str, episodes: &[EpisodeApproach], within: &[f64]) -> String {
+    let mut out = format!("# Approach: {title}\n\n");
     let _ = writeln!(
         out,
         "{} recorded episodes. Seconds from each episode's start, as median (lower–upper quartile), over the\n\
@@ -100,7 +100,7 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
     out.push_str("---|");
     out.push('\n');
     // The outcomes in `Outcome::ALL`'s order, then the unfinished.
-    let mut by_outcome: BTreeMap<(usize, &str), Vec<&EpisodePhases>> = BTreeMap::new();
+    let mut by_outcome: BTreeMap<(usize, &str), Vec<&EpisodeApproach>> = BTreeMap::new();
     for e in episodes {
         let rank = Outcome::ALL.iter().position(|o| o.as_str() == e.outcome).unwrap_or(Outcome::ALL.len());
         by_outcome.entry((rank, e.outcome.as_str())).or_default().push(e);
@@ -133,7 +133,7 @@ pub fn phase_table(title: &str, episodes: &[EpisodePhases], within: &[f64]) -> S
 }
 
 /// The phase table of the recorded episodes of every run in `run_dirs`, pooled.
-pub fn phases_of_runs(run_dirs: &[&Path], within: &[f64]) -> Result<String, InputError> {
+pub fn approach_of_runs(run_dirs: &[&Path], within: &[f64]) -> Result<String, InputError> {
     let mut episodes = Vec::new();
     let mut names: Vec<String> = Vec::new();
     for dir in run_dirs {
@@ -142,14 +142,14 @@ pub fn phases_of_runs(run_dirs: &[&Path], within: &[f64]) -> Result<String, Inpu
         let bounds = (scenario.arena.bounds_min, scenario.arena.bounds_max);
         for ep in &recorded {
             let outcome = outcomes.get(&(ep.arena, ep.episode)).map_or(UNFINISHED, String::as_str);
-            episodes.extend(episode_phases(ep, outcome, evader, within, bounds));
+            episodes.extend(episode_approach(ep, outcome, evader, within, bounds));
         }
         if !names.contains(&scenario.name) {
             names.push(scenario.name.clone());
         }
     }
     let title = format!("{} ({} run{})", names.join(", "), run_dirs.len(), if run_dirs.len() == 1 { "" } else { "s" });
-    Ok(phase_table(&title, &episodes, within))
+    Ok(approach_table(&title, &episodes, within))
 }
 
 #[cfg(test)]
@@ -169,7 +169,7 @@ mod tests {
 
     #[test]
     fn the_first_approach_within_each_distance_and_where_the_evader_ends() {
-        let p = episode_phases(&approach([2.5, -1.0, 0.2], 3.8), "capture", 1, &[1.0, 0.25], BOUNDS).unwrap();
+        let p = episode_approach(&approach([2.5, -1.0, 0.2], 3.8), "capture", 1, &[1.0, 0.25], BOUNDS).unwrap();
         // 1 m away at tick 16, so strictly within at 1.7 s; 0.25 m at tick 28, within at 2.9 s.
         assert_eq!(p.first_within.len(), 2);
         assert!((p.first_within[0].unwrap() - 1.7).abs() < 1e-9, "{p:?}");
@@ -184,10 +184,10 @@ mod tests {
 
     #[test]
     fn a_pursuer_that_never_comes_close_leaves_the_approach_empty() {
-        let p = episode_phases(&approach([0.0, 0.0, 1.0], 1.0), "timeout", 1, &[0.5], BOUNDS).unwrap();
+        let p = episode_approach(&approach([0.0, 0.0, 1.0], 1.0), "timeout", 1, &[0.5], BOUNDS).unwrap();
         assert_eq!(p.first_within, vec![None]);
         let empty = Episode { arena: 0, episode: 1, uavs: vec![Vec::new(), Vec::new()] };
-        assert_eq!(episode_phases(&empty, "timeout", 1, &[0.5], BOUNDS), None);
+        assert_eq!(episode_approach(&empty, "timeout", 1, &[0.5], BOUNDS), None);
     }
 
     #[test]
@@ -201,9 +201,9 @@ mod tests {
     #[test]
     fn the_table_lists_each_outcome_once_in_order_and_times_the_captures() {
         let within = [1.0, 0.25];
-        let capture = |s: f64| episode_phases(&approach([2.5, -1.0, 0.2], s), "capture", 1, &within, BOUNDS).unwrap();
-        let timeout = episode_phases(&approach([0.0, 0.0, 1.0], 1.0), "timeout", 1, &within, BOUNDS).unwrap();
-        let table = phase_table("test", &[timeout, capture(3.9), capture(4.1), capture(4.3)], &within);
+        let capture = |s: f64| episode_approach(&approach([2.5, -1.0, 0.2], s), "capture", 1, &within, BOUNDS).unwrap();
+        let timeout = episode_approach(&approach([0.0, 0.0, 1.0], 1.0), "timeout", 1, &within, BOUNDS).unwrap();
+        let table = approach_table("test", &[timeout, capture(3.9), capture(4.1), capture(4.3)], &within);
         let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| outcome")).collect();
         assert_eq!(
             rows,

@@ -109,7 +109,7 @@ pub struct Endpoints {
 
 /// Which part of a run this host plays (`orchestrator up --role`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Role {
+pub enum HostPart {
     /// The whole run on this host.
     All,
     /// The learner, and the conductor of the whole run; the rollout pipelines run on other hosts.
@@ -121,9 +121,9 @@ pub enum Role {
 impl Hosting {
     /// What `role` holds of `scenario`, with the link's `endpoints` and, on a rollout host, the
     /// pipelines it plays (all if none are given). Refuses what a split run cannot do, saying why.
-    pub fn for_role(s: &boidspe_shared::scenario::Scenario, role: Role, endpoints: Endpoints, pipelines: Vec<u32>) -> Result<Self, String> {
+    pub fn for_role(s: &boidspe_shared::scenario::Scenario, role: HostPart, endpoints: Endpoints, pipelines: Vec<u32>) -> Result<Self, String> {
         let split = endpoints != Endpoints::default() || !pipelines.is_empty();
-        if role == Role::All {
+        if role == HostPart::All {
             return match split {
                 true => Err("--listen, --connect and --pipelines split a run across hosts: give --role learner or --role rollout too".into()),
                 false => Ok(Self::whole(s)),
@@ -143,13 +143,13 @@ impl Hosting {
         }
         let restarting = [ProcessSlot::Physics, ProcessSlot::Controller, ProcessSlot::Policy(0), ProcessSlot::Learner]
             .into_iter()
-            .find(|slot| s.restart.of(*slot) == boidspe_shared::scenario::RestartPolicy::OnFailure);
+            .find(|slot| slot.restart_policy(&s.restart) == boidspe_shared::scenario::RestartPolicy::OnFailure);
         if let Some(slot) = restarting {
             return Err(format!("scenario `{}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart", s.name));
         }
         match role {
-            Role::Learner if !pipelines.is_empty() => Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into()),
-            Role::Learner => Ok(Self { learner: true, pipelines: Vec::new(), link: Some(endpoints) }),
+            HostPart::Learner if !pipelines.is_empty() => Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into()),
+            HostPart::Learner => Ok(Self { learner: true, pipelines: Vec::new(), link: Some(endpoints) }),
             _ => {
                 let count = s.scale.pipelines;
                 if let Some(p) = pipelines.iter().find(|&&p| p >= count) {

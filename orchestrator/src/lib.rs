@@ -6,7 +6,7 @@ pub mod cleanup;
 pub mod conductor;
 pub mod eval;
 pub mod learning;
-pub mod phases;
+pub mod approach;
 pub mod plot;
 pub mod recording;
 pub mod run;

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use boidspe_orchestrator::cleanup::clean_stale;
-use boidspe_orchestrator::conductor::{Endpoints, Hosting, Role, RunFailure};
+use boidspe_orchestrator::conductor::{Endpoints, HostPart, Hosting, RunFailure};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
-use boidspe_orchestrator::phases::phases_of_runs;
+use boidspe_orchestrator::approach::approach_of_runs;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
@@ -45,7 +45,7 @@ enum Command {
         /// The part of a run split across hosts that this host plays: `learner` (the learner, and
         /// the conductor of the run) or `rollout` (rollout pipelines); `all` on one host.
         #[arg(long, value_enum, default_value = "all")]
-        role: Role,
+        role: HostPart,
         /// Zenoh endpoint this host's link listens on, e.g. tcp/0.0.0.0:7447 (repeatable).
         #[arg(long, value_name = "ENDPOINT")]
         listen: Vec<String>,
@@ -91,7 +91,7 @@ enum Command {
     /// within each distance of the evader and how low the evader flew, and for the captures how
     /// long they took from there and where the evader was caught. Reads the recordings of one or
     /// more run directories (of an eval, its trial-1/), pooled; prints a Markdown table.
-    Phases {
+    Approach {
         #[arg(required = true)]
         run_dirs: Vec<PathBuf>,
         /// Distances (m) of the nearest pursuer from the evader, comma-separated.
@@ -188,6 +188,7 @@ fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orches
 
 fn main() -> ExitCode {
     init_tracing();
+    boidspe_orchestrator::supervisor::stop_on_hangup();
     let cli = Cli::parse();
     match cli.command {
         Command::Validate { scenario } => match load(&scenario) {
@@ -206,7 +207,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Up { scenario, runs_dir, resume, timing, role, listen, connect, pipelines } => {
-            if resume.is_some() && role != Role::All {
+            if resume.is_some() && role != HostPart::All {
                 eprintln!("error: --resume goes on with a run on one host; a run split across hosts does not resume");
                 return ExitCode::from(EXIT_BAD_INPUT);
             }
@@ -247,7 +248,7 @@ fn main() -> ExitCode {
             clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&s.name);
             let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
-            if role == Role::Rollout {
+            if role == HostPart::Rollout {
                 return match run_rollout(&s, &dir, &run_id, timing, &hosting) {
                     Ok(report) => {
                         println!("{} episodes played in pipelines {:?}; the learner's host holds the run's tables", report.episodes, hosting.pipelines);
@@ -273,7 +274,7 @@ fn main() -> ExitCode {
                         }
                     }
                     // A split run's recordings are on its rollout hosts, which plot them.
-                    if s.run.record && role == Role::All {
+                    if s.run.record && role == HostPart::All {
                         plot_after_run(&report.dir);
                     }
                     if s.learns()
@@ -299,13 +300,13 @@ fn main() -> ExitCode {
                 ExitCode::from(if matches!(e, PlotError::Input(_)) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
             }
         },
-        Command::Phases { run_dirs, within } => {
+        Command::Approach { run_dirs, within } => {
             if let Some(bad) = within.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
                 eprintln!("error: --within: {bad} is not a distance above 0 m");
                 return ExitCode::from(EXIT_BAD_INPUT);
             }
             let dirs: Vec<&std::path::Path> = run_dirs.iter().map(PathBuf::as_path).collect();
-            match phases_of_runs(&dirs, &within) {
+            match approach_of_runs(&dirs, &within) {
                 Ok(table) => {
                     print!("{table}");
                     ExitCode::SUCCESS

@@ -441,7 +441,7 @@ pub const RESTARTS_FILE: &str = "restarts.csv";
 /// and the run has restarts left.
 fn restartable(failure: &RunFailure, scenario: &Scenario, done: usize) -> bool {
     let slots = failure.failed_slots();
-    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|m| scenario.restart.of(m.slot) == RestartPolicy::OnFailure)
+    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|m| m.slot.restart_policy(&scenario.restart) == RestartPolicy::OnFailure)
 }
 
 /// One segment of a run: starts every stage of this host, runs the tick until the budget is spent

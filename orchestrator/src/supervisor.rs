@@ -79,8 +79,8 @@ pub struct Stages {
 
 impl Stages {
     /// Starts `members` (each pipeline's physics, controller and policies, then the learner if the
-    /// run learns), in that order, in one new process group. Their stderr goes to `log` in the
-    /// run directory.
+    /// run learns), in that order, in one new process group. Their stdout and stderr go to `log`
+    /// in the run directory.
     pub fn spawn(launch: &Launch, members: &[Member], log: &Path) -> Result<Self, RunFailure> {
         let mut stages = Self { stages: Vec::new(), group: 0 };
         for &member in members {
@@ -121,7 +121,9 @@ impl Stages {
                 .arg("--run-dir")
                 .arg(launch.run_dir)
                 .stdin(Stdio::null())
-                .stdout(Stdio::null())
+                // A replacement stage (a Python learner, say) may print: its stdout goes to the
+                // log with its stderr, in one file opened for appending.
+                .stdout(stderr.try_clone().map_err(|e| RunFailure::Io(format!("cannot share {}: {e}", log.display())))?)
                 .stderr(stderr)
                 .process_group(stages.group);
             let child = match command.spawn() {
@@ -278,5 +280,24 @@ impl Drop for Stages {
         if !self.all_exited() {
             self.kill_all();
         }
+    }
+}
+
+/// Makes SIGHUP stop the orchestrator as SIGTERM does. A closed terminal or a dropped ssh session
+/// sends SIGHUP, whose default action would kill the orchestrator before it stops its stages and
+/// removes the run's shared memory; re-raised as SIGTERM, it reaches iceoryx2's termination
+/// handler, and the run stops as after Ctrl-C (exit 130).
+pub fn stop_on_hangup() {
+    extern "C" fn hang_up(_: libc::c_int) {
+        // SAFETY: raise is async-signal-safe and takes a plain integer.
+        #[allow(unsafe_code)]
+        unsafe {
+            libc::raise(libc::SIGTERM);
+        }
+    }
+    // SAFETY: installs a handler that only calls an async-signal-safe function.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGHUP, hang_up as *const () as libc::sighandler_t);
     }
 }

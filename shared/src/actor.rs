@@ -8,7 +8,9 @@
 //! output layer tanh, so every action component lies in [−1, 1]. The layout hash covers the dims,
 //! the activations and this ordering, so a blob of another layout is refused, never misread.
 
-use crate::bus::fnv1a;
+use crate::hash::fnv1a;
+use crate::observation::obs_dim;
+use crate::scenario::Scenario;
 
 /// Dims of the actor: obs → `hidden[0]` → `hidden[1]` → action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,6 +21,11 @@ pub struct ActorLayout {
 }
 
 impl ActorLayout {
+    /// The layout of the actor of a scenario's arena.
+    pub fn of_scenario(s: &Scenario) -> Self {
+        ActorLayout { obs_dim: obs_dim(s.uavs_per_arena()), hidden: s.learner.hidden, action_dim: s.learner.action.dim() }
+    }
+
     /// (inputs, outputs) of each layer.
     pub fn layers(&self) -> [(usize, usize); 3] {
         let [h1, h2] = self.hidden.map(|h| h as usize);

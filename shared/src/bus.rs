@@ -21,6 +21,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+use crate::hash::fnv1a;
 use crate::messages::{ATTR_PROTOCOL, ATTR_SCENARIO, Channel, PROTOCOL_VERSION};
 
 #[derive(Debug, thiserror::Error)]
@@ -105,11 +106,6 @@ pub fn remove_domain(prefix: &str) -> Vec<PathBuf> {
         let _ = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
     }
     stray
-}
-
-/// FNV-1a, 64 bits: a stable hash for run ids and scenario texts (not for security).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// How many of each port a run has: every count follows from the number of agents and of

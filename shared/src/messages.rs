@@ -2,6 +2,7 @@
 //! and the protocol version. The layouts are `#[repr(C)]` and self-contained, so that any program
 //! that speaks iceoryx2 (the Python bindings included) can read and write them.
 
+use crate::limits::{MAX_UAVS_PER_ARENA, TRANSITION_DEPTH};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a payload layout or a topic's meaning changes; carried as a service attribute,
@@ -173,7 +174,9 @@ pub enum HealthKind {
     Ready = 1,
     /// The process waited for input a whole idle interval: it is not the one holding the tick.
     Idle = 2,
-    /// Physics completed another simulated second.
+    /// The run moves on: physics completed another simulated second, or the learner has run a
+    /// meeting's updates for another [`IDLE_REPORT`](crate::bus::IDLE_REPORT) (a long meeting is
+    /// not a stall).
     Progress = 3,
 }
 
@@ -191,13 +194,25 @@ pub enum ProcessSlot {
 }
 
 impl ProcessSlot {
+    /// The scenario's restart policy for the process in this slot.
+    pub fn restart_policy(self, restart: &crate::scenario::Restart) -> crate::scenario::RestartPolicy {
+        match self {
+            ProcessSlot::Physics => restart.physics,
+            ProcessSlot::Controller => restart.controller,
+            ProcessSlot::Policy(_) => restart.policy,
+            ProcessSlot::Learner => restart.learner,
+            // A run split across hosts does not restart (`orchestrator up --role`).
+            ProcessSlot::Link => crate::scenario::RestartPolicy::Never,
+        }
+    }
+
     pub fn index(self) -> u32 {
         match self {
             Self::Physics => 0,
             Self::Controller => 1,
             Self::Policy(agent) => 2 + agent,
-            Self::Learner => 2 + crate::scenario::MAX_UAVS_PER_ARENA,
-            Self::Link => 3 + crate::scenario::MAX_UAVS_PER_ARENA,
+            Self::Learner => 2 + MAX_UAVS_PER_ARENA,
+            Self::Link => 3 + MAX_UAVS_PER_ARENA,
         }
     }
 }
@@ -396,7 +411,7 @@ pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 
 /// in deterministic mode a policy runs at most `learner.sync_ticks` ticks ahead of the learner
 /// (validated ≤ this depth); in throughput mode the oldest are overwritten when the learner lags,
 /// and the learner counts the ticks it missed.
-pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: 1024, history: 0, scope: Scope::Pipeline };
+pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: TRANSITION_DEPTH, history: 0, scope: Scope::Pipeline };
 /// Learner → the policies of a role: its actor's weights (`WEIGHTS.of(role.index())`). A
 /// policy that connects late still gets the latest.
 pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run };

@@ -10,7 +10,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2_bb_posix::signal::SignalHandler;
 
-use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, RECHECK, Topology, fnv1a};
+use crate::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, RECHECK, Topology};
+use crate::hash::fnv1a;
 use crate::messages::{CONTROL, Control, ControlCommand, HEALTH, Health, HealthKind, ProcessSlot};
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -128,7 +129,7 @@ pub enum Ended {
 
 /// Most input listeners one stage waits on: the controller waits on every agent's actions and the
 /// frame, the learner on every learning agent's transitions and the episodes of every pipeline.
-pub const MAX_INPUTS: usize = (crate::scenario::MAX_PIPELINES * (crate::scenario::MAX_UAVS_PER_ARENA + 1)) as usize;
+pub const MAX_INPUTS: usize = (crate::limits::MAX_PIPELINES * (crate::limits::MAX_UAVS_PER_ARENA + 1)) as usize;
 
 /// A stage's links to the orchestrator: control in, health out.
 pub struct StageLinks<S: Service> {
@@ -157,37 +158,14 @@ impl<S: Service> StageLinks<S> {
     ///
     /// Before it blocks, a stage polls its input up to `poll_spins` times, yielding the core
     /// between polls: in lockstep the next input is usually a few microseconds away, and a
-    /// blocking wake-up cost ~8 µs per hop on the 2-core Intel Xeon VM that measured this table
-    /// (`orchestrator up <scenario> --timing`, recording off; p50 / p99 of the tick):
-    ///
-    /// | scenario | poll_spins = 0 | poll_spins = 200 |
-    /// |---|---|---|
-    /// | smoke (1v1) | 131–133 / 287–297 µs | 18–24 / 83–85 µs |
-    /// | 4v1, 1 arena | 187 / 386 µs | 46 / 157 µs |
-    /// | 4v1, 16 arenas | 739 / 1121 µs | 558 / 885 µs |
-    ///
-    /// Yielding keeps the spinners from starving the stage that works; after the spins the stage
-    /// blocks, so an idle pipeline costs no CPU. Pinning every process of a 1v1 run to one core
-    /// (`taskset -c 0 orchestrator up …`) lets each yield hand the core straight to the next
-    /// stage: p50 18 µs / p99 53 µs with 200 spins (40 / 81 µs with none); SCHED_FIFO on top
-    /// (`chrt -f 10`) changed nothing measurable (18.5 / 48 µs). `benches/run.sh` reports the
-    /// pinned case beside the unpinned one.
-    ///
-    /// What the polls leave (`benches/run.sh`, "Where the tick goes"): in a 1v1 run the four
-    /// stages take turns on two cores with 21.9 context switches a tick (4.1 when pinned to one
-    /// core, where each yield hands the core to the next stage in line), and the frame's way from
-    /// physics through both policies and the controller back takes 5.0 µs of the 17.4 µs tick;
-    /// physics' own step is the other 12.4 µs (943fc7d, 2-core Intel Xeon VM). On a 2-core AMD
-    /// EPYC VM (37fdf59), where physics alone runs at half that speed, the way back takes 13.0 µs
-    /// of 34.6 µs, with 14.6 switches a tick (8.1 pinned, where the rest grows to 27.4 µs): a
-    /// switch between processes costs more there. A stage that blocks puts a wake-up on
-    /// the critical path (the table above); one that spins without yielding starves whichever
-    /// stage shares its core, so every poll yields.
+    /// blocking wake-up puts the scheduler's wake-up latency on the critical path of every hop
+    /// (`benches/run.sh` and `docs/benchmarks.md` measure the trade-off). Yielding keeps the
+    /// spinners from starving the stage that works, so every poll yields; after the spins the
+    /// stage blocks, so an idle pipeline costs no CPU.
     ///
     /// Every sample is followed by a notification even while its reader polls (iceoryx2 0.10's
-    /// notify is a datagram to each listener). Notifying only while a reader had counted itself
-    /// asleep (26e64fb, reverted) measured no better: `benches/compare.sh 338393e 26e64fb 7` gave
-    /// a 1v1 tick p50 of 31.6 µs without it and 30.6 µs with it, 4v1 39.7 µs both (AMD VM).
+    /// notify is a datagram to each listener): notifying only readers that had counted themselves
+    /// asleep was tried and measured no faster with `benches/compare.sh`.
     pub fn serve(
         &self,
         bus: &Bus<S>,

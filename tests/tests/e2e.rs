@@ -43,11 +43,11 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
             assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "episode {episode}{suffix}: {} bytes", png.len());
         }
     }
-    // The phase table of the same recording: the capture's approach, and the one timeout in
+    // The approach table of the same recording: the capture's approach, and the one timeout in
     // which the pursuer never came within 0.5 m (episode 2's least distance is 0.86 m).
-    let phases = orchestrator(&["phases", dir.to_str().unwrap()]);
-    let table = String::from_utf8_lossy(&phases.stdout);
-    assert!(phases.status.success(), "{}", String::from_utf8_lossy(&phases.stderr));
+    let approach = orchestrator(&["approach", dir.to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&approach.stdout);
+    assert!(approach.status.success(), "{}", String::from_utf8_lossy(&approach.stderr));
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| capture") || l.starts_with("| timeout")).collect();
     let want = ["| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 | 1.69 (1.69–1.69) |", "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 | 1.98 (1.86–2.11) |"];
     assert_eq!(rows, want, "{table}");
@@ -88,15 +88,15 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
 }
 
 #[test]
-fn plot_or_phases_of_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
+fn plot_or_approach_of_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
     let empty = scratch("e2e-plot-empty");
-    for command in ["plot", "phases"] {
+    for command in ["plot", "approach"] {
         let out = orchestrator(&[command, empty.to_str().unwrap()]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{command}: {stderr}");
         assert!(stderr.contains("scenario.toml"), "{command}: {stderr}");
     }
-    let out = orchestrator(&["phases", empty.to_str().unwrap(), "--within", "0.5,-1"]);
+    let out = orchestrator(&["approach", empty.to_str().unwrap(), "--within", "0.5,-1"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--within: -1"), "{}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(&empty);
@@ -185,16 +185,19 @@ fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
 }
 
 #[test]
-fn ctrl_c_stops_every_stage_and_leaves_nothing_behind() {
-    let runs = scratch("e2e-interrupt");
-    let (child, _) = start_long_run(&runs);
-    signal(child.id(), libc::SIGINT);
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{stderr}");
-    assert!(stderr.contains("interrupted"), "{stderr}");
-    assert_clean(&run_dir(&out));
-    let _ = std::fs::remove_dir_all(&runs);
+fn every_interrupting_signal_stops_every_stage_exits_130_and_leaves_nothing_behind() {
+    // Ctrl-C, kill, Ctrl-\ and a closed terminal (or a dropped ssh session) alike.
+    for (name, sig) in [("SIGINT", libc::SIGINT), ("SIGTERM", libc::SIGTERM), ("SIGQUIT", libc::SIGQUIT), ("SIGHUP", libc::SIGHUP)] {
+        let runs = scratch(&format!("e2e-interrupt-{name}"));
+        let (child, _) = start_long_run(&runs);
+        signal(child.id(), sig);
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{name}: {stderr}");
+        assert!(stderr.contains("interrupted"), "{name}: {stderr}");
+        assert_clean(&run_dir(&out));
+        let _ = std::fs::remove_dir_all(&runs);
+    }
 }
 
 #[test]
@@ -321,8 +324,8 @@ fn kinematic_captures(scenario: &str, runs: &std::path::Path) -> u32 {
 
 #[test]
 fn in_the_kinematic_model_the_cap_captures_the_faster_evader_and_pure_pursuit_mostly_does_not() {
-    // The controller issue's kinematic measurements: 92-100% for herding the 1.3x faster evader
-    // into a corner, 6-21% for pure pursuit. 9 and 3 of 10 here, deterministic.
+    // The controller issue's kinematic model: herding the 1.3x faster evader into a corner
+    // captures nearly always, pure pursuit seldom. Deterministic for the scenarios' seeds.
     let runs = scratch("e2e-kinematic");
     let cap = kinematic_captures("scenarios/4v1-fast-evader-cap.toml", &runs);
     let pursuit = kinematic_captures("scenarios/4v1-fast-evader.toml", &runs);

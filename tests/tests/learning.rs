@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use boidspe_shared::actor::{FlatActor, read_weights_file};
+use boidspe_shared::actor::{ActorLayout, FlatActor, read_weights_file};
 use boidspe_shared::observation::UAV_FEATURES;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until};
@@ -34,8 +34,8 @@ fn a_deterministic_training_run_gives_the_same_weights_twice_and_evaluates_them(
     assert!(version > 0 && updates > 0, "the learner trained: version {version}, {updates} updates");
     let (hash, weights) = read_weights_file(&a.join("pursuer.weights")).unwrap();
     let s = Scenario::load(&repo().join(TINY)).unwrap();
-    assert_eq!(hash, s.actor_layout().hash());
-    assert_eq!(weights.len(), s.actor_layout().param_count());
+    assert_eq!(hash, ActorLayout::of_scenario(&s).hash());
+    assert_eq!(weights.len(), ActorLayout::of_scenario(&s).param_count());
     assert_eq!(std::fs::read(a.join("pursuer.weights")).unwrap(), std::fs::read(b.join("pursuer.weights")).unwrap(), "same seed, same weights");
     assert_eq!(std::fs::read_to_string(a.join("learning.csv")).unwrap(), std::fs::read_to_string(b.join("learning.csv")).unwrap());
     for file in ["curve.csv", "learning-curve.png", "eval/eval.md", "checkpoint/pursuer/actor.bpk"] {
@@ -78,7 +78,7 @@ fn the_python_learner_takes_the_learner_s_place_and_trains_the_pursuer_to_fly_at
     let (version, updates) = last_publication(&dir);
     assert!(version >= 20 && updates >= 20, "the Python learner met the loop and trained: version {version}, {updates} updates");
     let s = Scenario::load(&dir.join("scenario.toml")).unwrap();
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(&s);
     let (hash, weights) = read_weights_file(&dir.join("pursuer.weights")).unwrap();
     assert_eq!((hash, weights.len()), (layout.hash(), layout.param_count()), "its weights fit the policy");
     let mut actor = FlatActor::zeros(layout);

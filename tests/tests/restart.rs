@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use boidspe_learner::replay::Replay;
+use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::resume::replay_path;
 use boidspe_shared::scenario::{Role, Scenario};
 use boidspe_tests::{assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, up_until};
@@ -91,7 +92,7 @@ fn a_learner_killed_mid_training_comes_back_with_every_row_of_its_replay_buffer(
     let runs = scratch("restart-replay");
     let scenario = scenario(&runs, "on-failure");
     let s = Scenario::load(&scenario).unwrap();
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(&s);
     let mut before = None;
     let (code, stdout, stderr, dir) = kill_mid_run(&scenario, &runs, "learner", |pid| {
         // Frozen, it writes nothing more: what its buffer holds now is what the kill leaves.

@@ -1,7 +1,7 @@
 //! Apollonius circles (spheres in 3-D) of a pursuer P and an evader E with speed ratio
 //! k = v_E / v_P: the boundary ‖X − E‖ = k‖X − P‖ between the points the evader reaches first and
 //! those the pursuer reaches first, both flying straight at full speed (the paper's §3.2, after
-//! Barnhill 1975; the formulas as `paper-vs-public-code.md` states them).
+//! Barnhill 1975).
 //!
 //! - k < 1 (slower evader): the evader's region is the ball with centre (E − k²P)/(1 − k²) and
 //!   radius k‖P − E‖/(1 − k²).

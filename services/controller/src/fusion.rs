@@ -4,8 +4,8 @@
 //! command, and every command when the module is off, passes through.
 
 use boidspe_shared::action::{action_velocity, velocity_action};
-use boidspe_shared::boids::{self, Boid, BoidsParams};
-use boidspe_shared::encircle::Encirclement;
+use crate::boids::{self, Boid, BoidsParams};
+use crate::encircle::Encirclement;
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Role, Scenario};
 use glam::DVec3;

@@ -2,6 +2,9 @@
 //! bio-inspired module (Boids rules and Apollonius encirclement, `fusion`), keeps every command
 //! inside what physics accepts, and publishes them.
 
+pub mod apollonius;
+pub mod boids;
+pub mod encircle;
 pub mod fusion;
 pub mod limit;
 pub mod stage;

@@ -4,7 +4,7 @@
 
 use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{ACTION, ActionHeader, COMMAND, CommandHeader, FRAME, FrameHeader, ProcessSlot, UavState};
-use boidspe_shared::scenario::Control;
+use boidspe_shared::scenario::CommandKind;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -20,7 +20,7 @@ where
     let s = &ctx.scenario;
     let agents = s.uavs_per_arena() as usize;
     let arenas = s.arena.count as usize;
-    let controls: Vec<Control> = s.uav_teams().map(|t| t.control).collect();
+    let controls: Vec<CommandKind> = s.uav_teams().map(|t| t.control).collect();
     let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
     let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;

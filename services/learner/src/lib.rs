@@ -3,9 +3,8 @@
 //! TD3 and SAC here); the process boundary is documented in `docs/learner-protocol.md`, so that another
 //! program can take this process's place.
 //!
-//! Backend: burn 0.22.1 on Flex (CPU, rayon threads and SIMD). Measured with a prototype on this
-//! 2-core machine, the paper's DDPG update at batch 256 ran at ~175–185 updates/s on Flex and
-//! half that on NdArray; `benches/run.sh` reports this crate's figure.
+//! Backend: burn 0.22.1 on Flex (CPU, rayon threads and SIMD), which ran a DDPG update about twice
+//! as fast as NdArray in a prototype; `benches/run.sh` reports this crate's updates/s.
 
 pub mod algorithm;
 pub mod checkpoint;

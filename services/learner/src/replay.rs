@@ -5,7 +5,7 @@
 use std::fs::{File, OpenOptions};
 use std::path::Path;
 
-use boidspe_shared::bus::fnv1a;
+use boidspe_shared::hash::fnv1a;
 pub use boidspe_shared::messages::transition_row_len as row_len;
 use memmap2::MmapMut;
 use rand::{Rng, SeedableRng};

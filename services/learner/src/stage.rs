@@ -29,10 +29,11 @@ use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
+use std::time::Instant;
 
-use boidspe_shared::actor::write_weights_file;
-use boidspe_shared::bus::{Bus, Inlet, SliceInlet, SliceOutlet};
-use boidspe_shared::messages::{EPISODE, EpisodeEnd, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
+use boidspe_shared::actor::{ActorLayout, write_weights_file};
+use boidspe_shared::bus::{Bus, IDLE_REPORT, Inlet, SliceInlet, SliceOutlet};
+use boidspe_shared::messages::{EPISODE, EpisodeEnd, HealthKind, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
 use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path, weights_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
@@ -84,19 +85,36 @@ impl UpdateSchedule {
     }
 }
 
+/// Reports progress to the orchestrator at least every [`IDLE_REPORT`] while a meeting's updates
+/// run, so that a meeting longer than `run.stall_timeout_s` does not count as a stalled run: the
+/// learner is the one stage that works while every other waits.
+struct KeepAlive<'a> {
+    report: &'a dyn Fn(u64) -> Result<(), StageError>,
+    tick: u64,
+    last: Instant,
+}
+
+impl KeepAlive<'_> {
+    fn beat(&mut self) -> Result<(), StageError> {
+        if self.last.elapsed() >= IDLE_REPORT {
+            (self.report)(self.tick)?;
+            self.last = Instant::now();
+        }
+        Ok(())
+    }
+}
+
 impl<S: Service> RoleLearner<S> {
     /// Trains the updates the transitions owe, at most `most`; returns how many it ran.
-    fn train_owed(&mut self, schedule: &UpdateSchedule, most: u64) -> u64 {
+    /// `keep_alive` runs between updates (see [`KeepAlive`]).
+    fn train_owed(&mut self, schedule: &UpdateSchedule, most: u64, keep_alive: &mut KeepAlive) -> Result<u64, StageError> {
         let updates = schedule.owed(self.replay.pushed()).saturating_sub(self.algorithm.updates()).min(most);
-        self.train(updates, schedule.batch_size);
-        updates
-    }
-
-    fn train(&mut self, updates: u64, batch_size: usize) {
         for _ in 0..updates {
-            self.replay.sample(&mut self.sampling, batch_size, &mut self.batch);
+            self.replay.sample(&mut self.sampling, schedule.batch_size, &mut self.batch);
             self.last = self.algorithm.train(&self.batch);
+            keep_alive.beat()?;
         }
+        Ok(updates)
     }
 
     /// (mean |a|, share of |a| > 0.99) of the actor's outputs on the last batch's observations;
@@ -162,7 +180,7 @@ fn restore(
     mut sampling: ChaCha8Rng,
 ) -> Result<(Box<dyn Algorithm>, Replay, ChaCha8Rng), StageError> {
     let l = &ctx.scenario.learner;
-    let layout = ctx.scenario.actor_layout();
+    let layout = ActorLayout::of_scenario(&ctx.scenario);
     let (capacity, obs_dim, action_dim) = (l.replay_capacity as usize, layout.obs_dim as usize, layout.action_dim as usize);
     let path = replay_path(&ctx.run_dir, role);
     let dir = checkpoint_dir(&ctx.run_dir, role);
@@ -221,7 +239,7 @@ where
 {
     let s = &ctx.scenario;
     let l = &s.learner;
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(s);
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);
     let teams: Vec<_> = s.uav_teams().collect();
@@ -292,6 +310,7 @@ where
     let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
     let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
     let mut progress = 0u64;
+    let report = |tick: u64| links.report(HealthKind::Progress, tick).map_err(StageError::from);
 
     let cell = std::cell::RefCell::new((roles, &mut log));
     let publish = |roles: &mut Vec<RoleLearner<S>>, log: &mut BufWriter<File>, role: usize, version: u64| -> Result<(), StageError> {
@@ -363,8 +382,9 @@ where
                     tick = take(input, roles).expect("checked non-empty");
                 }
                 if tick > 0 && tick.is_multiple_of(sync_ticks) {
+                    let mut keep_alive = KeepAlive { report: &report, tick, last: Instant::now() };
                     for role in 0..roles.len() {
-                        roles[role].train_owed(&schedule, u64::MAX);
+                        roles[role].train_owed(&schedule, u64::MAX, &mut keep_alive)?;
                         publish(roles, log, role, tick / sync_ticks)?;
                     }
                 }
@@ -374,8 +394,9 @@ where
             for input in inputs.iter_mut() {
                 while take(input, roles).is_some() {}
             }
+            let mut keep_alive = KeepAlive { report: &report, tick: progress, last: Instant::now() };
             for role in 0..roles.len() {
-                if roles[role].train_owed(&schedule, burst) > 0 {
+                if roles[role].train_owed(&schedule, burst, &mut keep_alive)? > 0 {
                     let next = roles[role].version + 1;
                     publish(roles, log, role, next)?;
                     progress += 1;

@@ -180,7 +180,7 @@ mod chase {
     pub const OBS: usize = 6;
     pub const HZ: u32 = 10;
     const DT: f64 = 1.0 / HZ as f64;
-    /// The airframe's velocity lag (flight-model.md): the share of the gap closed per step.
+    /// The airframe's velocity lag (docs/flight-model.md): the share of the gap closed per step.
     const LAG: f64 = DT / (DT + 0.135);
     const HALF: f64 = 0.5;
     const REACH: f64 = 0.1;
@@ -224,9 +224,9 @@ mod chase {
         pub fn step(&mut self, space: ActionSpace, a: &[f32]) -> (f32, Step) {
             let before = self.distance();
             let command = action_velocity(flown_action(space, a)).to_array();
-            for k in 0..3 {
-                self.velocity[k] += LAG * (command[k] - self.velocity[k]);
-                self.position[k] += self.velocity[k] * DT;
+            for ((v, p), c) in self.velocity.iter_mut().zip(self.position.iter_mut()).zip(command) {
+                *v += LAG * (c - *v);
+                *p += *v * DT;
             }
             self.step += 1;
             let after = self.distance();

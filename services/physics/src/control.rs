@@ -1,5 +1,5 @@
 //! The velocity controller: gym-pybullet-drones' `DSLPIDControl` cascade (position/velocity →
-//! collective thrust + attitude → PWM → RPM), gains and clips from `shared/reference/flight-model.md`.
+//! collective thrust + attitude → PWM → RPM), gains and clips from `docs/flight-model.md`.
 //!
 //! [`AttitudeRate::Control`] runs both loops at the control rate (48 Hz), as the reference does.
 //! That sampled loop is unstable (attitude-rate gain ≈ 4 per tick for roll/pitch), so any
@@ -26,14 +26,8 @@ const MAX_TORQUE_PWM: f64 = 3200.0;
 /// Rows = motors (current cf2x order), columns = roll, pitch, yaw torque.
 const MIXER: [[f64; 3]; 4] = [[-0.5, -0.5, -1.0], [-0.5, 0.5, 1.0], [0.5, 0.5, -1.0], [0.5, -0.5, 1.0]];
 
-/// Where the attitude loop runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AttitudeRate {
-    /// At the control rate, like the reference platform (limit-cycles, see the module docs).
-    Control,
-    /// At every physics sub-step.
-    Physics,
-}
+/// Where the attitude loop runs: the scenario's own type, so that one name means one thing.
+pub use boidspe_shared::scenario::AttitudeRate;
 
 /// What the position loop hands to the attitude loop for the next control period.
 #[derive(Clone, Copy, Debug, PartialEq)]

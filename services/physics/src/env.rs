@@ -8,7 +8,6 @@ use boidspe_shared::scenario::{self, Scenario};
 use rand::Rng;
 
 use crate::arena::{Arena, ArenaError, ArenaSpec, Boundary, ControlMode, InitialState, Obstacle};
-use crate::control::AttitudeRate;
 use crate::forces::{AeroEffects, Downwash};
 use crate::math::{DQuat, DVec3};
 use crate::vehicle::Vehicle;
@@ -19,10 +18,7 @@ pub const SPAWN_CLEARANCE: f64 = 0.05;
 /// The arena a scenario describes.
 pub fn arena_spec(s: &Scenario) -> ArenaSpec {
     let p = &s.physics;
-    let attitude_rate = match p.attitude_rate {
-        scenario::AttitudeRate::Control => AttitudeRate::Control,
-        scenario::AttitudeRate::Physics => AttitudeRate::Physics,
-    };
+    let attitude_rate = p.attitude_rate;
     ArenaSpec {
         vehicle: Vehicle::cf2x(),
         aero: AeroEffects {
@@ -65,8 +61,8 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
             .flat_map(|t| {
                 let mode = match (p.flight, t.control) {
                     (scenario::Flight::Kinematic, _) => ControlMode::Kinematic { max_speed: t.max_speed },
-                    (scenario::Flight::Quadrotor, scenario::Control::Velocity) => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
-                    (scenario::Flight::Quadrotor, scenario::Control::RotorSpeed) => ControlMode::RotorSpeed,
+                    (scenario::Flight::Quadrotor, scenario::CommandKind::Velocity) => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
+                    (scenario::Flight::Quadrotor, scenario::CommandKind::RotorSpeed) => ControlMode::RotorSpeed,
                 };
                 std::iter::repeat_n(mode, t.count as usize)
             })

@@ -1,12 +1,12 @@
 //! Forces on one quadrotor during one physics sub-step, summed into a single world-frame wrench in
-//! f64 (formulas: `shared/reference/flight-model.md`).
+//! f64 (formulas: `docs/flight-model.md`).
 //!
 //! Deliberate modelling choices, each measured against the reference platform's data:
 //! - **Link-frame lag.** PyBullet applies link-frame forces with the link transform cached by the
 //!   *previous* physics step, so thrust, ground effect, yaw torque, drag and downwash act along the
 //!   body axes of one sub-step earlier (`lagged`). The lever arms of the rotors are the current ones
 //!   (Bullet's articulated-body pass computes them from the current pose). This is the largest
-//!   single effect in the one-tick comparison (1–3e-3 m/s without it).
+//!   single effect in the one-tick comparison (`scripts/physics-results.sh`).
 //! - **One wrench.** Per-rotor forces are summed in f64 and handed to rapier as one force and one
 //!   torque at the centre of mass; per-rotor `add_force_at_point` in f32 tilts a hovering drone.
 //! - **Downwash singularity.** The published formula grows as 1/dz² with no cut-off (758 N at
@@ -16,10 +16,10 @@
 //!   platform's rule (strict dz > 0, no cap) for comparisons.
 //! - **Downwash reach.** Capped, the formula still pushes a drone level with another and 0.3–0.4 m
 //!   beside it down with the upper drone's full thrust: its peak grows as 1/dz² while its
-//!   Gaussian keeps a width of ~0.11 m, so the cap, not the Gaussian, decides the reach. Measured in
-//!   `scenarios/paper-4v1-linear-boids.toml`: a pursuer holding 0.15–0.3 m beside the evader and a
-//!   few cm above it pressed the evader into the floor in half of the episodes (0 captures of 20),
-//!   and with downwash off the same pursuers captured 19 of 20. [`Downwash::Wake`] (the scenario
+//!   Gaussian keeps a width of ~0.11 m, so the cap, not the Gaussian, decides the reach: a pursuer
+//!   holding beside the evader and a few cm above it pressed the evader into the floor (traced in
+//!   `scenarios/paper-4v1-linear-boids.toml`, where downwash off let the same pursuers capture).
+//!   [`Downwash::Wake`] (the scenario
 //!   default) confines the capped formula to where the lower airframe overlaps the upper drone's
 //!   wake column: horizontal offset below twice the airframe radius plus [`WAKE_SPREAD`] × dz.
 
@@ -178,7 +178,7 @@ mod tests {
 
     #[test]
     fn ground_effect_matches_the_published_per_rotor_values() {
-        // flight-model.md: at hover, 0.0176 N per rotor at h_min, 0.0101 N at 5 cm, 0.0025 N at 10 cm.
+        // docs/flight-model.md: at hover, 0.0176 N per rotor at h_min, 0.0101 N at 5 cm, 0.0025 N at 10 cm.
         let v = Vehicle::cf2x();
         let rpm = [v.hover_rpm(); 4];
         let aero = AeroEffects { ground_effect: true, ..AeroEffects::NONE };
@@ -226,7 +226,7 @@ mod tests {
 
     #[test]
     fn drag_opposes_motion_with_the_published_hover_coefficient() {
-        // flight-model.md: ≈ 5.6e-3 N per m/s in xy at hover.
+        // docs/flight-model.md: ≈ 5.6e-3 N per m/s in xy at hover.
         let v = Vehicle::cf2x();
         let rpm = [v.hover_rpm(); 4];
         let mut s = level_at(1.0);

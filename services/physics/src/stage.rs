@@ -20,7 +20,7 @@ use crate::reward::Rewards;
 
 /// The trajectory recording's file name in the run directory (pipeline 0's; see [`pipeline_file`]).
 pub const RECORDING: &str = "trajectory.csv";
-/// Its header: one row per UAV per recorded state (see the README for the meaning of each).
+/// Its header: one row per UAV per recorded state (`docs/runs.md` gives the meaning of each).
 pub const RECORDING_HEADER: &str = "tick,arena,episode,episode_tick,uav,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
 
 /// Writes every state physics produces: each episode's initial state and the state after every

@@ -1,6 +1,6 @@
 //! The Crazyflie 2.x "cf2x" vehicle as gym-pybullet-drones models it.
 //!
-//! Source: `shared/reference/flight-model.md` (the platform's `cf2x.urdf` and `BaseAviary`), units SI,
+//! Source: `docs/flight-model.md` (the platform's `cf2x.urdf` and `BaseAviary`), units SI,
 //! rotor speeds in RPM wherever `kf`/`km` appear.
 
 use crate::math::DVec3;

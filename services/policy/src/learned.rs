@@ -6,10 +6,8 @@
 //! the paper's four numbers, which is all the controller and physics ever see, and the
 //! transitions carry the outputs themselves, which is what the critic is trained on.
 //!
-//! Inference is the plain forward pass of `boidspe_shared::actor`, not burn: a prototype measured
-//! one observation through this actor at p50 3.4 µs that way against 7.1 µs with burn's Flex
-//! backend (87 µs vs 24–33 µs at a real 48 Hz pace with cold caches), and it keeps burn out of
-//! this process; `benches/run.sh` measures both in this repository.
+//! Inference is the plain forward pass of `boidspe_shared::actor`, not burn: it is faster for one
+//! observation (`benches/run.sh` measures both) and it keeps burn out of this process.
 
 use boidspe_shared::action::{cap_outputs, flown_action};
 use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
@@ -61,7 +59,7 @@ impl LearnedBrain {
     /// file when it names one.
     pub fn new(s: &Scenario, agent: u32, first_arena: u32, resume: &ResumePoint) -> Result<Self, String> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
-        let layout = s.actor_layout();
+        let layout = ActorLayout::of_scenario(s);
         let arenas = s.arena.count as usize;
         let obs_dim = layout.obs_dim as usize;
         let mut actor = FlatActor::zeros(layout);

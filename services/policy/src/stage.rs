@@ -3,6 +3,7 @@
 //! learner; in deterministic mode it acts on frame t only with the weights of version
 //! ⌊t / sync_ticks⌋, which the learner makes from every transition up to that tick.
 
+use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{
     ACTION, ActionHeader, FRAME, FrameHeader, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
@@ -47,7 +48,7 @@ where
     let learns = team.learn;
     let frames = bus.slice_inlet::<FrameHeader, UavState>(&FRAME)?;
     let actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), arenas as usize)?;
-    let layout = s.actor_layout();
+    let layout = ActorLayout::of_scenario(s);
     let row = row_len(&layout);
     let transitions = if learns { Some(bus.slice_outlet::<TransitionHeader, f32>(TRANSITION.of(agent), arenas as usize * row)?) } else { None };
     let weights = if learns { Some(bus.slice_inlet::<WeightsHeader, f32>(WEIGHTS.of(team.role.index()))?) } else { None };

@@ -9,11 +9,10 @@
 //! link's ports), so the mirrors open them. It sleeps until a notification comes, from the other
 //! side (the carrier's wake-up) or from this domain (listeners of its own on the crossing event
 //! services), then moves what is pending on every bridge; discovery runs on a timer (on every
-//! wake-up it cost ~6 ms a round trip against 0.3–0.6 ms, measured with a prototype on this
-//! machine's loopback). Waiting on iceoryx2's own primitives was coarse: the wake-up listener's
-//! `timed_wait(500 µs)` took ~5 ms and a WaitSet's timeout counts whole milliseconds, so the link
-//! `ppoll`s their descriptors (benches/benches/bridge.rs measured 1.4 ms one-way with the WaitSet,
-//! 8 ms with `timed_wait`). After the run's stop message it goes on for `--linger-ms`, so that the
+//! wake-up it cost a round trip several times longer). Waiting on iceoryx2's own primitives was
+//! coarse: the wake-up listener's `timed_wait` overslept by milliseconds and a WaitSet's timeout
+//! counts whole milliseconds, so the link `ppoll`s their descriptors (`benches/benches/bridge.rs`
+//! compares the ways). After the run's stop message it goes on for `--linger-ms`, so that the
 //! stop and the last samples cross, then exits.
 
 use std::collections::BTreeMap;

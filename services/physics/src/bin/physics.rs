@@ -8,7 +8,7 @@ use boidspe_physics::control::AttitudeRate;
 use boidspe_physics::fidelity::{Deviation, FlyOptions, ReferenceMode, Trajectory, fly};
 use boidspe_shared::messages::ProcessSlot;
 use boidspe_shared::stage::{StageArgs, stage_main};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use iceoryx2::prelude::ipc;
 
 #[derive(Parser)]
@@ -39,7 +39,7 @@ enum Command {
         one_tick: bool,
         /// Where the attitude loop runs (closed loop only).
         #[arg(long, value_enum, default_value = "control")]
-        attitude_rate: Rate,
+        attitude_rate: AttitudeRate,
         /// rapier solver iterations (its internal sub-steps) per physics step.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
         solver_iterations: u16,
@@ -48,11 +48,6 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum Rate {
-    Control,
-    Physics,
-}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -62,10 +57,6 @@ fn main() -> ExitCode {
             boidspe_physics::stage::run(ctx, &bus, timing.then(boidspe_physics::stage::TickTimer::new))
         }),
         Command::Fly { reference, mode, one_tick, attitude_rate, solver_iterations, out } => {
-            let attitude_rate = match attitude_rate {
-                Rate::Control => AttitudeRate::Control,
-                Rate::Physics => AttitudeRate::Physics,
-            };
             let options = FlyOptions { mode, one_tick, attitude_rate, solver_iterations: solver_iterations.into() };
             let result = Trajectory::read(&reference).and_then(|r| {
                 let ours = fly(&r, &options)?;

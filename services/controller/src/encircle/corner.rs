@@ -1,0 +1,135 @@
+//! Corner herding (the default): gates on the edges and diagonal of the ceiling corner nearest the
+//! evader, the striker level beside it.
+
+use glam::DVec3;
+
+use super::Encirclement;
+
+/// How much nearer (m) another corner must be to replace the present one, so that the pursuers'
+/// gates do not flip back and forth.
+const CORNER_HYSTERESIS: f64 = 1.0;
+
+/// Gate `m`'s direction from a corner whose edges point along `inward` (±1 per axis) into the
+/// arena: the three edges, the diagonal, then between two edges; past seven, round again.
+fn gate_direction(inward: DVec3, m: usize) -> DVec3 {
+    let [x, y, z] = [DVec3::X * inward.x, DVec3::Y * inward.y, DVec3::Z * inward.z];
+    [x, y, z, x + y + z, x + y, y + z, z + x][m % 7].normalize()
+}
+
+/// The corner striker's place near the evader: beside it at its height, on the striker's own side,
+/// out of each other's wake.
+pub(super) fn strike_place(e: DVec3, at: DVec3, distance: f64) -> DVec3 {
+    e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * distance
+}
+
+impl Encirclement {
+    /// The herding corner for an evader at `at`: the nearest of the four ceiling corners, inset
+    /// from the faces; the present one is kept unless another is clearly nearer. Only ceiling
+    /// corners, because at a floor corner the pursuers' downwash presses the evader into the floor.
+    pub fn herding_corner(&mut self, at: DVec3) -> DVec3 {
+        let inset = self.params.corner_inset;
+        let (lo, hi) = (self.bounds_min, self.bounds_max);
+        let side = |a: usize, high: bool| {
+            if hi[a] - lo[a] <= 2.0 * inset {
+                (lo[a] + hi[a]) * 0.5
+            } else if high {
+                hi[a] - inset
+            } else {
+                lo[a] + inset
+            }
+        };
+        let best = [(false, false), (false, true), (true, false), (true, true)]
+            .map(|(x, y)| DVec3::new(side(0, x), side(1, y), side(2, true)))
+            .into_iter()
+            .min_by(|a, b| a.distance(at).total_cmp(&b.distance(at)))
+            .expect("four candidates");
+        let corner = match self.corner {
+            Some(current) if current.distance(at) < best.distance(at) + CORNER_HYSTERESIS => current,
+            _ => best,
+        };
+        self.corner = Some(corner);
+        corner
+    }
+
+    /// The corner layout's gates: on rays from the herding corner (its edges, its diagonal, then
+    /// between two edges), farther out than the evader, so that it is always between them and the
+    /// corner; as it is squeezed in, they close (to `strike_ring_radius` while one strikes).
+    pub(super) fn corner_gates(&mut self, e: DVec3, centre: DVec3, n: usize, striking: bool) {
+        let p = self.params;
+        let corner = self.herding_corner(e);
+        let inward = DVec3::from_array(std::array::from_fn(|a| if corner[a] <= centre[a] { 1.0 } else { -1.0 }));
+        let reach = corner.distance(e) + if striking { p.strike_ring_radius } else { p.ring_radius };
+        self.gates.extend((0..n).map(|m| corner + gate_direction(inward, m) * (reach * (1 + m / 7) as f64)));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use boidspe_shared::scenario::Controller;
+
+    use super::super::fixtures::*;
+    use super::*;
+    use crate::apollonius::interception;
+    use crate::boids::Boid;
+
+    #[test]
+    fn the_herding_corner_is_the_nearest_ceiling_corner_and_it_sticks() {
+        let mut a = arena();
+        assert_eq!(a.herding_corner(DVec3::new(1.0, -0.5, 0.5)), DVec3::new(2.6, -2.6, 2.6));
+        // Across the middle, but not yet clearly nearer the other corner: kept.
+        assert_eq!(a.herding_corner(DVec3::new(-0.3, -0.5, 0.5)), DVec3::new(2.6, -2.6, 2.6));
+        assert_eq!(a.herding_corner(DVec3::new(-1.5, -0.5, 0.5)), DVec3::new(-2.6, -2.6, 2.6));
+        a.reset();
+        assert_eq!(a.herding_corner(DVec3::new(-1.0, 2.0, 1.0)), DVec3::new(-2.6, 2.6, 2.6));
+    }
+
+    #[test]
+    fn the_gates_stand_on_the_corners_edges_and_diagonal_beyond_the_evader() {
+        let mut a = arena();
+        let corner = DVec3::new(2.6, -2.6, 2.6);
+        let evader = Boid { position: DVec3::new(2.0, -2.0, 2.0), velocity: DVec3::ZERO };
+        let reach = evader.position.distance(corner) + PARAMS.ring_radius;
+        let ways = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, -1.0), DVec3::new(-1.0, 1.0, -1.0).normalize()];
+        let gates = ways.map(|w| corner + w * reach);
+        let pursuers = each_holds_its_gate(&mut a, evader, gates, [3, 1, 0, 2]);
+        let mut out = [DVec3::ZERO; 4];
+        // The evader is between the gates and the corner: every gate is farther from the corner.
+        assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
+        // While one strikes, the others close to the strike ring.
+        let mut tight = Encirclement::new(Controller { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let plan = tight.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let striker = plan.striker.expect("strike_coverage 0 always strikes");
+        let reach = evader.position.distance(corner) + 0.2;
+        for (i, g) in [3, 1, 0, 2].into_iter().enumerate().filter(|(i, _)| *i != striker) {
+            let target = heading(&pursuers, &out, i, evader);
+            assert!(target.distance(corner + ways[g] * reach) < 1e-9, "pursuer {i}: {target}");
+        }
+    }
+
+    #[test]
+    fn the_striker_cuts_the_evader_off_beyond_the_intercept_distance_and_flies_level_beside_it_within() {
+        let mut a = open_space();
+        let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.2, 0.0, 0.0) };
+        let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
+        let mut out = [DVec3::ZERO; 4];
+        // Far: the interception point of its Apollonius circle (k = 0.8) on the evader's course.
+        let mut pursuers = ring;
+        pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
+        let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
+        let target = heading(&pursuers, &out, 2, evader);
+        let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
+        assert!(target.distance(cut) < 1e-9);
+        // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
+        let mut longer = Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
+        longer.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        let target = heading(&pursuers, &out, 2, evader);
+        let beside = evader.position + DVec3::new(0.35, 0.2, 0.0).normalize() * PARAMS.strike_distance;
+        assert!(target.distance(beside) < 1e-9, "{target}");
+        // Near, and 0.1 m below: beside it at the strike distance, at its height.
+        pursuers[2].position = evader.position + DVec3::new(0.0, 0.2, -0.1);
+        a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        let target = heading(&pursuers, &out, 2, evader);
+        assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
+    }
+}
