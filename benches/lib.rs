@@ -64,7 +64,12 @@ pub mod pingpong {
     /// [`WARM_UP`] + `rounds` rounds, the last `rounds` timed (a late answer to a connecting ping
     /// is passed over; a ping unanswered for [`RESEND`] is sent again); then tells the echo side
     /// to finish. The round trips in ns.
-    pub fn rounds(ping: &SliceOutlet<ipc::Service, u64, u8>, pong: &SliceInlet<ipc::Service, u64, u8>, size: usize, rounds: usize) -> Vec<u64> {
+    pub fn rounds(
+        ping: &SliceOutlet<ipc::Service, u64, u8>,
+        pong: &SliceInlet<ipc::Service, u64, u8>,
+        size: usize,
+        rounds: usize,
+    ) -> Vec<u64> {
         let mut seq = 0u64;
         'connect: loop {
             // Fails with "no subscriber" until the echo side has its port.

@@ -74,7 +74,9 @@ fn link(domain: &Domain, side: &str, endpoint: &str) -> Child {
 /// Round trips from domain `from` to an echo thread in domain `to` (the same one: no bridge).
 fn rounds(from: &Domain, to: &StageContext, size: usize, n: usize) -> Vec<u64> {
     let (run, topology, hash) = (to.run_id.clone(), to.topology(), to.scenario_hash);
-    let echo = std::thread::spawn(move || pingpong::echo(&Bus::<ipc::Service>::join(&run, "echo", topology, hash).expect("join"), size));
+    let echo = std::thread::spawn(move || {
+        pingpong::echo(&Bus::<ipc::Service>::join(&run, "echo", topology, hash).expect("join"), size)
+    });
     let ping = from.bus.slice_outlet::<u64, u8>(&BENCH_PING, size).expect("ping outlet");
     let pong = from.bus.slice_inlet::<u64, u8>(&BENCH_PONG).expect("pong inlet");
     let rtt = pingpong::rounds(&ping, &pong, size, n);
@@ -101,7 +103,8 @@ fn main() {
     clean_run(&ids[0]);
     {
         let (a, b) = (domain(&ids[1], &dir), domain(&ids[2], &dir));
-        let port = std::net::TcpListener::bind("127.0.0.1:0").expect("a free port").local_addr().expect("its address").port();
+        let port =
+            std::net::TcpListener::bind("127.0.0.1:0").expect("a free port").local_addr().expect("its address").port();
         let endpoint = format!("tcp/127.0.0.1:{port}");
         let mut links = [link(&a, "--listen", &endpoint), link(&b, "--connect", &endpoint)];
         for size in SIZES {

@@ -30,7 +30,10 @@ fn rounds_for(size: usize, rounds: usize) -> usize {
 // ---- iceoryx2 -------------------------------------------------------------------------------
 
 fn iceoryx2_echo(run_id: &str, size: usize) {
-    pingpong::echo(&Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1, pipelines: 1 }, 0).expect("join"), size);
+    pingpong::echo(
+        &Bus::<ipc::Service>::join(run_id, "hop-echo", Topology { agents: 1, pipelines: 1 }, 0).expect("join"),
+        size,
+    );
 }
 
 fn iceoryx2_ping(size: usize, rounds: usize) -> Vec<u64> {

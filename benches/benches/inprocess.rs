@@ -48,7 +48,13 @@ impl Loop {
             rewards,
             uav_rewards: vec![0.0; total],
             view: ArenaView::new(s),
-            brains: (0..n as u32).map(|agent| (0..arenas.len() as u32).map(|a| AgentBrain::new(s, agent, a).expect("the benchmark scenarios are scripted")).collect()).collect(),
+            brains: (0..n as u32)
+                .map(|agent| {
+                    (0..arenas.len() as u32)
+                        .map(|a| AgentBrain::new(s, agent, a).expect("the benchmark scenarios are scripted"))
+                        .collect()
+                })
+                .collect(),
             controls: s.uav_teams().map(|t| t.control).collect(),
             frame: vec![UavState::default(); total],
             commands: vec![[0.0; 4]; total],

@@ -20,7 +20,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// A 1v1 scenario of `algorithm`, with `extra` lines in its `[learner]` table.
 fn scenario(algorithm: &str, extra: &str) -> Scenario {
-    let text = format!("[learner]\nalgorithm = \"{algorithm}\"\n{extra}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n");
+    let text = format!(
+        "[learner]\nalgorithm = \"{algorithm}\"\n{extra}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n"
+    );
     Scenario::parse(&text, std::path::Path::new("bench.toml")).expect("a valid scenario")
 }
 

@@ -53,7 +53,12 @@ fn circling(arena: &Arena, tick: u64, starts: &[DVec3], commands: &mut [[f32; 4]
         let hold = (starts[i] - arena.uav_state(i).body.position) * HOLD_GAIN;
         let velocity = DVec3::new(heading.cos(), heading.sin(), 0.0) * CIRCLE_SPEED + hold;
         let direction = velocity / velocity.length();
-        *c = [direction.x as f32, direction.y as f32, direction.z as f32, (velocity.length() / MAX_SPEED).min(1.0) as f32];
+        *c = [
+            direction.x as f32,
+            direction.y as f32,
+            direction.z as f32,
+            (velocity.length() / MAX_SPEED).min(1.0) as f32,
+        ];
     }
 }
 

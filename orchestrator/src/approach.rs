@@ -34,7 +34,13 @@ pub struct EpisodeApproach {
 
 /// The approach of one recorded episode: `evader` is its UAV index, `within` the distances (m),
 /// `bounds` the arena's box. `None` for an episode without states.
-pub fn episode_approach(ep: &Episode, outcome: &str, evader: usize, within: &[f64], bounds: ([f64; 3], [f64; 3])) -> Option<EpisodeApproach> {
+pub fn episode_approach(
+    ep: &Episode,
+    outcome: &str,
+    evader: usize,
+    within: &[f64],
+    bounds: ([f64; 3], [f64; 3]),
+) -> Option<EpisodeApproach> {
     let path = ep.uavs.get(evader)?;
     let &(end_s, at) = path.last()?;
     let (lo, hi) = bounds;
@@ -56,7 +62,13 @@ pub fn episode_approach(ep: &Episode, outcome: &str, evader: usize, within: &[f6
     }
     let mut walls = [at[0] - lo[0], hi[0] - at[0], at[1] - lo[1], hi[1] - at[1]];
     walls.sort_by(f64::total_cmp);
-    Some(EpisodeApproach { outcome: outcome.to_string(), first_within, end_s, evader_lowest, evader_at_end: [at[2] - lo[2], walls[0], walls[1]] })
+    Some(EpisodeApproach {
+        outcome: outcome.to_string(),
+        first_within,
+        end_s,
+        evader_lowest,
+        evader_at_end: [at[2] - lo[2], walls[0], walls[1]],
+    })
 }
 
 /// Decimals of the table's seconds and metres (the recording's tick is 1/48 s; an airframe's
@@ -114,9 +126,12 @@ pub fn approach_table(title: &str, episodes: &[EpisodeApproach], within: &[f64])
         let lowest: Vec<f64> = eps.iter().map(|e| e.evader_lowest).collect();
         let _ = writeln!(out, " {} |", spread(&lowest, METRES));
     }
-    let capture = (Outcome::ALL.iter().position(|o| matches!(o, Outcome::Capture)).expect("listed"), Outcome::Capture.as_str());
+    let capture =
+        (Outcome::ALL.iter().position(|o| matches!(o, Outcome::Capture)).expect("listed"), Outcome::Capture.as_str());
     let captures = by_outcome.get(&capture).map_or(&[][..], Vec::as_slice);
-    if let (Some((k, &closest)), false) = (within.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)), captures.is_empty()) {
+    if let (Some((k, &closest)), false) =
+        (within.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)), captures.is_empty())
+    {
         let after: Vec<f64> = captures.iter().filter_map(|e| e.first_within[k].map(|t| e.end_s - t)).collect();
         let column = |c: usize| captures.iter().map(|e| e.evader_at_end[c]).collect::<Vec<_>>();
         let _ = write!(
@@ -207,11 +222,19 @@ mod tests {
         let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| outcome")).collect();
         assert_eq!(
             rows,
-            ["| capture | 3 | 1.7 (1.7–1.7) | 0 | 2.9 (2.9–2.9) | 0 | 0.20 (0.20–0.20) |", "| timeout | 1 | – | 1 | – | 1 | 1.00 (1.00–1.00) |"],
+            [
+                "| capture | 3 | 1.7 (1.7–1.7) | 0 | 2.9 (2.9–2.9) | 0 | 0.20 (0.20–0.20) |",
+                "| timeout | 1 | – | 1 | – | 1 | 1.00 (1.00–1.00) |"
+            ],
             "{table}"
         );
         // Caught 1.0, 1.2 and 1.4 s after coming within 0.25 m, 0.2 m up, 0.5 and 2 m from the walls.
         assert!(table.contains("Captures: 1.2 (1.1–1.3) s after the first approach within 0.25 m"), "{table}");
-        assert!(table.contains("0.20 (0.20–0.20) m over the floor, 0.50 (0.50–0.50) m from the nearest wall and 2.00 (2.00–2.00) m"), "{table}");
+        assert!(
+            table.contains(
+                "0.20 (0.20–0.20) m over the floor, 0.50 (0.50–0.50) m from the nearest wall and 2.00 (2.00–2.00) m"
+            ),
+            "{table}"
+        );
     }
 }

@@ -36,7 +36,10 @@ pub fn restrict_to_owner(run_id: &str) -> std::io::Result<()> {
 /// then stray files. Returns the paths it had to remove by hand, except the domain's global
 /// management segment, which iceoryx2 0.10 creates once per domain and never removes itself.
 pub fn clean_run(run_id: &str) -> Vec<PathBuf> {
-    remove_domain(&domain_prefix(run_id)).into_iter().filter(|p| !p.to_string_lossy().ends_with(".global_mgmt")).collect()
+    remove_domain(&domain_prefix(run_id))
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".global_mgmt"))
+        .collect()
 }
 
 /// Whether some node of the domain may still be running (alive, or not ours to judge).

@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
 use boidspe_shared::messages::{
-    ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME, FrameHeader,
-    HEALTH, Health, HealthKind, Member, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
+    ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME,
+    FrameHeader, HEALTH, Health, HealthKind, Member, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS,
+    WeightsHeader,
 };
 use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::stage::StageContext;
@@ -121,7 +122,12 @@ pub enum HostPart {
 impl Hosting {
     /// What `role` holds of `scenario`, with the link's `endpoints` and, on a rollout host, the
     /// pipelines it plays (all if none are given). Refuses what a split run cannot do, saying why.
-    pub fn for_role(s: &boidspe_shared::scenario::Scenario, role: HostPart, endpoints: Endpoints, pipelines: Vec<u32>) -> Result<Self, String> {
+    pub fn for_role(
+        s: &boidspe_shared::scenario::Scenario,
+        role: HostPart,
+        endpoints: Endpoints,
+        pipelines: Vec<u32>,
+    ) -> Result<Self, String> {
         let split = endpoints != Endpoints::default() || !pipelines.is_empty();
         if role == HostPart::All {
             return match split {
@@ -130,30 +136,48 @@ impl Hosting {
             };
         }
         if endpoints == Endpoints::default() {
-            return Err("a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)".into());
+            return Err(
+                "a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)".into(),
+            );
         }
-        for (flag, endpoint) in endpoints.listen.iter().map(|e| ("--listen", e)).chain(endpoints.connect.iter().map(|e| ("--connect", e))) {
+        for (flag, endpoint) in
+            endpoints.listen.iter().map(|e| ("--listen", e)).chain(endpoints.connect.iter().map(|e| ("--connect", e)))
+        {
             boidspe_shared::endpoint::check(endpoint).map_err(|e| format!("{flag} {e}"))?;
         }
         if !s.learns() {
-            return Err(format!("scenario `{}` has no learning team: only a learner's run is split across hosts", s.name));
+            return Err(format!(
+                "scenario `{}` has no learning team: only a learner's run is split across hosts",
+                s.name
+            ));
         }
         if s.self_play.is_some() {
-            return Err(format!("scenario `{}` plays self-play, whose phase switches restart every stage: not supported across hosts", s.name));
+            return Err(format!(
+                "scenario `{}` plays self-play, whose phase switches restart every stage: not supported across hosts",
+                s.name
+            ));
         }
         let restarting = [ProcessSlot::Physics, ProcessSlot::Controller, ProcessSlot::Policy(0), ProcessSlot::Learner]
             .into_iter()
             .find(|slot| slot.restart_policy(&s.restart) == boidspe_shared::scenario::RestartPolicy::OnFailure);
         if let Some(slot) = restarting {
-            return Err(format!("scenario `{}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart", s.name));
+            return Err(format!(
+                "scenario `{}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart",
+                s.name
+            ));
         }
         match role {
-            HostPart::Learner if !pipelines.is_empty() => Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into()),
+            HostPart::Learner if !pipelines.is_empty() => {
+                Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into())
+            }
             HostPart::Learner => Ok(Self { learner: true, pipelines: Vec::new(), link: Some(endpoints) }),
             _ => {
                 let count = s.scale.pipelines;
                 if let Some(p) = pipelines.iter().find(|&&p| p >= count) {
-                    return Err(format!("--pipelines {p}: scenario `{}` has pipelines 0..{count} (`[scale] pipelines`)", s.name));
+                    return Err(format!(
+                        "--pipelines {p}: scenario `{}` has pipelines 0..{count} (`[scale] pipelines`)",
+                        s.name
+                    ));
                 }
                 let mut sorted = pipelines.clone();
                 sorted.sort_unstable();
@@ -185,22 +209,40 @@ impl Hosting {
 impl<S: Service> Topics<S> {
     /// Creates the topics of `pipelines` and the run's own (control, weights): every pipeline's on
     /// the conducting host, a rollout host's own on it.
-    fn create(bus: &Bus<S>, s: &boidspe_shared::scenario::Scenario, pipelines: &[u32], members: &[Member]) -> Result<Self, BusError> {
+    fn create(
+        bus: &Bus<S>,
+        s: &boidspe_shared::scenario::Scenario,
+        pipelines: &[u32],
+        members: &[Member],
+    ) -> Result<Self, BusError> {
         let agents = s.uavs_per_arena();
-        let learning: Vec<(u32, u32)> =
-            s.uav_teams().enumerate().filter(|(_, t)| t.learn).map(|(agent, t)| (agent as u32, t.role.index())).collect();
+        let learning: Vec<(u32, u32)> = s
+            .uav_teams()
+            .enumerate()
+            .filter(|(_, t)| t.learn)
+            .map(|(agent, t)| (agent as u32, t.role.index()))
+            .collect();
         let mut roles: Vec<u32> = learning.iter().map(|(_, role)| *role).collect();
         roles.dedup();
         Ok(Self {
-            _frame: pipelines.iter().map(|&p| bus.create_slice_topic(FRAME.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _frame: pipelines
+                .iter()
+                .map(|&p| bus.create_slice_topic(FRAME.in_pipeline(p)))
+                .collect::<Result<_, _>>()?,
             _actions: pipelines
                 .iter()
                 .flat_map(|&p| (0..agents).map(move |a| ACTION.of(a).in_pipeline(p)))
                 .map(|c| bus.create_slice_topic(c))
                 .collect::<Result<_, _>>()?,
-            _command: pipelines.iter().map(|&p| bus.create_slice_topic(COMMAND.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _command: pipelines
+                .iter()
+                .map(|&p| bus.create_slice_topic(COMMAND.in_pipeline(p)))
+                .collect::<Result<_, _>>()?,
             _episode: pipelines.iter().map(|&p| bus.create_topic(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
-            _health: members.iter().map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
+            _health: members
+                .iter()
+                .map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline)))
+                .collect::<Result<_, _>>()?,
             _control: bus.create_topic(&CONTROL)?,
             _transitions: pipelines
                 .iter()
@@ -268,7 +310,10 @@ where
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
             episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
-            health: members.iter().map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
+            health: members
+                .iter()
+                .map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline)))
+                .collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
             members,
@@ -293,8 +338,11 @@ where
     ) -> Result<(), RunFailure> {
         let waitset = self.bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
-        let _episode_guards =
-            self.episodes.iter().map(|e| waitset.attach_notification(e.listener()).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
+        let _episode_guards = self
+            .episodes
+            .iter()
+            .map(|e| waitset.attach_notification(e.listener()).map_err(|e| attach(&e)))
+            .collect::<Result<Vec<_>, _>>()?;
         let _health_guards = self
             .health
             .iter()
@@ -308,7 +356,9 @@ where
         let mut tick = 0u64;
         loop {
             match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, POLL) {
-                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Err(RunFailure::Interrupted),
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
+                    return Err(RunFailure::Interrupted);
+                }
                 Ok(_) => {}
                 Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
             }
@@ -365,23 +415,41 @@ where
                     started = true;
                     last_progress = now;
                 } else if now.duration_since(began) > self.startup_timeout {
-                    let missing = self.members.iter().filter(|m| !seen[m].ready).map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
+                    let missing = self
+                        .members
+                        .iter()
+                        .filter(|m| !seen[m].ready)
+                        .map(|m| format!("`{m}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ");
                     return Err(RunFailure::StartTimeout { missing, seconds: self.startup_timeout.as_secs() });
                 }
             } else if now.duration_since(last_progress) > self.stall_timeout {
                 // Every stage that waits for input reports idle; the silent ones hold the tick.
                 let fresh = 2 * IDLE_REPORT;
-                let silent: Vec<Member> =
-                    self.members.iter().copied().filter(|m| seen[m].last_idle.is_none_or(|t| now.duration_since(t) > fresh)).collect();
+                let silent: Vec<Member> = self
+                    .members
+                    .iter()
+                    .copied()
+                    .filter(|m| seen[m].last_idle.is_none_or(|t| now.duration_since(t) > fresh))
+                    .collect();
                 let culprits: Vec<String> = silent.iter().map(|m| format!("`{m}`")).collect();
-                let waiting: Vec<String> =
-                    self.members.iter().filter_map(|m| seen[m].last_idle.map(|_| format!("`{m}` at tick {}", seen[m].tick))).collect();
+                let waiting: Vec<String> = self
+                    .members
+                    .iter()
+                    .filter_map(|m| seen[m].last_idle.map(|_| format!("`{m}` at tick {}", seen[m].tick)))
+                    .collect();
                 let culprits = match (culprits.is_empty(), waiting.is_empty()) {
                     (true, _) => format!("no stage (all wait: {})", waiting.join(", ")),
                     (false, true) => culprits.join(", "),
                     (false, false) => format!("{} (the others wait: {})", culprits.join(", "), waiting.join(", ")),
                 };
-                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64(), slots: silent });
+                return Err(RunFailure::Hung {
+                    culprits,
+                    tick,
+                    seconds: now.duration_since(last_progress).as_secs_f64(),
+                    slots: silent,
+                });
             }
         }
     }
@@ -431,7 +499,10 @@ where
         let topics = Topics::create(&bus, &ctx.scenario, pipelines, &members)?;
         Ok(Self {
             episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
-            health: members.iter().map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline))).collect::<Result<_, _>>()?,
+            health: members
+                .iter()
+                .map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline)))
+                .collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
             members,
@@ -448,7 +519,11 @@ where
     /// or until [`FOLLOW_GRACE`] after the last pipeline's last episode. Fails when the run does
     /// not start within [`REMOTE_STARTUP_TIMEOUT`] or, once started, makes no progress for the
     /// scenario's stall timeout (the conducting host or the link is gone).
-    pub fn follow(&self, stages: &mut dyn Exits, on_episode: &mut dyn FnMut(&EpisodeEnd)) -> Result<Followed, RunFailure> {
+    pub fn follow(
+        &self,
+        stages: &mut dyn Exits,
+        on_episode: &mut dyn FnMut(&EpisodeEnd),
+    ) -> Result<Followed, RunFailure> {
         let waitset = self.bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
         let _guards = self
@@ -464,7 +539,9 @@ where
         let (mut started, mut last_progress, mut tick) = (false, began, 0u64);
         loop {
             match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, POLL) {
-                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Err(RunFailure::Interrupted),
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
+                    return Err(RunFailure::Interrupted);
+                }
                 Ok(_) => {}
                 Err(e) => return Err(BusError::Node(format!("waitset: {e:?}")).into()),
             }
@@ -493,10 +570,18 @@ where
                     return Ok(Followed::NoStop);
                 }
             } else if !started && now.duration_since(began) > REMOTE_STARTUP_TIMEOUT {
-                return Err(RunFailure::StartTimeout { missing: "the learner's host (its start)".into(), seconds: REMOTE_STARTUP_TIMEOUT.as_secs() });
+                return Err(RunFailure::StartTimeout {
+                    missing: "the learner's host (its start)".into(),
+                    seconds: REMOTE_STARTUP_TIMEOUT.as_secs(),
+                });
             } else if started && now.duration_since(last_progress) > self.stall_timeout {
                 let culprits = "the learner's host or the link (this host's stages wait)".into();
-                return Err(RunFailure::Hung { culprits, tick, seconds: now.duration_since(last_progress).as_secs_f64(), slots: Vec::new() });
+                return Err(RunFailure::Hung {
+                    culprits,
+                    tick,
+                    seconds: now.duration_since(last_progress).as_secs_f64(),
+                    slots: Vec::new(),
+                });
             }
         }
     }

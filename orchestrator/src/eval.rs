@@ -9,8 +9,8 @@ use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::rng::derive_seed;
 use boidspe_shared::scenario::{Brain, Flight, Herding, Role, Scenario};
 
-use crate::conductor::RunFailure;
 use crate::conductor::Hosting;
+use crate::conductor::RunFailure;
 use crate::run::run;
 
 /// One trial's result.
@@ -36,7 +36,8 @@ impl Trial {
         let captured: Vec<f64> =
             episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).map(|e| f64::from(e.capture_s)).collect();
         let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o as u32).count() as u32;
-        let evader_crashes = || episodes.iter().filter(|e| e.outcome == Outcome::Crash as u32 && e.touched & evaders != 0);
+        let evader_crashes =
+            || episodes.iter().filter(|e| e.outcome == Outcome::Crash as u32 && e.touched & evaders != 0);
         Self {
             episodes: episodes.len() as u32,
             captures: captured.len() as u32,
@@ -45,7 +46,11 @@ impl Trial {
             evader_crashes: evader_crashes().count() as u32,
             evader_face_crashes: evader_crashes().filter(|e| e.touched_faces & evaders != 0).count() as u32,
             out_of_bounds: count(Outcome::OutOfBounds),
-            mean_capture_s: if captured.is_empty() { f64::NAN } else { captured.iter().sum::<f64>() / captured.len() as f64 },
+            mean_capture_s: if captured.is_empty() {
+                f64::NAN
+            } else {
+                captured.iter().sum::<f64>() / captured.len() as f64
+            },
         }
     }
 }
@@ -84,7 +89,12 @@ fn brain_name(b: Brain) -> &'static str {
 /// "4 × pure pursuit vs 1 × linear"-style description of who plays.
 pub fn matchup(s: &Scenario) -> String {
     let side = |role| {
-        s.teams.iter().filter(|t| t.role == role).map(|t| format!("{} × {} ({} m/s)", t.count, brain_name(t.brain), t.max_speed)).collect::<Vec<_>>().join(" + ")
+        s.teams
+            .iter()
+            .filter(|t| t.role == role)
+            .map(|t| format!("{} × {} ({} m/s)", t.count, brain_name(t.brain), t.max_speed))
+            .collect::<Vec<_>>()
+            .join(" + ")
     };
     let c = &s.controller;
     let module = if c.uses_states() {
@@ -125,8 +135,17 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     let _ = writeln!(out, "{}\n", matchup(s));
     let _ = writeln!(out, "| Number of tests/Test episode | Duration of each test | Number of successful captures |");
     let _ = writeln!(out, "|---|---|---|");
-    let _ = writeln!(out, "| {}/{episodes} | {} s | {} ({min}~{max}) |\n", trials.len(), s.episode.max_s, captures.join(", "));
-    let _ = writeln!(out, "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Evader crashes | of them into a face | Out of bounds |");
+    let _ = writeln!(
+        out,
+        "| {}/{episodes} | {} s | {} ({min}~{max}) |\n",
+        trials.len(),
+        s.episode.max_s,
+        captures.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "| Trial | Episodes | Captures | Mean capture time (s) | Timeouts | Crashes | Evader crashes | of them into a face | Out of bounds |"
+    );
     let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (i, t) in trials.iter().enumerate() {
         let mean = if t.mean_capture_s.is_nan() { "–".to_string() } else { format!("{:.2}", t.mean_capture_s) };
@@ -180,7 +199,10 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
     };
     let _ = writeln!(out, "- Trial k uses seed derive_seed({}, k); learning and exploration off.", s.seed);
     for t in s.teams.iter().filter(|t| t.brain == Brain::Actor) {
-        let weights = t.weights.as_ref().map_or("zero weights (none loaded)".to_string(), |w| format!("weights `{}`", w.display()));
+        let weights = t
+            .weights
+            .as_ref()
+            .map_or("zero weights (none loaded)".to_string(), |w| format!("weights `{}`", w.display()));
         let _ = writeln!(out, "- The {} actor runs frozen with {weights}.", t.role.name());
     }
     let _ = writeln!(out, "\nRegenerate: `{command}`");
@@ -188,12 +210,27 @@ pub fn eval_markdown(s: &Scenario, trials: &[Trial], command: &str) -> String {
 }
 
 /// Runs the protocol and writes `eval.md` and `eval.csv` into `dir`.
-pub fn evaluate(base: &Scenario, dir: &Path, run_id: &str, trials: u32, episodes: u32, command: &str) -> Result<(PathBuf, Vec<Trial>), RunFailure> {
+pub fn evaluate(
+    base: &Scenario,
+    dir: &Path,
+    run_id: &str,
+    trials: u32,
+    episodes: u32,
+    command: &str,
+) -> Result<(PathBuf, Vec<Trial>), RunFailure> {
     let mut results = Vec::new();
     let evaders = evader_bits(base);
     for trial in 0..trials {
         let scenario = trial_scenario(base, trial, episodes);
-        let report = run(&scenario, &dir.join(format!("trial-{}", trial + 1)), &format!("{run_id}-t{}", trial + 1), true, false, None, &Hosting::whole(&scenario))?;
+        let report = run(
+            &scenario,
+            &dir.join(format!("trial-{}", trial + 1)),
+            &format!("{run_id}-t{}", trial + 1),
+            true,
+            false,
+            None,
+            &Hosting::whole(&scenario),
+        )?;
         let t = Trial::from_episodes(&report.episodes, evaders);
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);
@@ -211,7 +248,12 @@ mod tests {
 
     #[test]
     fn a_crash_is_the_evaders_when_the_evader_touched_something_and_its_contacts_say_into_what() {
-        let end = |outcome: Outcome, touched: u64, touched_faces: u64| EpisodeEnd { outcome: outcome as u32, touched, touched_faces, ..EpisodeEnd::default() };
+        let end = |outcome: Outcome, touched: u64, touched_faces: u64| EpisodeEnd {
+            outcome: outcome as u32,
+            touched,
+            touched_faces,
+            ..EpisodeEnd::default()
+        };
         let teams = "[[team]]\nrole = \"pursuer\"\ncount = 2\n[[team]]\nrole = \"evader\"\n";
         let evaders = evader_bits(&Scenario::parse(teams, Path::new("t.toml")).unwrap());
         assert_eq!(evaders, 0b100);
@@ -231,7 +273,9 @@ mod tests {
     #[test]
     fn the_matchup_names_the_module_weights_and_the_herding_layout() {
         let teams = "[[team]]\nrole = \"pursuer\"\ncount = 4\nbrain = \"hover\"\n[[team]]\nrole = \"evader\"\nbrain = \"potential-field\"\n";
-        let parse = |controller: &str| Scenario::parse(&format!("[controller]\n{controller}\n{teams}"), Path::new("m.toml")).unwrap();
+        let parse = |controller: &str| {
+            Scenario::parse(&format!("[controller]\n{controller}\n{teams}"), Path::new("m.toml")).unwrap()
+        };
         let floor = matchup(&parse("policy_weight = 0.0\napollonius_weight = 1.0\nherding = \"floor\""));
         assert!(floor.ends_with("(weights: policy 0, Boids 0, Apollonius 1; herding to the floor)"), "{floor}");
         let corner = matchup(&parse("apollonius_weight = 1.0"));

@@ -57,7 +57,16 @@ pub fn first_reaching(points: &[Point], rate: f64) -> Option<&Point> {
 pub fn curve_csv(points: &[Point]) -> String {
     let mut out = String::from("episode,steps,wall_s,pursuer_return,captured,capture_rate\n");
     for (i, p) in points.iter().enumerate() {
-        let _ = writeln!(out, "{},{},{:.3},{:.4},{},{:.3}", i + 1, p.steps, p.wall_s, p.pursuer_return, u8::from(p.captured), p.capture_rate);
+        let _ = writeln!(
+            out,
+            "{},{},{:.3},{:.4},{},{:.3}",
+            i + 1,
+            p.steps,
+            p.wall_s,
+            p.pursuer_return,
+            u8::from(p.captured),
+            p.capture_rate
+        );
     }
     out
 }
@@ -81,9 +90,16 @@ pub fn draw_curve(path: &Path, title: &str, points: &[Point]) -> Result<(), Plot
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..max_steps, lo..hi)
         .map_err(|x| e(&x))?;
-    top.configure_mesh().x_desc("environment steps").y_desc("pursuer return").label_style(("sans-serif", 15)).draw().map_err(|x| e(&x))?;
-    top.draw_series(points.iter().map(|p| Circle::new((p.steps as f64, f64::from(p.pursuer_return)), 3, BLUE.filled())))
+    top.configure_mesh()
+        .x_desc("environment steps")
+        .y_desc("pursuer return")
+        .label_style(("sans-serif", 15))
+        .draw()
         .map_err(|x| e(&x))?;
+    top.draw_series(
+        points.iter().map(|p| Circle::new((p.steps as f64, f64::from(p.pursuer_return)), 3, BLUE.filled())),
+    )
+    .map_err(|x| e(&x))?;
     let mut bottom = ChartBuilder::on(&panels[1])
         .margin(10)
         .x_label_area_size(35)
@@ -98,7 +114,10 @@ pub fn draw_curve(path: &Path, title: &str, points: &[Point]) -> Result<(), Plot
         .draw()
         .map_err(|x| e(&x))?;
     bottom
-        .draw_series(LineSeries::new(points.iter().map(|p| (p.steps as f64, p.capture_rate)), RGBColor(214, 39, 40).stroke_width(2)))
+        .draw_series(LineSeries::new(
+            points.iter().map(|p| (p.steps as f64, p.capture_rate)),
+            RGBColor(214, 39, 40).stroke_width(2),
+        ))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
 }
@@ -106,7 +125,8 @@ pub fn draw_curve(path: &Path, title: &str, points: &[Point]) -> Result<(), Plot
 /// Writes `curve.csv` and `learning-curve.png` into `dir`; returns the image's path.
 pub fn write_curve(dir: &Path, name: &str, points: &[Point]) -> Result<PathBuf, PlotError> {
     let csv = dir.join("curve.csv");
-    std::fs::write(&csv, curve_csv(points)).map_err(|x| PlotError::Draw { path: csv.clone(), message: x.to_string() })?;
+    std::fs::write(&csv, curve_csv(points))
+        .map_err(|x| PlotError::Draw { path: csv.clone(), message: x.to_string() })?;
     let png = dir.join("learning-curve.png");
     draw_curve(&png, &format!("{name}: learning curve"), points)?;
     Ok(png)
@@ -152,6 +172,8 @@ mod tests {
         let reached = first_reaching(&points, 0.95).unwrap();
         // 19 of the last 20 captured: the 19th capture, episode 39 (index 38).
         assert_eq!(reached.wall_s, 38.0);
-        assert!(first_reaching(&points[..WINDOW], 0.0).is_some() && first_reaching(&points[..WINDOW - 1], 0.0).is_none());
+        assert!(
+            first_reaching(&points[..WINDOW], 0.0).is_some() && first_reaching(&points[..WINDOW - 1], 0.0).is_none()
+        );
     }
 }

@@ -2,11 +2,11 @@
 //! stage processes, collects episodes, evaluates, reports what a learning run learned, and writes
 //! the run directory.
 
+pub mod approach;
 pub mod cleanup;
 pub mod conductor;
 pub mod eval;
 pub mod learning;
-pub mod approach;
 pub mod plot;
 pub mod recording;
 pub mod run;

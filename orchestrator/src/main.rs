@@ -3,11 +3,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use boidspe_orchestrator::approach::approach_of_runs;
 use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::{Endpoints, HostPart, Hosting, RunFailure};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
-use boidspe_orchestrator::approach::approach_of_runs;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
@@ -146,7 +146,9 @@ fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
 fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
     eprintln!("error: {e}");
     let log = dir.join("stages.log");
-    if log.is_file() && matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. }) {
+    if log.is_file()
+        && matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. })
+    {
         eprintln!("the stages' log: {}", log.display());
     }
     if dir.join("checkpoint").is_dir() {
@@ -158,7 +160,12 @@ fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
 
 /// After a learning run: the learning curve, the wall time to a 95% capture rate, and the
 /// evaluation of the learned actors (`<run>/eval/`).
-fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orchestrator::run::RunReport, run_id: &str) -> Result<(), ExitCode> {
+fn report_learning(
+    s: &Scenario,
+    file: &std::path::Path,
+    report: &boidspe_orchestrator::run::RunReport,
+    run_id: &str,
+) -> Result<(), ExitCode> {
     let points = curve(&report.episodes, &report.wall_s);
     match write_curve(&report.dir, &s.name, &points) {
         Ok(png) => println!("learning curve: {}", png.display()),
@@ -169,14 +176,23 @@ fn report_learning(s: &Scenario, file: &std::path::Path, report: &boidspe_orches
         println!("self-play phases: {}", report.dir.join(PHASES_FILE).display());
     } else {
         match first_reaching(&points, 0.95) {
-            Some(p) => println!("95% capture rate over the last {} training episodes: at {:.1} s, {} steps", boidspe_orchestrator::learning::WINDOW, p.wall_s, p.steps),
-            None => println!("95% capture rate over {} training episodes: not reached", boidspe_orchestrator::learning::WINDOW),
+            Some(p) => println!(
+                "95% capture rate over the last {} training episodes: at {:.1} s, {} steps",
+                boidspe_orchestrator::learning::WINDOW,
+                p.wall_s,
+                p.steps
+            ),
+            None => println!(
+                "95% capture rate over {} training episodes: not reached",
+                boidspe_orchestrator::learning::WINDOW
+            ),
         }
     }
     let trained = trained_scenario(s, &report.dir);
     let dir = report.dir.join("eval");
     let (trials, episodes) = (s.run.eval_trials, s.run.eval_episodes);
-    let command = format!("orchestrator up {} (evaluation of the learned actors, {trials} × {episodes})", file.display());
+    let command =
+        format!("orchestrator up {} (evaluation of the learned actors, {trials} × {episodes})", file.display());
     match evaluate(&trained, &dir, &format!("{run_id}-eval"), trials, episodes, &command) {
         Ok((dir, _)) => {
             show_evaluation(&dir, s.run.record);
@@ -197,7 +213,13 @@ fn main() -> ExitCode {
                     1 => String::new(),
                     n => format!(" in each of {n} pipelines"),
                 };
-                println!("{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)", scenario.display(), s.arena.count, s.uavs_per_arena(), s.run.episodes);
+                println!(
+                    "{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)",
+                    scenario.display(),
+                    s.arena.count,
+                    s.uavs_per_arena(),
+                    s.run.episodes
+                );
                 ExitCode::SUCCESS
             }
             Err(code) => code,
@@ -213,7 +235,10 @@ fn main() -> ExitCode {
             }
             let (scenario, resume) = match (scenario, resume) {
                 (_, Some(dir)) if !dir.join("scenario.toml").is_file() => {
-                    eprintln!("error: cannot resume: {} is not a run directory (it has no scenario.toml)", dir.display());
+                    eprintln!(
+                        "error: cannot resume: {} is not a run directory (it has no scenario.toml)",
+                        dir.display()
+                    );
                     return ExitCode::from(EXIT_BAD_INPUT);
                 }
                 (_, Some(dir)) => (dir.join("scenario.toml"), Some(dir)),
@@ -227,8 +252,16 @@ fn main() -> ExitCode {
             let earlier = match &resume {
                 Some(dir) => match read_earlier(dir, &s) {
                     Ok(e) => {
-                        let phase = s.self_play.as_ref().map_or(String::new(), |sp| format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status()));
-                        println!("resuming {}: segment {}, {} of {} episodes done{phase}", dir.display(), e.point.segment, e.episodes.len(), s.run.episodes);
+                        let phase = s.self_play.as_ref().map_or(String::new(), |sp| {
+                            format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status())
+                        });
+                        println!(
+                            "resuming {}: segment {}, {} of {} episodes done{phase}",
+                            dir.display(),
+                            e.point.segment,
+                            e.episodes.len(),
+                            s.run.episodes
+                        );
                         Some(e)
                     }
                     Err(e) => {
@@ -251,7 +284,10 @@ fn main() -> ExitCode {
             if role == HostPart::Rollout {
                 return match run_rollout(&s, &dir, &run_id, timing, &hosting) {
                     Ok(report) => {
-                        println!("{} episodes played in pipelines {:?}; the learner's host holds the run's tables", report.episodes, hosting.pipelines);
+                        println!(
+                            "{} episodes played in pipelines {:?}; the learner's host holds the run's tables",
+                            report.episodes, hosting.pipelines
+                        );
                         if s.run.record {
                             plot_after_run(&report.dir);
                         }
@@ -266,7 +302,11 @@ fn main() -> ExitCode {
                     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
                     println!("{} episodes, {captures} captures", report.episodes.len());
                     if timing {
-                        for (label, file) in [("tick timing", "timing.json"), ("peak RSS (KiB)", run::MEMORY), ("context switches", run::SWITCHES)] {
+                        for (label, file) in [
+                            ("tick timing", "timing.json"),
+                            ("peak RSS (KiB)", run::MEMORY),
+                            ("context switches", run::SWITCHES),
+                        ] {
                             match std::fs::read_to_string(report.dir.join(file)) {
                                 Ok(t) => print!("{label}: {t}"),
                                 Err(e) => eprintln!("warning: no {file}: {e}"),
@@ -335,8 +375,11 @@ fn main() -> ExitCode {
             clean_stale_runs(STALE_AFTER_S);
             let run_id = new_run_id(&format!("{}-eval", s.name));
             let dir = runs_dir.join(&run_id);
-            let flown = flight.map_or(String::new(), |f| format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name()));
-            let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
+            let flown = flight.map_or(String::new(), |f| {
+                format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name())
+            });
+            let command =
+                format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
             match evaluate(&s, &dir, &run_id, trials, episodes, &command) {
                 Ok((dir, _)) => {
                     show_evaluation(&dir, s.run.record);

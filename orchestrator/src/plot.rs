@@ -37,8 +37,14 @@ fn draw_err(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> PlotError + '_ {
 
 /// The colour of UAV `i`: the evader red, pursuers from a palette without red.
 fn colour(i: usize, evader: usize) -> RGBColor {
-    const PURSUERS: [RGBColor; 6] =
-        [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207), RGBColor(140, 86, 75)];
+    const PURSUERS: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(23, 190, 207),
+        RGBColor(140, 86, 75),
+    ];
     if i == evader { RGBColor(214, 39, 40) } else { PURSUERS[i % PURSUERS.len()] }
 }
 
@@ -52,7 +58,12 @@ where
     DB: DrawingBackend + 'a,
     CT: CoordTranslate,
 {
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
 }
 
 /// x, y, z against time, one panel each.
@@ -81,10 +92,15 @@ fn draw_axes(path: &Path, title: &str, ep: &Episode, ev: usize, s: &Scenario) ->
         for (i, uav) in ep.uavs.iter().enumerate() {
             let c = colour(i, ev);
             let series = chart
-                .draw_series(LineSeries::new(uav.iter().map(|(t, p)| (*t, p[axis])), c.stroke_width(if i == ev { 3 } else { 2 })))
+                .draw_series(LineSeries::new(
+                    uav.iter().map(|(t, p)| (*t, p[axis])),
+                    c.stroke_width(if i == ev { 3 } else { 2 }),
+                ))
                 .map_err(|x| e(&x))?;
             if axis == 0 {
-                series.label(label(i, ev)).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));
+                series
+                    .label(label(i, ev))
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));
             }
         }
         if axis == 0 {
@@ -112,7 +128,10 @@ fn draw_top(path: &Path, title: &str, ep: &Episode, ev: usize, s: &Scenario) -> 
     for (i, uav) in ep.uavs.iter().enumerate() {
         let c = colour(i, ev);
         chart
-            .draw_series(LineSeries::new(uav.iter().map(|(_, p)| (p[0], p[1])), c.stroke_width(if i == ev { 3 } else { 2 })))
+            .draw_series(LineSeries::new(
+                uav.iter().map(|(_, p)| (p[0], p[1])),
+                c.stroke_width(if i == ev { 3 } else { 2 }),
+            ))
             .map_err(|x| e(&x))?
             .label(label(i, ev))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(3)));

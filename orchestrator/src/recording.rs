@@ -34,7 +34,8 @@ fn read_episodes(path: &Path, control_hz: f64, uavs: usize, max_episodes: usize)
     let text = std::fs::read_to_string(path).map_err(|e| input(path, format!("cannot read the recording: {e}")))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().ok_or_else(|| input(path, "the recording is empty"))?.split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| input(path, format!("no `{name}` column")));
+    let column =
+        |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| input(path, format!("no `{name}` column")));
     let [arena_c, episode_c, tick_c, uav_c, x_c, y_c, z_c] =
         ["arena", "episode", "episode_tick", "uav", "x", "y", "z"].map(column);
     let (arena_c, episode_c, tick_c, uav_c, x_c, y_c, z_c) = (arena_c?, episode_c?, tick_c?, uav_c?, x_c?, y_c?, z_c?);
@@ -85,7 +86,8 @@ impl Recording {
     pub fn read(run_dir: &Path, max_episodes: usize) -> Result<Self, InputError> {
         let scenario_path = run_dir.join("scenario.toml");
         // The scenario's own error names the file (and the line).
-        let scenario = Scenario::load(&scenario_path).map_err(|e| InputError { path: scenario_path.clone(), message: e.to_string() })?;
+        let scenario = Scenario::load(&scenario_path)
+            .map_err(|e| InputError { path: scenario_path.clone(), message: e.to_string() })?;
         let recording = run_dir.join("trajectory.csv");
         if !recording.is_file() {
             return Err(input(&recording, "no recording (the scenario has run.record = false)"));

@@ -20,13 +20,13 @@ use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario,
 use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
-pub const EPISODES_HEADER: &str =
-    "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return,touched_uavs,touched_faces";
+pub const EPISODES_HEADER: &str = "arena,episode,outcome,duration_s,capture_s,min_distance_m,uav_uav,uav_floor,uav_wall,uav_obstacle,pursuer_return,evader_return,touched_uavs,touched_faces";
 
 /// A fresh run id: the scenario name, the wall-clock second and the process id.
 pub fn new_run_id(name: &str) -> String {
     let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let safe: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
     format!("{safe}-{secs}-{}", std::process::id())
 }
 
@@ -38,7 +38,8 @@ pub fn episode_row(e: &EpisodeEnd, control_hz: u32) -> String {
     let [uu, uf, uw, uo] = e.collisions;
     // The UAVs that touched something, and a face or an obstacle, by their index in the arena,
     // `;` between them.
-    let uavs = |bits: u64| (0..u64::BITS).filter(|i| bits >> i & 1 == 1).map(|i| i.to_string()).collect::<Vec<_>>().join(";");
+    let uavs =
+        |bits: u64| (0..u64::BITS).filter(|i| bits >> i & 1 == 1).map(|i| i.to_string()).collect::<Vec<_>>().join(";");
     format!(
         "{},{},{outcome},{duration:.4},{capture},{:.4},{uu},{uf},{uw},{uo},{:.4},{:.4},{},{}",
         e.arena,
@@ -62,10 +63,9 @@ pub fn parse_episode_row(line: &str, control_hz: u32) -> Option<EpisodeEnd> {
     let count = |i: usize| f[i].parse::<u32>().ok();
     let outcome = Outcome::ALL.into_iter().find(|o| o.as_str() == f[2])?;
     let uavs = |column: usize| {
-        f[column]
-            .split(';')
-            .filter(|uav| !uav.is_empty())
-            .try_fold(0u64, |bits, uav| uav.parse::<u32>().ok().filter(|&uav| uav < u64::BITS).map(|uav| bits | 1 << uav))
+        f[column].split(';').filter(|uav| !uav.is_empty()).try_fold(0u64, |bits, uav| {
+            uav.parse::<u32>().ok().filter(|&uav| uav < u64::BITS).map(|uav| bits | 1 << uav)
+        })
     };
     let duration: f64 = f[3].parse().ok()?;
     Some(EpisodeEnd {
@@ -125,13 +125,23 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
     }
     let budget = scenario.run.episodes as usize;
     if episodes.len() >= budget {
-        return Err(format!("{} is complete: {} of {budget} episodes; nothing to resume", dir.display(), episodes.len()));
+        return Err(format!(
+            "{} is complete: {} of {budget} episodes; nothing to resume",
+            dir.display(),
+            episodes.len()
+        ));
     }
     let wall = dir.join(WALL_FILE);
     let wall_text = std::fs::read_to_string(&wall).map_err(|e| format!("cannot read {}: {e}", wall.display()))?;
     let wall_s: Vec<f64> = wall_text.lines().skip(1).filter_map(|l| l.split_once(',')?.1.parse().ok()).collect();
     if wall_s.len() != episodes.len() {
-        return Err(format!("{} holds {} episodes, {} {}", table.display(), episodes.len(), wall.display(), wall_s.len()));
+        return Err(format!(
+            "{} holds {} episodes, {} {}",
+            table.display(),
+            episodes.len(),
+            wall.display(),
+            wall_s.len()
+        ));
     }
     if scenario.learns() {
         if !scenario.learner.command.is_empty() {
@@ -146,7 +156,10 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
                 let m = PhaseMachine::replay(sp, &episodes);
                 if m.phase() == Phase::Done {
                     let (steps, budget) = m.steps();
-                    return Err(format!("{} is complete: self-play spent {steps} of {budget} steps; nothing to resume", dir.display()));
+                    return Err(format!(
+                        "{} is complete: self-play spent {steps} of {budget} steps; nothing to resume",
+                        dir.display()
+                    ));
                 }
                 // The sides that learned so far; one that has yet to learn starts afresh.
                 m.history().iter().filter(|r| r.episodes > 0).filter_map(|r| r.phase.learner()).collect()
@@ -158,7 +171,12 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
         for role in roles {
             let replay = replay_path(dir, role);
             if !replay.is_file() {
-                return Err(format!("{}: no checkpoint of the {} learner ({} is missing)", dir.display(), role.name(), replay.display()));
+                return Err(format!(
+                    "{}: no checkpoint of the {} learner ({} is missing)",
+                    dir.display(),
+                    role.name(),
+                    replay.display()
+                ));
             }
         }
     }
@@ -270,7 +288,8 @@ pub fn run(
                 (&phase_scenario_of_segment, t, path)
             }
         };
-        let ctx = StageContext::from_text(run_id, &segment_text, &segment_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
+        let ctx = StageContext::from_text(run_id, &segment_text, &segment_path, dir)
+            .map_err(|e| RunFailure::Io(e.to_string()))?;
         let launch = Launch {
             bin_dir: &bin_dir,
             run_id,
@@ -288,11 +307,15 @@ pub fn run(
             episodes.push(*e);
             let t = offset_s + began.elapsed().as_secs_f64();
             wall_s.push(t);
-            writeln!(table, "{}", episode_row(e, scenario.physics.control_hz)).map_err(|err| io("cannot write episodes.csv", err))?;
+            writeln!(table, "{}", episode_row(e, scenario.physics.control_hz))
+                .map_err(|err| io("cannot write episodes.csv", err))?;
             writeln!(wall, "{},{t:.3}", episodes.len()).map_err(|err| io("cannot write wall.csv", err))?;
             // Both rows on disk together, episode by episode: a killed orchestrator leaves tables
             // that `--resume` can go on from.
-            table.flush().and_then(|()| wall.flush()).map_err(|err| io("cannot write episodes.csv and wall.csv", err))?;
+            table
+                .flush()
+                .and_then(|()| wall.flush())
+                .map_err(|err| io("cannot write episodes.csv and wall.csv", err))?;
             if !quiet {
                 bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
             }
@@ -303,13 +326,25 @@ pub fn run(
             bar.set_message(m.status());
             let ended = |how: &str| {
                 let (steps, budget) = m.steps();
-                format!("phase {} {} {how} after {} episodes ({steps} of {budget} steps)", before.number, before.phase.name(), before.episodes + 1)
+                format!(
+                    "phase {} {} {how} after {} episodes ({steps} of {budget} steps)",
+                    before.number,
+                    before.phase.name(),
+                    before.episodes + 1
+                )
             };
             Ok(match command {
                 Command::Continue => ControlFlow::Continue(()),
                 Command::Switch { to } => {
                     let line = ended("passed its gate");
-                    bar.suspend(|| println!("{line}: phase {} {} next, {} learns", m.history().len(), to.name(), to.learner().map_or("", |r| r.name())));
+                    bar.suspend(|| {
+                        println!(
+                            "{line}: phase {} {} next, {} learns",
+                            m.history().len(),
+                            to.name(),
+                            to.learner().map_or("", |r| r.name())
+                        )
+                    });
                     ControlFlow::Break(())
                 }
                 Command::Finish => {
@@ -358,9 +393,16 @@ pub fn run(
     table.flush().map_err(|e| io("cannot write episodes.csv", e))?;
     wall.flush().map_err(|e| io("cannot write wall.csv", e))?;
     if !restarts.is_empty() {
-        let rows: String = restarts.iter().map(|(segment, done, why)| format!("{segment},{done},\"{}\"\n", why.replace('"', "'"))).collect();
+        let rows: String = restarts
+            .iter()
+            .map(|(segment, done, why)| format!("{segment},{done},\"{}\"\n", why.replace('"', "'")))
+            .collect();
         // Appended to across `--resume`s: the run's restarts in all.
-        let mut out = std::fs::OpenOptions::new().create(true).append(true).open(dir.join(RESTARTS_FILE)).map_err(|e| io("cannot open restarts.csv", e))?;
+        let mut out = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(dir.join(RESTARTS_FILE))
+            .map_err(|e| io("cannot open restarts.csv", e))?;
         let empty = out.metadata().map_or(true, |m| m.len() == 0);
         let header = if empty { "segment,episodes_done,failure\n" } else { "" };
         write!(out, "{header}{rows}").map_err(|e| io("cannot write restarts.csv", e))?;
@@ -388,7 +430,13 @@ pub struct RolloutReport {
 /// come, [`FOLLOW_GRACE`](crate::conductor::FOLLOW_GRACE) after their last episode, with the
 /// stop ladder). Recordings and physics' timing stay in `dir`; the learner's host writes the
 /// episode table and the learner's files.
-pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, hosting: &Hosting) -> Result<RolloutReport, RunFailure> {
+pub fn run_rollout(
+    scenario: &Scenario,
+    dir: &Path,
+    run_id: &str,
+    timing: bool,
+    hosting: &Hosting,
+) -> Result<RolloutReport, RunFailure> {
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
     let scenario_path = dir.join("scenario.toml");
@@ -397,9 +445,17 @@ pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, 
     let bin_dir = stage_binaries(true)?;
     let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let follower = Follower::<ipc::Service>::new(&ctx, &hosting.pipelines)?;
-    restrict_to_owner(run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
-    let launch =
-        Launch { bin_dir: &bin_dir, run_id, scenario: &scenario_path, run_dir: dir, timing, resolved: scenario, link: hosting.link.as_ref() };
+    restrict_to_owner(run_id)
+        .map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
+    let launch = Launch {
+        bin_dir: &bin_dir,
+        run_id,
+        scenario: &scenario_path,
+        run_dir: dir,
+        timing,
+        resolved: scenario,
+        link: hosting.link.as_ref(),
+    };
     let here: Vec<Member> = link_member(hosting).into_iter().chain(follower.members().iter().copied()).collect();
     let mut stages = Stages::spawn(&launch, &here, &dir.join("stages.log"))?;
     let total: u64 = hosting.pipelines.iter().map(|&p| scenario.pipeline_budget(p)).sum();
@@ -414,7 +470,11 @@ pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, 
     let (rung, stragglers) = stages.stop();
     if rung != Rung::Message {
         let names: Vec<String> = stragglers.iter().map(|s| format!("`{s}`")).collect();
-        eprintln!("warning: {} still ran: stopped with {}", names.join(", "), if rung == Rung::Terminate { "SIGTERM" } else { "SIGKILL" });
+        eprintln!(
+            "warning: {} still ran: stopped with {}",
+            names.join(", "),
+            if rung == Rung::Terminate { "SIGTERM" } else { "SIGKILL" }
+        );
     }
     let failures = stages.failures();
     drop(stages);
@@ -431,7 +491,8 @@ pub fn run_rollout(scenario: &Scenario, dir: &Path, run_id: &str, timing: bool, 
 pub const PHASE_SCENARIO_FILE: &str = "phase.toml";
 
 fn write_phases(dir: &Path, m: &PhaseMachine) -> Result<(), RunFailure> {
-    std::fs::write(dir.join(PHASES_FILE), m.table()).map_err(|e| RunFailure::Io(format!("cannot write {PHASES_FILE}: {e}")))
+    std::fs::write(dir.join(PHASES_FILE), m.table())
+        .map_err(|e| RunFailure::Io(format!("cannot write {PHASES_FILE}: {e}")))
 }
 
 /// `restarts.csv`: one row per restart of the pipeline, `segment,episodes_done,failure`.
@@ -441,7 +502,9 @@ pub const RESTARTS_FILE: &str = "restarts.csv";
 /// and the run has restarts left.
 fn restartable(failure: &RunFailure, scenario: &Scenario, done: usize) -> bool {
     let slots = failure.failed_slots();
-    done < scenario.restart.limit as usize && !slots.is_empty() && slots.iter().all(|m| m.slot.restart_policy(&scenario.restart) == RestartPolicy::OnFailure)
+    done < scenario.restart.limit as usize
+        && !slots.is_empty()
+        && slots.iter().all(|m| m.slot.restart_policy(&scenario.restart) == RestartPolicy::OnFailure)
 }
 
 /// One segment of a run: starts every stage of this host, runs the tick until the budget is spent
@@ -456,14 +519,21 @@ fn run_segment(
     on_episode: &mut dyn FnMut(&EpisodeEnd) -> Result<ControlFlow<()>, RunFailure>,
 ) -> Result<(Result<(), RunFailure>, Vec<String>), RunFailure> {
     let conductor = Conductor::<ipc::Service>::new(ctx, hosting.link.is_some())?;
-    restrict_to_owner(&ctx.run_id).map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
-    let here = link_member(hosting).into_iter().chain(conductor.members().iter().copied().filter(|m| hosting.runs(m))).collect::<Vec<_>>();
+    restrict_to_owner(&ctx.run_id)
+        .map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
+    let here = link_member(hosting)
+        .into_iter()
+        .chain(conductor.members().iter().copied().filter(|m| hosting.runs(m)))
+        .collect::<Vec<_>>();
     let mut stages = Stages::spawn(launch, &here, &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);
     if timing {
         // Read while the stages still run: the kernel forgets a process once it is reaped.
-        for (file, keys) in [(MEMORY, &["VmHWM"][..]), (SWITCHES, &["voluntary_ctxt_switches", "nonvoluntary_ctxt_switches"][..])] {
-            let mut fields: Vec<String> = stages.status_fields(keys).iter().map(|(slot, n)| format!("\"{slot}\": {n}")).collect();
+        for (file, keys) in
+            [(MEMORY, &["VmHWM"][..]), (SWITCHES, &["voluntary_ctxt_switches", "nonvoluntary_ctxt_switches"][..])]
+        {
+            let mut fields: Vec<String> =
+                stages.status_fields(keys).iter().map(|(slot, n)| format!("\"{slot}\": {n}")).collect();
             fields.push(format!("\"orchestrator\": {}", proc_status("self", keys).unwrap_or(0)));
             if let Err(e) = std::fs::write(dir.join(file), format!("{{{}}}\n", fields.join(", "))) {
                 tracing::warn!("cannot write {file}: {e}");
@@ -474,7 +544,8 @@ fn run_segment(
     let (rung, stragglers) = stages.stop();
     if rung != Rung::Message {
         let names: Vec<String> = stragglers.iter().map(|s| format!("`{s}`")).collect();
-        let how = if rung == Rung::Terminate { "stopped with SIGTERM" } else { "ignored SIGTERM too: killed with SIGKILL" };
+        let how =
+            if rung == Rung::Terminate { "stopped with SIGTERM" } else { "ignored SIGTERM too: killed with SIGKILL" };
         eprintln!("warning: {} did not stop when told: {how}", names.join(", "));
     }
     let stage_failures = stages.failures();
@@ -509,9 +580,17 @@ mod tests {
         assert_eq!(parse_episode_row("0,1,caught,1.0,,0.1,0,0,0,0,1.0,-1.0,,", 48), None, "an unknown outcome");
         let crashed = "0,1,crash,1.0000,,0.1000,1,0,1,0,1.0000,-1.0000,0;1;4,1";
         let e = parse_episode_row(crashed, 48).unwrap();
-        assert_eq!((e.touched, e.touched_faces, episode_row(&e, 48).as_str()), (0b10011, 0b10, crashed), "the UAVs that touched something, a face");
+        assert_eq!(
+            (e.touched, e.touched_faces, episode_row(&e, 48).as_str()),
+            (0b10011, 0b10, crashed),
+            "the UAVs that touched something, a face"
+        );
         assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,64,", 48), None, "a UAV index past 63");
-        assert_eq!(parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,1,x", 48), None, "a face column that is not a list");
+        assert_eq!(
+            parse_episode_row("0,1,crash,1.0,,0.1,1,0,1,0,1.0,-1.0,1,x", 48),
+            None,
+            "a face column that is not a list"
+        );
         assert_eq!(parse_episode_row("0,1,timeout,1.0", 48), None, "a short row");
     }
 }

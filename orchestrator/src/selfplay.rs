@@ -78,7 +78,13 @@ struct Gate {
 
 impl Gate {
     fn new(sp: &SelfPlay) -> Self {
-        Self { form: sp.gate, successes: sp.successes, window: sp.window, recent: VecDeque::with_capacity(sp.window as usize), streak: 0 }
+        Self {
+            form: sp.gate,
+            successes: sp.successes,
+            window: sp.window,
+            recent: VecDeque::with_capacity(sp.window as usize),
+            streak: 0,
+        }
     }
 
     /// Records one episode; whether the gate is now passed.
@@ -155,7 +161,9 @@ impl PhaseRecord {
 pub enum Command {
     Continue,
     /// The phase passed its gate: stop the segment, start `to`.
-    Switch { to: Phase },
+    Switch {
+        to: Phase,
+    },
     /// The step budget is spent: the run is over.
     Finish,
 }
@@ -263,7 +271,13 @@ impl PhaseMachine {
     pub fn status(&self) -> String {
         let (counted, needed) = self.gate_progress();
         let c = self.current();
-        format!("phase {} {} · gate {counted}/{needed} · {}/{} steps", c.number, c.phase.name(), self.steps, self.budget)
+        format!(
+            "phase {} {} · gate {counted}/{needed} · {}/{} steps",
+            c.number,
+            c.phase.name(),
+            self.steps,
+            self.budget
+        )
     }
 }
 
@@ -296,7 +310,15 @@ pub fn snapshot_pool(dir: &Path, ended: &PhaseRecord) -> std::io::Result<()> {
         std::fs::copy(&latest, pool.join(&name))?;
         std::fs::copy(&latest, pool.join(format!("{}.weights", role.name())))?;
         let learned = ended.phase.learner() == Some(role);
-        writeln!(out, "{},{},{},{learned},{},{},{rate:.4},{name}", ended.number, ended.phase.name(), role.name(), ended.start_step + ended.steps, ended.episodes)?;
+        writeln!(
+            out,
+            "{},{},{},{learned},{},{},{rate:.4},{name}",
+            ended.number,
+            ended.phase.name(),
+            role.name(),
+            ended.start_step + ended.steps,
+            ended.episodes
+        )?;
     }
     Ok(())
 }
@@ -455,7 +477,11 @@ mod tests {
         assert_eq!(escape.episode.evader_target.unwrap().center, [-2.0, -2.0, 1.5]);
         let capture = phase_scenario(&base, Phase::PursuerCapture, &dir);
         assert_eq!((capture.teams[0].learn, capture.teams[1].learn), (true, false));
-        assert_eq!(Scenario::parse(&capture.to_toml(), Path::new("p.toml")).unwrap(), capture, "the stages read it back");
+        assert_eq!(
+            Scenario::parse(&capture.to_toml(), Path::new("p.toml")).unwrap(),
+            capture,
+            "the stages read it back"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

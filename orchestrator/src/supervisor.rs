@@ -30,7 +30,8 @@ pub const LADDER_STEP: Duration = Duration::from_secs(2);
 /// Where a run's stage binaries are: beside the orchestrator's own executable, where cargo builds
 /// every binary of the workspace. `link`: the run is split across hosts and needs the link too.
 pub fn stage_binaries(link: bool) -> Result<PathBuf, RunFailure> {
-    let exe = std::env::current_exe().map_err(|e| RunFailure::Io(format!("cannot locate the orchestrator binary: {e}")))?;
+    let exe =
+        std::env::current_exe().map_err(|e| RunFailure::Io(format!("cannot locate the orchestrator binary: {e}")))?;
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
     for name in ["physics", "policy", "controller", "learner"] {
         if !dir.join(name).is_file() {
@@ -90,16 +91,22 @@ impl Stages {
                 ProcessSlot::Physics => (bin("physics"), vec!["run".into()]),
                 ProcessSlot::Controller => (bin("controller"), vec![]),
                 ProcessSlot::Policy(agent) => {
-                    let team = launch.resolved.uav_teams().nth(agent as usize).expect("a policy per agent of the arena");
+                    let team =
+                        launch.resolved.uav_teams().nth(agent as usize).expect("a policy per agent of the arena");
                     let (program, mut args) = replacement(&team.command).unwrap_or_else(|| (bin("policy"), vec![]));
                     args.extend(["--agent".into(), agent.to_string()]);
                     (program, args)
                 }
-                ProcessSlot::Learner => replacement(&launch.resolved.learner.command).unwrap_or_else(|| (bin("learner"), vec![])),
+                ProcessSlot::Learner => {
+                    replacement(&launch.resolved.learner.command).unwrap_or_else(|| (bin("learner"), vec![]))
+                }
                 ProcessSlot::Link => {
                     let endpoints = launch.link.cloned().unwrap_or_default();
                     let listen = endpoints.listen.into_iter().flat_map(|e| ["--listen".into(), e]);
-                    (bin("link"), listen.chain(endpoints.connect.into_iter().flat_map(|e| ["--connect".into(), e])).collect())
+                    (
+                        bin("link"),
+                        listen.chain(endpoints.connect.into_iter().flat_map(|e| ["--connect".into(), e])).collect(),
+                    )
                 }
             };
             // The learner and the link serve every pipeline.
@@ -198,7 +205,8 @@ impl Stages {
         if self.wait_all(LADDER_STEP) {
             return (Rung::Message, Vec::new());
         }
-        let running = |stages: &Self| stages.stages.iter().filter(|s| s.status.is_none()).map(|s| s.slot).collect::<Vec<_>>();
+        let running =
+            |stages: &Self| stages.stages.iter().filter(|s| s.status.is_none()).map(|s| s.slot).collect::<Vec<_>>();
         let ignored_stop = running(self);
         self.signal_group(libc::SIGTERM);
         if self.wait_all(LADDER_STEP) {

@@ -79,7 +79,10 @@ mod tests {
         assert_eq!(flown_action(ActionSpace::Paper, &[0.6, 0.0, -0.8, 0.25]), [0.6, 0.0, -0.8, 0.25]);
         let mut beyond = [1.0, 1.0, 0.0];
         cap_outputs(ActionSpace::Velocity, &mut beyond);
-        assert!(close(flown_action(ActionSpace::Velocity, &beyond), DVec3::new(1.0, 1.0, 0.0).normalize()), "capped outputs fly the same");
+        assert!(
+            close(flown_action(ActionSpace::Velocity, &beyond), DVec3::new(1.0, 1.0, 0.0).normalize()),
+            "capped outputs fly the same"
+        );
         assert!((beyond[0] - 0.5f32.sqrt()).abs() < 1e-6 && beyond[2] == 0.0, "{beyond:?}");
         let mut within = [0.3, -0.4, 0.0];
         cap_outputs(ActionSpace::Velocity, &mut within);

@@ -23,7 +23,11 @@ pub struct ActorLayout {
 impl ActorLayout {
     /// The layout of the actor of a scenario's arena.
     pub fn of_scenario(s: &Scenario) -> Self {
-        ActorLayout { obs_dim: obs_dim(s.uavs_per_arena()), hidden: s.learner.hidden, action_dim: s.learner.action.dim() }
+        ActorLayout {
+            obs_dim: obs_dim(s.uavs_per_arena()),
+            hidden: s.learner.hidden,
+            action_dim: s.learner.action.dim(),
+        }
     }
 
     /// (inputs, outputs) of each layer.
@@ -40,7 +44,10 @@ impl ActorLayout {
     /// Identifies the layout: dims, activations and the blob's ordering.
     pub fn hash(&self) -> u64 {
         let [h1, h2] = self.hidden;
-        let text = format!("boidspe.actor.v1 mlp obs={} relu{h1} relu{h2} tanh{} W[in][out]+b f32", self.obs_dim, self.action_dim);
+        let text = format!(
+            "boidspe.actor.v1 mlp obs={} relu{h1} relu{h2} tanh{} W[in][out]+b f32",
+            self.obs_dim, self.action_dim
+        );
         fnv1a(text.as_bytes())
     }
 }

@@ -61,7 +61,8 @@ pub const DOMAIN_MARK: &str = "bpe_";
 /// The domain prefix a file name begins with, if it is one of a run's.
 pub fn prefix_of(file_name: &str) -> Option<&str> {
     let hex = file_name.strip_prefix(DOMAIN_MARK)?.get(..17)?;
-    (hex.ends_with('_') && hex[..16].bytes().all(|b| b.is_ascii_hexdigit())).then(|| &file_name[..DOMAIN_MARK.len() + 17])
+    (hex.ends_with('_') && hex[..16].bytes().all(|b| b.is_ascii_hexdigit()))
+        .then(|| &file_name[..DOMAIN_MARK.len() + 17])
 }
 
 /// Where iceoryx2 keeps files besides `/dev/shm`.
@@ -185,7 +186,10 @@ impl<S: Service> Bus<S> {
         let pair = |key: &str, value: &str| -> Result<(AttributeKey, AttributeValue), BusError> {
             Ok((key.try_into().map_err(|e| map(&e))?, value.try_into().map_err(|e| map(&e))?))
         };
-        Ok([pair(ATTR_PROTOCOL, &PROTOCOL_VERSION.to_string())?, pair(ATTR_SCENARIO, &format!("{:016x}", self.scenario_hash))?])
+        Ok([
+            pair(ATTR_PROTOCOL, &PROTOCOL_VERSION.to_string())?,
+            pair(ATTR_SCENARIO, &format!("{:016x}", self.scenario_hash))?,
+        ])
     }
 
     /// What a creator defines.
@@ -242,18 +246,33 @@ impl<S: Service> Bus<S> {
         let (channel, attributes) = (channel.into().resolved(self.pipeline), self.attributes()?);
         let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<[T], H>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
-            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
+            pubsub: self
+                .pubsub::<[T], H>(topic)?
+                .create_with_attributes(&attributes)
+                .map_err(|e| err("cannot create", topic)(&e))?,
+            event: self
+                .event(topic)?
+                .create_with_attributes(&attributes)
+                .map_err(|e| err("cannot create event", topic)(&e))?,
         })
     }
 
     /// Creates a topic whose samples are one `T`.
-    pub fn create_topic<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
+    pub fn create_topic<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        channel: impl Into<Channel>,
+    ) -> Result<TopicOwner<S, T, ()>, BusError> {
         let (channel, attributes) = (channel.into().resolved(self.pipeline), self.attributes()?);
         let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<T, ()>(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create", topic)(&e))?,
-            event: self.event(topic)?.create_with_attributes(&attributes).map_err(|e| err("cannot create event", topic)(&e))?,
+            pubsub: self
+                .pubsub::<T, ()>(topic)?
+                .create_with_attributes(&attributes)
+                .map_err(|e| err("cannot create", topic)(&e))?,
+            event: self
+                .event(topic)?
+                .create_with_attributes(&attributes)
+                .map_err(|e| err("cannot create event", topic)(&e))?,
         })
     }
 
@@ -265,22 +284,41 @@ impl<S: Service> Bus<S> {
         let (channel, verifier) = (channel.into().resolved(self.pipeline), self.verifier()?);
         let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<[T], H>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
-            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
+            pubsub: self
+                .pubsub::<[T], H>(topic)?
+                .open_with_attributes(&verifier)
+                .map_err(|e| err("cannot open", topic)(&e))?,
+            event: self
+                .event(topic)?
+                .open_with_attributes(&verifier)
+                .map_err(|e| err("cannot open event", topic)(&e))?,
         })
     }
 
-    fn open_plain<T: Debug + ZeroCopySend + 'static>(&self, channel: impl Into<Channel>) -> Result<TopicOwner<S, T, ()>, BusError> {
+    fn open_plain<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        channel: impl Into<Channel>,
+    ) -> Result<TopicOwner<S, T, ()>, BusError> {
         let (channel, verifier) = (channel.into().resolved(self.pipeline), self.verifier()?);
         let topic = &channel;
         Ok(TopicOwner {
-            pubsub: self.pubsub::<T, ()>(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open", topic)(&e))?,
-            event: self.event(topic)?.open_with_attributes(&verifier).map_err(|e| err("cannot open event", topic)(&e))?,
+            pubsub: self
+                .pubsub::<T, ()>(topic)?
+                .open_with_attributes(&verifier)
+                .map_err(|e| err("cannot open", topic)(&e))?,
+            event: self
+                .event(topic)?
+                .open_with_attributes(&verifier)
+                .map_err(|e| err("cannot open event", topic)(&e))?,
         })
     }
 
     /// A sender of slices of up to `max_len` elements.
-    pub fn slice_outlet<H, T>(&self, channel: impl Into<Channel>, max_len: usize) -> Result<SliceOutlet<S, H, T>, BusError>
+    pub fn slice_outlet<H, T>(
+        &self,
+        channel: impl Into<Channel>,
+        max_len: usize,
+    ) -> Result<SliceOutlet<S, H, T>, BusError>
     where
         H: Debug + ZeroCopySend,
         T: Debug + ZeroCopySend + Copy + Default + 'static,
@@ -289,7 +327,12 @@ impl<S: Service> Bus<S> {
         let owner = self.open_slice::<H, T>(channel)?;
         let topic = &channel;
         Ok(SliceOutlet {
-            publisher: owner.pubsub.publisher_builder().initial_max_slice_len(max_len).create().map_err(|e| err("publisher", topic)(&e))?,
+            publisher: owner
+                .pubsub
+                .publisher_builder()
+                .initial_max_slice_len(max_len)
+                .create()
+                .map_err(|e| err("publisher", topic)(&e))?,
             notifier: owner.event.notifier_builder().create().map_err(|e| err("notifier", topic)(&e))?,
             channel,
             _owner: owner,
@@ -312,7 +355,10 @@ impl<S: Service> Bus<S> {
         })
     }
 
-    pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Outlet<S, T>, BusError> {
+    pub fn outlet<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        channel: impl Into<Channel>,
+    ) -> Result<Outlet<S, T>, BusError> {
         let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_plain::<T>(channel)?;
         let topic = &channel;
@@ -324,7 +370,10 @@ impl<S: Service> Bus<S> {
         })
     }
 
-    pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(&self, channel: impl Into<Channel>) -> Result<Inlet<S, T>, BusError> {
+    pub fn inlet<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        channel: impl Into<Channel>,
+    ) -> Result<Inlet<S, T>, BusError> {
         let channel = channel.into().resolved(self.pipeline);
         let owner = self.open_plain::<T>(channel)?;
         let topic = &channel;
@@ -356,12 +405,18 @@ pub struct SliceOutlet<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopyS
     _owner: TopicOwner<S, [T], H>,
 }
 
-impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static> SliceOutlet<S, H, T> {
+impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Copy + Default + 'static>
+    SliceOutlet<S, H, T>
+{
     /// Publishes `len` elements made by `fill` after `header`, zero-copy, and notifies; a sample
     /// that no subscriber received is an error (the next stage of the tick is gone).
     pub fn publish(&self, header: H, len: usize, fill: impl FnMut(usize) -> T) -> Result<(), BusError> {
         if self.offer(header, len, fill)? == 0 {
-            return Err(BusError::Service { what: "send", topic: self.channel.to_string(), detail: "no subscriber received the sample".into() });
+            return Err(BusError::Service {
+                what: "send",
+                topic: self.channel.to_string(),
+                detail: "no subscriber received the sample".into(),
+            });
         }
         Ok(())
     }
@@ -377,7 +432,6 @@ impl<S: Service, H: Debug + ZeroCopySend + Default, T: Debug + ZeroCopySend + Co
         self.notifier.notify().map_err(|e| err("notify", &self.channel)(&e))?;
         Ok(delivered)
     }
-
 }
 
 /// Receives `header + [T]` samples; its listener is what a WaitSet waits on.
@@ -401,7 +455,6 @@ impl<S: Service, H: Debug + ZeroCopySend, T: Debug + ZeroCopySend + 'static> Sli
     pub fn receive(&self) -> Result<Option<Sample<S, [T], H>>, BusError> {
         self.subscriber.receive().map_err(|e| err("receive", &self.channel)(&e))
     }
-
 }
 
 /// Sends single `T` samples, each followed by a notification.
@@ -500,10 +553,15 @@ mod tests {
                 .require(&ATTR_SCENARIO.try_into().unwrap(), &format!("{:016x}", 7).as_str().try_into().unwrap())
                 .unwrap()
         };
-        let open_as = |protocol: &str| node.service_builder(&name).publish_subscribe::<EpisodeEnd>().open_with_attributes(&verifier(protocol));
+        let open_as = |protocol: &str| {
+            node.service_builder(&name).publish_subscribe::<EpisodeEnd>().open_with_attributes(&verifier(protocol))
+        };
         assert!(open_as(&PROTOCOL_VERSION.to_string()).is_ok(), "the same protocol, by hand");
         assert!(open_as(&(PROTOCOL_VERSION - 1).to_string()).is_err(), "another protocol version");
-        let old_type = node.service_builder(&name).publish_subscribe::<EpisodeEndV1>().open_with_attributes(&verifier(&PROTOCOL_VERSION.to_string()));
+        let old_type = node
+            .service_builder(&name)
+            .publish_subscribe::<EpisodeEndV1>()
+            .open_with_attributes(&verifier(&PROTOCOL_VERSION.to_string()));
         assert!(old_type.is_err(), "a message type of another version");
     }
 }

@@ -15,7 +15,10 @@ pub fn check(endpoint: &str) -> Result<(), String> {
         return Err(format!("`{endpoint}` is not a Zenoh endpoint: no `<transport>/` ({example})"));
     };
     if !LINK_TRANSPORTS.contains(&proto) {
-        return Err(format!("`{endpoint}`: transport `{proto}` is not one of the link's ({})", LINK_TRANSPORTS.join(", ")));
+        return Err(format!(
+            "`{endpoint}`: transport `{proto}` is not one of the link's ({})",
+            LINK_TRANSPORTS.join(", ")
+        ));
     }
     if endpoint.contains(['"', '\\']) {
         return Err(format!("`{endpoint}`: an endpoint holds no quotes or backslashes"));
@@ -27,7 +30,9 @@ pub fn check(endpoint: &str) -> Result<(), String> {
     if proto != "unixsock-stream" {
         let port = address.rsplit_once(':').filter(|(host, _)| !host.is_empty()).map(|(_, port)| port.parse::<u16>());
         if !matches!(port, Some(Ok(p)) if p > 0) {
-            return Err(format!("`{endpoint}`: the address `{address}` is not `host:port` with a port 1 to 65535 ({example})"));
+            return Err(format!(
+                "`{endpoint}`: the address `{address}` is not `host:port` with a port 1 to 65535 ({example})"
+            ));
         }
     }
     Ok(())
@@ -39,7 +44,15 @@ mod tests {
 
     #[test]
     fn the_endpoints_of_the_readme_and_the_tests_pass() {
-        for e in ["tcp/0.0.0.0:7447", "tcp/10.0.0.1:7447", "tcp/learner-host:7447", "tcp/[::1]:7447", "udp/127.0.0.1:7447?rel=1", "unixsock-stream//tmp/link.sock", "tls/host:7447#iface=eth0"] {
+        for e in [
+            "tcp/0.0.0.0:7447",
+            "tcp/10.0.0.1:7447",
+            "tcp/learner-host:7447",
+            "tcp/[::1]:7447",
+            "udp/127.0.0.1:7447?rel=1",
+            "unixsock-stream//tmp/link.sock",
+            "tls/host:7447#iface=eth0",
+        ] {
             assert_eq!(check(e), Ok(()), "{e}");
         }
     }

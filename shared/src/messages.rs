@@ -380,7 +380,9 @@ impl From<&'static Topic> for Channel {
 impl std::fmt::Display for Channel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.pipeline.filter(|p| *p > 0) {
-            Some(p) => write!(f, "boidspe/p{p}/{}", self.topic.name.strip_prefix("boidspe/").unwrap_or(self.topic.name))?,
+            Some(p) => {
+                write!(f, "boidspe/p{p}/{}", self.topic.name.strip_prefix("boidspe/").unwrap_or(self.topic.name))?
+            }
             None => write!(f, "{}", self.topic.name)?,
         }
         match self.instance {
@@ -411,7 +413,8 @@ pub const CONTROL: Topic = Topic { name: "boidspe/control", buffer: 4, history: 
 /// in deterministic mode a policy runs at most `learner.sync_ticks` ticks ahead of the learner
 /// (validated ≤ this depth); in throughput mode the oldest are overwritten when the learner lags,
 /// and the learner counts the ticks it missed.
-pub const TRANSITION: Topic = Topic { name: "boidspe/transition", buffer: TRANSITION_DEPTH, history: 0, scope: Scope::Pipeline };
+pub const TRANSITION: Topic =
+    Topic { name: "boidspe/transition", buffer: TRANSITION_DEPTH, history: 0, scope: Scope::Pipeline };
 /// Learner → the policies of a role: its actor's weights (`WEIGHTS.of(role.index())`). A
 /// policy that connects late still gets the latest.
 pub const WEIGHTS: Topic = Topic { name: "boidspe/weights", buffer: 2, history: 1, scope: Scope::Run };
@@ -452,7 +455,9 @@ mod tests {
 
     #[test]
     fn the_topics_that_cross_hosts_are_known_by_their_service_names_in_every_pipeline() {
-        for crossing in [TRANSITION.of(3), Channel::from(&EPISODE), HEALTH.of(1), WEIGHTS.of(0), Channel::from(&CONTROL)] {
+        for crossing in
+            [TRANSITION.of(3), Channel::from(&EPISODE), HEALTH.of(1), WEIGHTS.of(0), Channel::from(&CONTROL)]
+        {
             for pipeline in [0, 1, 12] {
                 let name = crossing.resolved(pipeline).to_string();
                 assert!(crosses_hosts(&name), "{name} crosses hosts");
@@ -464,7 +469,14 @@ mod tests {
                 assert!(!crosses_hosts(&name), "{name} stays on its host");
             }
         }
-        for odd in ["boidspe/episodes", "other/episode", "boidspe/px/frame", "boidspe/transition/", "boidspe/frame/episode", "link/wake/1"] {
+        for odd in [
+            "boidspe/episodes",
+            "other/episode",
+            "boidspe/px/frame",
+            "boidspe/transition/",
+            "boidspe/frame/episode",
+            "link/wake/1",
+        ] {
             assert!(!crosses_hosts(odd), "{odd}");
         }
     }

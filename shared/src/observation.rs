@@ -69,7 +69,11 @@ impl Observer {
         for (slot, i) in out.chunks_exact_mut(UAV_FEATURES).zip(order) {
             let s = &states[i];
             for a in 0..3 {
-                slot[a] = if i == self.me { (s.position[a] - self.centre[a]) / self.half[a] } else { (s.position[a] - own[a]) / RELATIVE_SCALE };
+                slot[a] = if i == self.me {
+                    (s.position[a] - self.centre[a]) / self.half[a]
+                } else {
+                    (s.position[a] - own[a]) / RELATIVE_SCALE
+                };
             }
             let sign = if s.orientation[3] < 0.0 { -1.0 } else { 1.0 };
             for k in 0..4 {
@@ -89,7 +93,12 @@ mod tests {
 
     #[test]
     fn the_agent_comes_first_and_sees_the_others_relative_to_itself() {
-        let uav = |x: f32, w: f32| UavState { position: [x, 0.0, 1.5], orientation: [0.0, 0.0, 0.0, w], linvel: [0.5, 0.0, 0.0], ..UavState::default() };
+        let uav = |x: f32, w: f32| UavState {
+            position: [x, 0.0, 1.5],
+            orientation: [0.0, 0.0, 0.0, w],
+            linvel: [0.5, 0.0, 0.0],
+            ..UavState::default()
+        };
         let states = [uav(1.5, 1.0), uav(-1.5, -1.0)];
         let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 480);
         let mut out = [0.0; 28];

@@ -129,8 +129,7 @@ impl ResumePoint {
 
     pub fn write(&self, run_dir: &Path) -> Result<(), String> {
         let path = run_dir.join(RESUME_FILE);
-        let text =
-            toml::to_string(self).map_err(|e| format!("cannot encode the resume point: {e}"))?;
+        let text = toml::to_string(self).map_err(|e| format!("cannot encode the resume point: {e}"))?;
         std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
     }
 }
@@ -150,10 +149,7 @@ mod tests {
         assert_eq!(ResumePoint::read(&dir, 3).unwrap(), point);
         assert_eq!(point.finished_episodes(), 12);
         let wrong = ResumePoint::read(&dir, 2).unwrap_err();
-        assert!(
-            wrong.contains("holds 3 arenas, the scenario has 2"),
-            "{wrong}"
-        );
+        assert!(wrong.contains("holds 3 arenas, the scenario has 2"), "{wrong}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -93,7 +93,12 @@ impl StageContext {
     }
 
     /// The context of a run whose resolved scenario is `text`.
-    pub fn from_text(run_id: &str, text: &str, file: &std::path::Path, run_dir: &std::path::Path) -> Result<Self, ScenarioError> {
+    pub fn from_text(
+        run_id: &str,
+        text: &str,
+        file: &std::path::Path,
+        run_dir: &std::path::Path,
+    ) -> Result<Self, ScenarioError> {
         Ok(Self {
             run_id: run_id.into(),
             scenario: Scenario::parse(text, file)?,
@@ -114,7 +119,8 @@ impl StageContext {
 
     pub fn join<S: Service>(&self, slot: ProcessSlot) -> Result<Bus<S>, BusError> {
         let member = crate::messages::Member { pipeline: self.pipeline, slot };
-        Ok(Bus::join(&self.run_id, &member.to_string(), self.topology(), self.scenario_hash)?.in_pipeline(self.pipeline))
+        Ok(Bus::join(&self.run_id, &member.to_string(), self.topology(), self.scenario_hash)?
+            .in_pipeline(self.pipeline))
     }
 }
 
@@ -181,8 +187,10 @@ impl<S: Service> StageLinks<S> {
         }
         let waitset = bus.waitset()?;
         let attach = |e: &dyn std::fmt::Debug| BusError::Node(format!("waitset attach: {e:?}"));
-        let input_guards =
-            inputs.iter().map(|input| waitset.attach_notification(*input).map_err(|e| attach(&e))).collect::<Result<Vec<_>, _>>()?;
+        let input_guards = inputs
+            .iter()
+            .map(|input| waitset.attach_notification(*input).map_err(|e| attach(&e)))
+            .collect::<Result<Vec<_>, _>>()?;
         let control_guard = waitset.attach_notification(self.control.listener()).map_err(|e| attach(&e))?;
         // Installs iceoryx2's SIGTERM/SIGINT handler now: a stage that never waits (its input always
         // there within its polls) would otherwise die of the default action, its checkpoint unwritten.
@@ -292,7 +300,10 @@ impl<S: Service> StageLinks<S> {
         Err(e)
     }
 
-    fn handle_control(&self, on_start: &mut impl FnMut() -> Result<(), StageError>) -> Result<Option<Ended>, StageError> {
+    fn handle_control(
+        &self,
+        on_start: &mut impl FnMut() -> Result<(), StageError>,
+    ) -> Result<Option<Ended>, StageError> {
         while let Some(control) = self.control.receive()? {
             match control.command {
                 c if c == ControlCommand::Start as u32 => on_start()?,
@@ -329,13 +340,22 @@ pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
     // Colours only on a terminal: the stages' stderr goes to `stages.log`.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).with_ansi(ansi).try_init();
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .with_ansi(ansi)
+        .try_init();
     set_log_level(LogLevel::Warn);
 }
 
 /// A stage process's `main`: tracing with one span naming the process and the run, the orphan
 /// guard, then `body`; exit status 0, 1 (run time) or 2 (bad input).
-pub fn stage_main(slot: ProcessSlot, args: &StageArgs, body: impl FnOnce(&StageContext) -> Result<Ended, StageError>) -> ExitCode {
+pub fn stage_main(
+    slot: ProcessSlot,
+    args: &StageArgs,
+    body: impl FnOnce(&StageContext) -> Result<Ended, StageError>,
+) -> ExitCode {
     init_tracing();
     let member = crate::messages::Member { pipeline: args.pipeline, slot };
     let span = tracing::info_span!("stage", process = %member, run = %args.run_id);
@@ -353,4 +373,3 @@ pub fn stage_main(slot: ProcessSlot, args: &StageArgs, body: impl FnOnce(&StageC
         }
     }
 }
-

@@ -13,6 +13,7 @@ fn a_stage_whose_input_never_runs_dry_stops_on_the_stop_message() {
     let stage = common::flowing_stage("stage-flowing", ProcessSlot::Physics);
     stage.polls.recv().unwrap();
     stage.control.send(Control { command: ControlCommand::Stop as u32 }).unwrap();
-    let result = stage.ended.recv_timeout(std::time::Duration::from_secs(10)).expect("the stage did not stop within 10 s");
+    let result =
+        stage.ended.recv_timeout(std::time::Duration::from_secs(10)).expect("the stage did not stop within 10 s");
     assert_eq!(result, Ok(Ended::Stopped));
 }

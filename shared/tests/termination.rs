@@ -18,6 +18,7 @@ fn sigterm_ends_a_stage_whose_input_never_runs_dry_as_terminated() {
     unsafe {
         libc::kill(libc::getpid(), libc::SIGTERM);
     }
-    let result = stage.ended.recv_timeout(std::time::Duration::from_secs(10)).expect("the stage did not end within 10 s");
+    let result =
+        stage.ended.recv_timeout(std::time::Duration::from_secs(10)).expect("the stage did not end within 10 s");
     assert_eq!(result, Ok(Ended::Terminated));
 }

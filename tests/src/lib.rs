@@ -1,12 +1,14 @@
 //! Helpers for the end-to-end tests: the workspace's binaries, the repository's files, and the
 //! whole pipeline run as threads of this process.
 
-use std::path::{Path, PathBuf};
 use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Command, Output, Stdio};
 
 use boidspe_orchestrator::conductor::{Conductor, NoWatch, RunFailure};
-use boidspe_shared::messages::{ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, Member, ProcessSlot, UavState};
+use boidspe_shared::messages::{
+    ACTION, ActionHeader, EpisodeEnd, FRAME, FrameHeader, HealthKind, Member, ProcessSlot, UavState,
+};
 use boidspe_shared::scenario::Scenario;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::prelude::local;
@@ -22,7 +24,11 @@ pub fn binary(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test knows its own path");
     let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps/<test>");
     let path = dir.join(name);
-    assert!(path.is_file(), "{} is missing: build the binaries first (./scripts/test.sh does: cargo build --workspace --bins)", path.display());
+    assert!(
+        path.is_file(),
+        "{} is missing: build the binaries first (./scripts/test.sh does: cargo build --workspace --bins)",
+        path.display()
+    );
     path
 }
 
@@ -118,7 +124,11 @@ fn hung_policy(ctx: &StageContext, agent: u32, release: std::sync::mpsc::Receive
 
 /// [`run_in_process`], with the stage in `hang` (pipeline 0's) replaced by one that stops
 /// responding after it came up.
-pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<ProcessSlot>) -> Result<Vec<EpisodeEnd>, RunFailure> {
+pub fn run_in_process_with(
+    scenario: &Scenario,
+    run_dir: &Path,
+    hang: Option<ProcessSlot>,
+) -> Result<Vec<EpisodeEnd>, RunFailure> {
     let text = scenario.to_toml();
     let path = run_dir.join("scenario.toml");
     std::fs::write(&path, &text).expect("write the resolved scenario");
@@ -134,7 +144,8 @@ pub fn run_in_process_with(scenario: &Scenario, run_dir: &Path, hang: Option<Pro
         .iter()
         .map(|&member| {
             let (slot, ctx) = (member.slot, StageContext { pipeline: member.pipeline, ..ctx.clone() });
-            let hung = if Some(member) == hang.map(|slot| Member { pipeline: 0, slot }) { released.take() } else { None };
+            let hung =
+                if Some(member) == hang.map(|slot| Member { pipeline: 0, slot }) { released.take() } else { None };
             std::thread::spawn(move || {
                 if let (Some(release), ProcessSlot::Policy(agent)) = (hung, slot) {
                     return hung_policy(&ctx, agent, release);
@@ -173,7 +184,9 @@ pub fn processes_mentioning(needle: &str) -> Vec<u32> {
         .flatten()
         .filter_map(|e| e.file_name().to_str().and_then(|n| n.parse::<u32>().ok()))
         .filter(|&pid| pid != me)
-        .filter(|pid| std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| String::from_utf8_lossy(&c).contains(needle)))
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| String::from_utf8_lossy(&c).contains(needle))
+        })
         .collect()
 }
 

@@ -10,7 +10,8 @@ use std::process::Child;
 use std::time::{Duration, Instant};
 
 use boidspe_tests::{
-    assert_clean, assert_every_episode_once, binary, only_run_dir, orchestrator, read_until, repo, run_dir, run_dir_of, scratch, signal, spawn_up,
+    assert_clean, assert_every_episode_once, binary, only_run_dir, orchestrator, read_until, repo, run_dir, run_dir_of,
+    scratch, signal, spawn_up,
 };
 
 /// The tiny training scenario as two pipelines of one arena each, recorded.
@@ -80,14 +81,18 @@ fn a_run_split_across_two_domains_over_the_zenoh_link_trains_exactly_as_on_one_h
     assert!(one.status.success(), "{}", String::from_utf8_lossy(&one.stderr));
     let one = run_dir(&one);
     for file in ["pursuer.weights", "learning.csv", "inputs.csv"] {
-        assert!(std::fs::read(learner_dir.join(file)).unwrap() == std::fs::read(one.join(file)).unwrap(), "{file}: split and one-host runs differ");
+        assert!(
+            std::fs::read(learner_dir.join(file)).unwrap() == std::fs::read(one.join(file)).unwrap(),
+            "{file}: split and one-host runs differ"
+        );
     }
     // Every tick of both pipelines crossed: one transition per tick from the second on.
     let inputs = std::fs::read_to_string(learner_dir.join("inputs.csv")).unwrap();
     let rows: Vec<Vec<&str>> = inputs.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.iter().map(|r| r[1]).collect::<Vec<_>>(), ["0", "1"], "{inputs}");
     for r in &rows {
-        let (ticks, transitions, missed): (u64, u64, u64) = (r[4].parse().unwrap(), r[5].parse().unwrap(), r[6].parse().unwrap());
+        let (ticks, transitions, missed): (u64, u64, u64) =
+            (r[4].parse().unwrap(), r[5].parse().unwrap(), r[6].parse().unwrap());
         assert!(ticks > 1 && transitions == ticks - 1 && missed == 0, "{inputs}");
     }
     // The learner's host tabulates the episodes and evaluates; the recordings stay with the
@@ -108,7 +113,10 @@ fn a_run_split_across_two_domains_over_the_zenoh_link_trains_exactly_as_on_one_h
 /// both hosts; returns them once the rollout host has played its first episode.
 fn split_under_way(runs: &Path) -> (Child, Child, std::io::BufReader<std::process::ChildStdout>) {
     let scenario = two_pipelines(runs, "");
-    let text = std::fs::read_to_string(&scenario).unwrap().replace("episodes = 6", "episodes = 400").replace("[run]", "[run]\nstall_timeout_s = 2.0");
+    let text = std::fs::read_to_string(&scenario)
+        .unwrap()
+        .replace("episodes = 6", "episodes = 400")
+        .replace("[run]", "[run]\nstall_timeout_s = 2.0");
     std::fs::write(&scenario, text).unwrap();
     let endpoint = loopback_endpoint();
     let learner = host(&scenario, &runs.join("learner"), &["--role", "learner", "--listen", &endpoint]);
@@ -167,13 +175,28 @@ fn a_split_run_that_cannot_work_is_refused_with_the_reason() {
     for (args, says) in [
         (vec!["up", s, "--role", "learner"], "needs --listen or --connect"),
         (vec!["up", s, "--listen", "tcp/127.0.0.1:7447"], "give --role learner or --role rollout"),
-        (vec!["up", s, "--role", "rollout", "--connect", "tcp/127.0.0.1:7447", "--pipelines", "2"], "--pipelines 2: scenario `learn-tiny` has pipelines 0..2"),
-        (vec!["up", s, "--role", "rollout", "--connect", "tcp/127.0.0.1:7447", "--pipelines", "1,1"], "names a pipeline twice"),
-        (vec!["up", s, "--role", "learner", "--listen", "tcp/127.0.0.1:7447", "--pipelines", "0"], "give it with --role rollout"),
-        (vec!["up", smoke.to_str().unwrap(), "--role", "learner", "--listen", "tcp/127.0.0.1:7447"], "has no learning team"),
+        (
+            vec!["up", s, "--role", "rollout", "--connect", "tcp/127.0.0.1:7447", "--pipelines", "2"],
+            "--pipelines 2: scenario `learn-tiny` has pipelines 0..2",
+        ),
+        (
+            vec!["up", s, "--role", "rollout", "--connect", "tcp/127.0.0.1:7447", "--pipelines", "1,1"],
+            "names a pipeline twice",
+        ),
+        (
+            vec!["up", s, "--role", "learner", "--listen", "tcp/127.0.0.1:7447", "--pipelines", "0"],
+            "give it with --role rollout",
+        ),
+        (
+            vec!["up", smoke.to_str().unwrap(), "--role", "learner", "--listen", "tcp/127.0.0.1:7447"],
+            "has no learning team",
+        ),
         (vec!["up", "--resume", runs.to_str().unwrap(), "--role", "learner"], "does not resume"),
         (vec!["up", s, "--role", "learner", "--listen", "foo"], "--listen `foo` is not a Zenoh endpoint"),
-        (vec!["up", s, "--role", "rollout", "--connect", "tcp/learner-host"], "--connect `tcp/learner-host`: the address `learner-host` is not `host:port`"),
+        (
+            vec!["up", s, "--role", "rollout", "--connect", "tcp/learner-host"],
+            "--connect `tcp/learner-host`: the address `learner-host` is not `host:port`",
+        ),
     ] {
         let out = orchestrator(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{
-    assert_clean, assert_clean_run, child_named, only_run_dir, orchestrator, processes_mentioning, repo, run_dir, run_in_process, scratch, shm_leftovers,
-    signal, spawn_up,
+    assert_clean, assert_clean_run, child_named, only_run_dir, orchestrator, processes_mentioning, repo, run_dir,
+    run_in_process, scratch, shm_leftovers, signal, spawn_up,
 };
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
@@ -40,7 +40,11 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     for episode in 0..3 {
         for suffix in ["", "-top"] {
             let png = std::fs::read(dir.join(format!("plots/arena0-episode{episode}{suffix}.png"))).unwrap();
-            assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000, "episode {episode}{suffix}: {} bytes", png.len());
+            assert!(
+                png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000,
+                "episode {episode}{suffix}: {} bytes",
+                png.len()
+            );
         }
     }
     // The approach table of the same recording: the capture's approach, and the one timeout in
@@ -49,7 +53,10 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     let table = String::from_utf8_lossy(&approach.stdout);
     assert!(approach.status.success(), "{}", String::from_utf8_lossy(&approach.stderr));
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| capture") || l.starts_with("| timeout")).collect();
-    let want = ["| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 | 1.69 (1.69–1.69) |", "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 | 1.98 (1.86–2.11) |"];
+    let want = [
+        "| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 | 1.69 (1.69–1.69) |",
+        "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 | 1.98 (1.86–2.11) |",
+    ];
     assert_eq!(rows, want, "{table}");
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
@@ -57,10 +64,15 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
 
 /// A flat JSON object of numbers (what `--timing` writes), as (key, value) pairs in order.
 fn numbers(json: &str) -> Vec<(String, f64)> {
-    json.trim().trim_start_matches('{').trim_end_matches('}').split(',').map(|pair| {
-        let (key, value) = pair.split_once(':').unwrap_or_else(|| panic!("not a key and value: {pair}"));
-        (key.trim().trim_matches('"').to_string(), value.trim().parse().unwrap_or_else(|e| panic!("{pair}: {e}")))
-    }).collect()
+    json.trim()
+        .trim_start_matches('{')
+        .trim_end_matches('}')
+        .split(',')
+        .map(|pair| {
+            let (key, value) = pair.split_once(':').unwrap_or_else(|| panic!("not a key and value: {pair}"));
+            (key.trim().trim_matches('"').to_string(), value.trim().parse().unwrap_or_else(|e| panic!("{pair}: {e}")))
+        })
+        .collect()
 }
 
 #[test]
@@ -69,7 +81,8 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
     let out = orchestrator(&["up", "scenarios/smoke.toml", "--runs-dir", runs.to_str().unwrap(), "--timing"]);
     assert!(out.status.success(), "exit {:?}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
-    let timing: std::collections::HashMap<_, _> = numbers(&std::fs::read_to_string(dir.join(boidspe_physics::stage::TIMING)).unwrap()).into_iter().collect();
+    let timing: std::collections::HashMap<_, _> =
+        numbers(&std::fs::read_to_string(dir.join(boidspe_physics::stage::TIMING)).unwrap()).into_iter().collect();
     // A period between two ticks' commands for every tick but the first (3 episodes, 1359 ticks).
     assert_eq!(timing["ticks"], 1358.0, "{timing:?}");
     // Each step (commands in, next frame out) lies inside the period that ends with the next
@@ -106,7 +119,9 @@ fn plot_or_approach_of_a_directory_that_is_not_a_run_exits_2_naming_the_file() {
 fn the_bio_inspired_controller_runs_the_same_as_processes_and_in_one_process() {
     // The Boids + Apollonius twin, two episodes: the controller reads every frame too.
     let runs = scratch("e2e-boids");
-    let text = std::fs::read_to_string(repo().join("scenarios/4v1-fast-evader-boids.toml")).unwrap().replace("episodes = 20", "episodes = 2");
+    let text = std::fs::read_to_string(repo().join("scenarios/4v1-fast-evader-boids.toml"))
+        .unwrap()
+        .replace("episodes = 20", "episodes = 2");
     let file = runs.join("boids.toml");
     std::fs::write(&file, &text).unwrap();
     let out = up(file.to_str().unwrap(), &runs);
@@ -119,7 +134,9 @@ fn the_bio_inspired_controller_runs_the_same_as_processes_and_in_one_process() {
     let rows: Vec<String> = episodes.iter().map(|e| boidspe_orchestrator::run::episode_row(e, 48)).collect();
     let csv = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
     assert_eq!(csv.lines().skip(1).collect::<Vec<_>>(), rows);
-    assert!(std::fs::read(inproc.join("trajectory.csv")).unwrap() == std::fs::read(dir.join("trajectory.csv")).unwrap());
+    assert!(
+        std::fs::read(inproc.join("trajectory.csv")).unwrap() == std::fs::read(dir.join("trajectory.csv")).unwrap()
+    );
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);
     let _ = std::fs::remove_dir_all(&inproc);
@@ -168,7 +185,9 @@ fn two_runs_at_once_each_get_the_golden_episodes_and_leave_nothing_behind() {
 /// child's pid once physics runs.
 fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
     let long = runs.join("long.toml");
-    let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap().replace("episodes = 3", "episodes = 100000");
+    let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml"))
+        .unwrap()
+        .replace("episodes = 3", "episodes = 100000");
     std::fs::write(&long, text).unwrap();
     let child = spawn_up(long.to_str().unwrap(), runs, &[]);
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -187,7 +206,9 @@ fn start_long_run(runs: &Path) -> (std::process::Child, u32) {
 #[test]
 fn every_interrupting_signal_stops_every_stage_exits_130_and_leaves_nothing_behind() {
     // Ctrl-C, kill, Ctrl-\ and a closed terminal (or a dropped ssh session) alike.
-    for (name, sig) in [("SIGINT", libc::SIGINT), ("SIGTERM", libc::SIGTERM), ("SIGQUIT", libc::SIGQUIT), ("SIGHUP", libc::SIGHUP)] {
+    for (name, sig) in
+        [("SIGINT", libc::SIGINT), ("SIGTERM", libc::SIGTERM), ("SIGQUIT", libc::SIGQUIT), ("SIGHUP", libc::SIGHUP)]
+    {
         let runs = scratch(&format!("e2e-interrupt-{name}"));
         let (child, _) = start_long_run(&runs);
         signal(child.id(), sig);
@@ -273,7 +294,9 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert_eq!(out.status.code(), Some(2), "{command} {file}: {stderr}");
             match line {
-                Some(line) => assert!(stderr.contains(&format!("{path}:{line}: key `{key}`")), "{command} {file}: {stderr}"),
+                Some(line) => {
+                    assert!(stderr.contains(&format!("{path}:{line}: key `{key}`")), "{command} {file}: {stderr}")
+                }
                 None => assert!(stderr.contains("no settings"), "{command} {file}: {stderr}"),
             }
         }
@@ -285,7 +308,16 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
 #[test]
 fn eval_writes_the_papers_table_and_a_csv_per_trial() {
     let runs = scratch("e2e-eval");
-    let out = orchestrator(&["eval", "scenarios/smoke.toml", "--trials", "2", "--episodes", "2", "--runs-dir", runs.to_str().unwrap()]);
+    let out = orchestrator(&[
+        "eval",
+        "scenarios/smoke.toml",
+        "--trials",
+        "2",
+        "--episodes",
+        "2",
+        "--runs-dir",
+        runs.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
     let csv = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
@@ -310,12 +342,28 @@ fn eval_writes_the_papers_table_and_a_csv_per_trial() {
 
 /// Captures of trial 1 of `orchestrator eval <scenario> --flight kinematic --trials 1 --episodes 10`.
 fn kinematic_captures(scenario: &str, runs: &std::path::Path) -> u32 {
-    let out = orchestrator(&["eval", scenario, "--flight", "kinematic", "--trials", "1", "--episodes", "10", "--runs-dir", runs.to_str().unwrap()]);
+    let out = orchestrator(&[
+        "eval",
+        scenario,
+        "--flight",
+        "kinematic",
+        "--trials",
+        "1",
+        "--episodes",
+        "10",
+        "--runs-dir",
+        runs.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
     let table = std::fs::read_to_string(dir.join("eval.md")).unwrap();
     assert!(table.contains("- Physics: kinematic flight"), "{table}");
-    assert!(table.contains(&format!("Regenerate: `orchestrator eval {scenario} --trials 1 --episodes 10 --flight kinematic`")), "{table}");
+    assert!(
+        table.contains(&format!(
+            "Regenerate: `orchestrator eval {scenario} --trials 1 --episodes 10 --flight kinematic`"
+        )),
+        "{table}"
+    );
     let resolved = std::fs::read_to_string(dir.join("trial-1/scenario.toml")).unwrap();
     assert!(resolved.contains("flight = \"kinematic\""), "{resolved}");
     let csv = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
@@ -332,9 +380,11 @@ fn in_the_kinematic_model_the_cap_captures_the_faster_evader_and_pure_pursuit_mo
     assert!(cap >= 9 && pursuit <= 4, "cap {cap}, pure pursuit {pursuit} of 10");
     // A rotor-speed team cannot be flown kinematically: refused before any run starts.
     let rotor = runs.join("rotor.toml");
-    std::fs::write(&rotor, "[[team]]\nrole = \"pursuer\"\ncontrol = \"rotor-speed\"\n[[team]]\nrole = \"evader\"\n").unwrap();
+    std::fs::write(&rotor, "[[team]]\nrole = \"pursuer\"\ncontrol = \"rotor-speed\"\n[[team]]\nrole = \"evader\"\n")
+        .unwrap();
     let before = std::fs::read_dir(&runs).unwrap().count();
-    let out = orchestrator(&["eval", rotor.to_str().unwrap(), "--flight", "kinematic", "--runs-dir", runs.to_str().unwrap()]);
+    let out =
+        orchestrator(&["eval", rotor.to_str().unwrap(), "--flight", "kinematic", "--runs-dir", runs.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("--flight") && stderr.contains("rotor-speed"), "{stderr}");
@@ -349,7 +399,10 @@ fn another_user_cannot_open_the_shared_memory_of_a_run() {
     let runs = scratch("e2e-other-user");
     let (child, _) = start_long_run(&runs);
     let dir = only_run_dir(&runs);
-    let files: Vec<String> = shm_leftovers(&dir.file_name().unwrap().to_string_lossy()).into_iter().filter(|f| f.starts_with("/dev/shm/")).collect();
+    let files: Vec<String> = shm_leftovers(&dir.file_name().unwrap().to_string_lossy())
+        .into_iter()
+        .filter(|f| f.starts_with("/dev/shm/"))
+        .collect();
     assert!(!files.is_empty(), "the run has shared memory");
     for file in &files {
         let mode = std::fs::metadata(file).unwrap().permissions().mode();
@@ -363,7 +416,11 @@ fn another_user_cannot_open_the_shared_memory_of_a_run() {
         for file in &files {
             let out = Command::new("cat").arg(file).uid(54_321).gid(54_321).output().unwrap();
             assert!(!out.status.success(), "uid 54321 read {file}");
-            assert!(String::from_utf8_lossy(&out.stderr).contains("Permission denied"), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                String::from_utf8_lossy(&out.stderr).contains("Permission denied"),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
     } else {
         eprintln!("not root: checked the modes only, not an open by another user");

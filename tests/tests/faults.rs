@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use boidspe_tests::{assert_clean, binary, orchestrator, repo, run_dir, scratch};
 use boidspe_orchestrator::supervisor::LADDER_STEP;
+use boidspe_tests::{assert_clean, binary, orchestrator, repo, run_dir, scratch};
 
 /// The smoke scenario with the evader's policy replaced by `fault-stage --fault <fault>`, and
 /// `run_extra` added to its `[run]`.
@@ -14,7 +14,10 @@ fn faulty(runs: &Path, fault: &str, run_extra: &str) -> PathBuf {
     let fixture = binary("fault-stage");
     let text = std::fs::read_to_string(repo().join("scenarios/smoke.toml"))
         .unwrap()
-        .replace("role = \"evader\"", &format!("role = \"evader\"\ncommand = [\"{}\", \"--fault\", \"{fault}\"]", fixture.display()))
+        .replace(
+            "role = \"evader\"",
+            &format!("role = \"evader\"\ncommand = [\"{}\", \"--fault\", \"{fault}\"]", fixture.display()),
+        )
         .replace("[run]\n", &format!("[run]\n{run_extra}"));
     let path = runs.join(format!("{fault}.toml"));
     std::fs::write(&path, text).unwrap();
@@ -30,8 +33,12 @@ fn non_finite_actions_are_zeroed_and_counted_by_the_controller_and_never_reach_p
     assert!(out.status.success(), "{stderr}");
     let dir = run_dir(&out);
     let log = std::fs::read_to_string(dir.join("stages.log")).unwrap();
-    let line = log.lines().find(|l| l.contains("non-finite action components replaced by zero")).unwrap_or_else(|| panic!("{log}"));
-    let rejected: u64 = line.split("rejected=").nth(1).unwrap().split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap();
+    let line = log
+        .lines()
+        .find(|l| l.contains("non-finite action components replaced by zero"))
+        .unwrap_or_else(|| panic!("{log}"));
+    let rejected: u64 =
+        line.split("rejected=").nth(1).unwrap().split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap();
     let table = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
     let ticks: f64 = table.lines().skip(1).map(|l| l.split(',').nth(3).unwrap().parse::<f64>().unwrap() * 48.0).sum();
     // Every tick the fixture sends one to three non-finite components.

@@ -19,4 +19,3 @@ fn the_smoke_scenario_gives_its_golden_outcomes_in_one_process() {
     assert_eq!(golden.lines().skip(1).collect::<Vec<_>>(), rows);
     std::fs::remove_dir_all(dir).unwrap();
 }
-

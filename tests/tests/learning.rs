@@ -7,7 +7,9 @@ use std::path::Path;
 use boidspe_shared::actor::{ActorLayout, FlatActor, read_weights_file};
 use boidspe_shared::observation::UAV_FEATURES;
 use boidspe_shared::scenario::Scenario;
-use boidspe_tests::{assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until};
+use boidspe_tests::{
+    assert_every_episode_once, logged, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until,
+};
 
 const TINY: &str = "tests/fixtures/learn-tiny.toml";
 
@@ -22,7 +24,8 @@ fn train(scenario: &str, runs: &Path) -> std::path::PathBuf {
 /// The last line of `learning.csv` as (version, updates).
 fn last_publication(dir: &Path) -> (u64, u64) {
     let text = std::fs::read_to_string(dir.join("learning.csv")).unwrap();
-    let fields: Vec<u64> = text.lines().last().unwrap().split(',').skip(1).take(2).map(|f| f.parse().unwrap()).collect();
+    let fields: Vec<u64> =
+        text.lines().last().unwrap().split(',').skip(1).take(2).map(|f| f.parse().unwrap()).collect();
     (fields[0], fields[1])
 }
 
@@ -36,8 +39,15 @@ fn a_deterministic_training_run_gives_the_same_weights_twice_and_evaluates_them(
     let s = Scenario::load(&repo().join(TINY)).unwrap();
     assert_eq!(hash, ActorLayout::of_scenario(&s).hash());
     assert_eq!(weights.len(), ActorLayout::of_scenario(&s).param_count());
-    assert_eq!(std::fs::read(a.join("pursuer.weights")).unwrap(), std::fs::read(b.join("pursuer.weights")).unwrap(), "same seed, same weights");
-    assert_eq!(std::fs::read_to_string(a.join("learning.csv")).unwrap(), std::fs::read_to_string(b.join("learning.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(a.join("pursuer.weights")).unwrap(),
+        std::fs::read(b.join("pursuer.weights")).unwrap(),
+        "same seed, same weights"
+    );
+    assert_eq!(
+        std::fs::read_to_string(a.join("learning.csv")).unwrap(),
+        std::fs::read_to_string(b.join("learning.csv")).unwrap()
+    );
     for file in ["curve.csv", "learning-curve.png", "eval/eval.md", "checkpoint/pursuer/actor.bpk"] {
         assert!(a.join(file).is_file(), "{file} is missing");
     }
@@ -51,13 +61,16 @@ fn a_deterministic_training_run_gives_the_same_weights_twice_and_evaluates_them(
 #[test]
 fn td3_trains_through_the_same_process_boundary() {
     let runs = scratch("learning-td3");
-    let text = std::fs::read_to_string(repo().join(TINY)).unwrap().replace("[learner]\n", "[learner]\nalgorithm = \"td3\"\n");
+    let text =
+        std::fs::read_to_string(repo().join(TINY)).unwrap().replace("[learner]\n", "[learner]\nalgorithm = \"td3\"\n");
     let scenario = runs.join("learn-tiny-td3.toml");
     std::fs::write(&scenario, text).unwrap();
     let dir = train(scenario.to_str().unwrap(), &runs);
     let (_, updates) = last_publication(&dir);
     assert!(updates > 0);
-    assert!(std::fs::read_to_string(dir.join("checkpoint/pursuer/algorithm.txt")).unwrap().contains("algorithm_td3 = 1"));
+    assert!(
+        std::fs::read_to_string(dir.join("checkpoint/pursuer/algorithm.txt")).unwrap().contains("algorithm_td3 = 1")
+    );
     let _ = std::fs::remove_dir_all(&runs);
 }
 
@@ -76,7 +89,10 @@ fn the_python_learner_takes_the_learner_s_place_and_trains_the_pursuer_to_fly_at
     assert!(out.status.success(), "exit {:?}\n{stdout}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     let dir = run_dir(&out);
     let (version, updates) = last_publication(&dir);
-    assert!(version >= 20 && updates >= 20, "the Python learner met the loop and trained: version {version}, {updates} updates");
+    assert!(
+        version >= 20 && updates >= 20,
+        "the Python learner met the loop and trained: version {version}, {updates} updates"
+    );
     let s = Scenario::load(&dir.join("scenario.toml")).unwrap();
     let layout = ActorLayout::of_scenario(&s);
     let (hash, weights) = read_weights_file(&dir.join("pursuer.weights")).unwrap();
@@ -135,7 +151,11 @@ fn a_training_run_stopped_with_ctrl_c_resumes_from_its_checkpoint_and_replay_buf
     // The replay buffer came back as it was written: count and checksum.
     let log = std::fs::read_to_string(dir.join("stages.log")).unwrap();
     for key in ["transitions", "replay_checksum", "updates"] {
-        assert_eq!(logged(&log, "final weights and checkpoint written", key), logged(&log, "resumed from the checkpoint", key), "{key}");
+        assert_eq!(
+            logged(&log, "final weights and checkpoint written", key),
+            logged(&log, "resumed from the checkpoint", key),
+            "{key}"
+        );
     }
     // Every episode once, each arena's numbered on from where it stopped; the learner's counts go on.
     assert_every_episode_once(&dir, 24);
@@ -176,7 +196,11 @@ fn a_training_run_whose_orchestrator_was_killed_resumes_from_what_its_stages_lef
     assert!(resumed.contains("segment 1, "), "{resumed}");
     assert_every_episode_once(&dir, 24);
     let log = std::fs::read_to_string(dir.join("stages.log")).unwrap();
-    assert_eq!(logged(&log, "resumed from the checkpoint", "after_crash"), "false", "the learner stopped cleanly on SIGTERM");
+    assert_eq!(
+        logged(&log, "resumed from the checkpoint", "after_crash"),
+        "false",
+        "the learner stopped cleanly on SIGTERM"
+    );
     let _ = orchestrator(&["clean", "--min-age-s", "0"]);
     let _ = std::fs::remove_dir_all(&runs);
 }

@@ -11,7 +11,9 @@ use boidspe_learner::replay::Replay;
 use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::resume::replay_path;
 use boidspe_shared::scenario::{Role, Scenario};
-use boidspe_tests::{assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, up_until};
+use boidspe_tests::{
+    assert_clean, assert_every_episode_once, child_named, logged, repo, run_dir_of, scratch, signal, up_until,
+};
 
 const EPISODES: usize = 40;
 
@@ -32,7 +34,12 @@ fn scenario(runs: &Path, restart: &str) -> PathBuf {
 
 /// A run of `scenario` whose process `comm` gets `before_kill` called on it (its pid) and then
 /// SIGKILL once the run has finished 6 episodes. Returns (exit code, stdout, stderr, run dir).
-fn kill_mid_run(scenario: &Path, runs: &Path, comm: &str, before_kill: impl FnOnce(u32)) -> (Option<i32>, String, String, PathBuf) {
+fn kill_mid_run(
+    scenario: &Path,
+    runs: &Path,
+    comm: &str,
+    before_kill: impl FnOnce(u32),
+) -> (Option<i32>, String, String, PathBuf) {
     let (mut child, mut stdout, mut seen) = up_until(scenario, runs, &format!("episode 6/{EPISODES} "));
     let deadline = Instant::now() + Duration::from_secs(10);
     let pid = loop {
@@ -56,7 +63,9 @@ fn kill_mid_run(scenario: &Path, runs: &Path, comm: &str, before_kill: impl FnOn
 fn each_process_kind_killed_mid_training_with_on_failure_restarts_the_pipeline_and_the_run_completes() {
     let runs = scratch("restart-on-failure");
     let scenario = scenario(&runs, "on-failure");
-    for (comm, slot) in [("physics", "physics"), ("controller", "controller"), ("policy", "policy-"), ("learner", "learner")] {
+    for (comm, slot) in
+        [("physics", "physics"), ("controller", "controller"), ("policy", "policy-"), ("learner", "learner")]
+    {
         let (code, stdout, stderr, dir) = kill_mid_run(&scenario, &runs, comm, |_| {});
         assert_eq!(code, Some(0), "{comm}\n{stdout}\n{stderr}");
         assert!(

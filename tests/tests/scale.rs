@@ -7,7 +7,9 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use boidspe_tests::{assert_clean, assert_every_episode_once, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until};
+use boidspe_tests::{
+    assert_clean, assert_every_episode_once, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until,
+};
 
 /// The tiny training scenario with one arena in each of two pipelines, `episodes` episodes.
 fn two_pipelines(runs: &Path, episodes: usize, extra: &str) -> PathBuf {
@@ -23,7 +25,13 @@ fn two_pipelines(runs: &Path, episodes: usize, extra: &str) -> PathBuf {
 
 fn train(scenario: &Path, runs: &Path) -> PathBuf {
     let out = orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.to_str().unwrap()]);
-    assert!(out.status.success(), "exit {:?}\n{}\n{}", out.status, String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "exit {:?}\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     run_dir(&out)
 }
 
@@ -51,11 +59,15 @@ fn two_pipelines_feed_one_learner_every_tick_of_every_arena_and_a_seed_gives_one
     let scenario = two_pipelines(&runs, 7, "");
     let (a, b) = (train(&scenario, &runs), train(&scenario, &runs));
     for file in ["pursuer.weights", "learning.csv", "inputs.csv"] {
-        assert!(std::fs::read(a.join(file)).unwrap() == std::fs::read(b.join(file)).unwrap(), "{file} differs between two runs of one seed");
+        assert!(
+            std::fs::read(a.join(file)).unwrap() == std::fs::read(b.join(file)).unwrap(),
+            "{file} differs between two runs of one seed"
+        );
     }
     // The pipelines' episodes interleave as they arrive; each is the same.
     let sorted = |dir: &Path| {
-        let mut rows: Vec<String> = std::fs::read_to_string(dir.join("episodes.csv")).unwrap().lines().map(String::from).collect();
+        let mut rows: Vec<String> =
+            std::fs::read_to_string(dir.join("episodes.csv")).unwrap().lines().map(String::from).collect();
         rows.sort();
         rows
     };
@@ -114,7 +126,12 @@ fn the_second_pipelines_physics_killed_restarts_the_run_which_completes_with_eve
     assert!(stderr.contains("restart 1 of 1: process `p1/physics` was killed by signal 9"), "{stderr}");
     let dir = run_dir_of(&seen);
     assert_every_episode_once(&dir, EPISODES);
-    let segments: Vec<u32> = std::fs::read_to_string(dir.join("inputs.csv")).unwrap().lines().skip(1).map(|l| l[..1].parse().unwrap()).collect();
+    let segments: Vec<u32> = std::fs::read_to_string(dir.join("inputs.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l[..1].parse().unwrap())
+        .collect();
     assert!(segments.ends_with(&[1, 1]), "the restarted segment's learner served both pipelines: {segments:?}");
     assert_clean(&dir);
     let _ = std::fs::remove_dir_all(&runs);

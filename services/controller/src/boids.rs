@@ -47,7 +47,13 @@ pub fn rules(params: &BoidsParams, flock: &[Boid], me: usize) -> (DVec3, DVec3, 
         let away = own.position - other.position;
         let d = away.length();
         if d < params.separation_radius {
-            let dir = if d > COINCIDENT { away / d } else if me > i { DVec3::X } else { -DVec3::X };
+            let dir = if d > COINCIDENT {
+                away / d
+            } else if me > i {
+                DVec3::X
+            } else {
+                -DVec3::X
+            };
             separation += dir * (1.0 - d / params.separation_radius);
         }
         if d <= params.neighbour_radius {
@@ -76,8 +82,14 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    const PARAMS: BoidsParams =
-        BoidsParams { k_separation: 1.0, k_cohesion: 1.0, k_alignment: 1.0, separation_radius: 0.5, neighbour_radius: 2.0, max_speed: 0.5 };
+    const PARAMS: BoidsParams = BoidsParams {
+        k_separation: 1.0,
+        k_cohesion: 1.0,
+        k_alignment: 1.0,
+        separation_radius: 0.5,
+        neighbour_radius: 2.0,
+        max_speed: 0.5,
+    };
 
     fn at(x: f64, y: f64, z: f64) -> Boid {
         Boid { position: DVec3::new(x, y, z), velocity: DVec3::ZERO }

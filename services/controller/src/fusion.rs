@@ -3,9 +3,9 @@
 //! encirclement steering (`[controller]` in the scenario), limited to full speed. The evader's
 //! command, and every command when the module is off, passes through.
 
-use boidspe_shared::action::{action_velocity, velocity_action};
 use crate::boids::{self, Boid, BoidsParams};
 use crate::encircle::Encirclement;
+use boidspe_shared::action::{action_velocity, velocity_action};
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Role, Scenario};
 use glam::DVec3;
@@ -32,7 +32,10 @@ pub struct Fusion {
 }
 
 fn boid(state: &UavState) -> Boid {
-    Boid { position: DVec3::from_array(state.position.map(f64::from)), velocity: DVec3::from_array(state.linvel.map(f64::from)) }
+    Boid {
+        position: DVec3::from_array(state.position.map(f64::from)),
+        velocity: DVec3::from_array(state.linvel.map(f64::from)),
+    }
 }
 
 impl Fusion {
@@ -89,7 +92,13 @@ impl Fusion {
             *member = boid(&states[uav]);
         }
         if self.apollonius_weight > 0.0 {
-            self.encirclements[arena].steer(boid(&states[self.evader]), self.evader_speed, &self.flock, &self.pursuer_speeds, &mut self.steering);
+            self.encirclements[arena].steer(
+                boid(&states[self.evader]),
+                self.evader_speed,
+                &self.flock,
+                &self.pursuer_speeds,
+                &mut self.steering,
+            );
         }
         for (m, &uav) in self.pursuers.iter().enumerate() {
             let mut v = self.policy_weight * action_velocity(commands[uav]);

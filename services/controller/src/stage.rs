@@ -3,7 +3,9 @@
 //! commands of tick t to physics.
 
 use boidspe_shared::bus::Bus;
-use boidspe_shared::messages::{ACTION, ActionHeader, COMMAND, CommandHeader, FRAME, FrameHeader, ProcessSlot, UavState};
+use boidspe_shared::messages::{
+    ACTION, ActionHeader, COMMAND, CommandHeader, FRAME, FrameHeader, ProcessSlot, UavState,
+};
 use boidspe_shared::scenario::CommandKind;
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
@@ -21,7 +23,9 @@ where
     let agents = s.uavs_per_arena() as usize;
     let arenas = s.arena.count as usize;
     let controls: Vec<CommandKind> = s.uav_teams().map(|t| t.control).collect();
-    let inlets = (0..agents as u32).map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a))).collect::<Result<Vec<_>, _>>()?;
+    let inlets = (0..agents as u32)
+        .map(|a| bus.slice_inlet::<ActionHeader, [f32; 4]>(ACTION.of(a)))
+        .collect::<Result<Vec<_>, _>>()?;
     let listeners: Vec<_> = inlets.iter().map(|i| i.listener()).collect();
     let commands_out = bus.slice_outlet::<CommandHeader, [f32; 4]>(&COMMAND, arenas * agents)?;
     // The module reads frame t once the actions of tick t are in: physics published it before
@@ -61,7 +65,9 @@ where
                 if waiting == 0 {
                     if let (Some(fusion), Some(frames)) = (fusion.as_mut(), frames.as_ref()) {
                         read_frame(frames, tick, &mut states)?;
-                        for (arena, (arena_states, arena_commands)) in states.chunks_exact(agents).zip(commands.chunks_exact_mut(agents)).enumerate() {
+                        for (arena, (arena_states, arena_commands)) in
+                            states.chunks_exact(agents).zip(commands.chunks_exact_mut(agents)).enumerate()
+                        {
                             fusion.apply(arena, arena_states, arena_commands);
                         }
                     }

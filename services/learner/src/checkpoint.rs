@@ -19,7 +19,10 @@ pub fn save_module<M: Module + Clone>(module: &M, path: &Path) -> Result<(), Che
 }
 
 pub fn load_module<M: Module + Clone>(module: &M, path: &Path) -> Result<M, CheckpointError> {
-    module.clone().try_load_file(path).map_err(|e| CheckpointError::Mismatch { path: path.display().to_string(), detail: format!("{e:?}") })
+    module
+        .clone()
+        .try_load_file(path)
+        .map_err(|e| CheckpointError::Mismatch { path: path.display().to_string(), detail: format!("{e:?}") })
 }
 
 pub fn save_optimizer(optimizer: &ModuleOptimizer, path: &Path) -> Result<(), CheckpointError> {
@@ -27,7 +30,10 @@ pub fn save_optimizer(optimizer: &ModuleOptimizer, path: &Path) -> Result<(), Ch
 }
 
 pub fn load_optimizer(optimizer: &ModuleOptimizer, path: &Path) -> Result<ModuleOptimizer, CheckpointError> {
-    optimizer.clone().load(path).map_err(|e| CheckpointError::Mismatch { path: path.display().to_string(), detail: format!("{e:?}") })
+    optimizer
+        .clone()
+        .load(path)
+        .map_err(|e| CheckpointError::Mismatch { path: path.display().to_string(), detail: format!("{e:?}") })
 }
 
 /// `key = value` lines: the algorithm's name, its layout hash and its counters.
@@ -40,7 +46,10 @@ pub fn save_counters(path: &Path, pairs: &[(&str, u64)]) -> Result<(), Checkpoin
 pub fn load_counters(path: &Path, expect: &[(&str, u64)], keys: &[&str]) -> Result<Vec<u64>, CheckpointError> {
     let text = std::fs::read_to_string(path).map_err(|e| io("read", path, e))?;
     let value = |key: &str| -> Option<u64> {
-        text.lines().filter_map(|l| l.split_once('=')).find(|(k, _)| k.trim() == key).and_then(|(_, v)| v.trim().parse().ok())
+        text.lines()
+            .filter_map(|l| l.split_once('='))
+            .find(|(k, _)| k.trim() == key)
+            .and_then(|(_, v)| v.trim().parse().ok())
     };
     let mismatch = |detail: String| CheckpointError::Mismatch { path: path.display().to_string(), detail };
     for (key, wanted) in expect {
@@ -53,7 +62,8 @@ pub fn load_counters(path: &Path, expect: &[(&str, u64)], keys: &[&str]) -> Resu
 }
 
 /// The counter keys of a random stream's state ([`stream_counters`]).
-pub const STREAM_KEYS: [&str; 7] = ["noise_key0", "noise_key1", "noise_key2", "noise_key3", "noise_stream", "noise_pos_low", "noise_pos_high"];
+pub const STREAM_KEYS: [&str; 7] =
+    ["noise_key0", "noise_key1", "noise_key2", "noise_key3", "noise_stream", "noise_pos_low", "noise_pos_high"];
 
 /// A random stream's whole state as counters (its key, stream and word position), so that a
 /// checkpoint resumes the stream wherever it was, whatever seed the loading side was built with.

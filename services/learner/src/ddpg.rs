@@ -70,7 +70,9 @@ impl Algorithm for Ddpg {
 
     fn train(&mut self, batch: &Batch) -> TrainStats {
         let t = BatchTensors::new(batch, &self.layout, &self.train_device, &self.plain_device);
-        let next_q = self.critic_target.forward(t.next_obs.clone(), flown(self.actor_target.forward(t.next_obs.clone()), self.config.action));
+        let next_q = self
+            .critic_target
+            .forward(t.next_obs.clone(), flown(self.actor_target.forward(t.next_obs.clone()), self.config.action));
         let y = t.target(next_q, self.config.gamma as f32, &self.train_device);
 
         let critic_loss = mse(self.critic.forward(t.obs.clone(), t.actions.clone()), y);
@@ -79,7 +81,12 @@ impl Algorithm for Ddpg {
         self.critic = self.critic_optimizer.step(self.config.critic_lr, self.critic.clone(), grads);
 
         let action = self.actor.forward(t.obs.clone());
-        let actor_loss = self.critic.forward(t.obs, flown(action.clone(), self.config.action)).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
+        let actor_loss = self
+            .critic
+            .forward(t.obs, flown(action.clone(), self.config.action))
+            .mean()
+            .neg()
+            .add(action_penalty(action, self.config.action_penalty, self.config.action));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

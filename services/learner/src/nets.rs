@@ -16,7 +16,13 @@ pub(crate) const FINAL_INIT: f32 = 3e-3;
 
 /// A dense layer of `fan_in → fan_out`, weights and biases uniform in ±`bound`
 /// (±1/√fan_in, PyTorch's default, unless given).
-pub(crate) fn dense(rng: &mut ChaCha8Rng, fan_in: usize, fan_out: usize, bound: Option<f32>, device: &Device) -> Linear {
+pub(crate) fn dense(
+    rng: &mut ChaCha8Rng,
+    fan_in: usize,
+    fan_out: usize,
+    bound: Option<f32>,
+    device: &Device,
+) -> Linear {
     let bound = bound.unwrap_or(1.0 / (fan_in as f32).sqrt());
     let mut draw = |n: usize| (0..n).map(|_| rng.random_range(-bound..=bound)).collect::<Vec<f32>>();
     let weight = draw(fan_in * fan_out);
@@ -55,7 +61,11 @@ pub struct Actor {
 impl Actor {
     pub fn new(layout: &ActorLayout, rng: &mut ChaCha8Rng, device: &Device) -> Self {
         let [(i1, o1), (i2, o2), (i3, o3)] = layout.layers();
-        Self { l1: dense(rng, i1, o1, None, device), l2: dense(rng, i2, o2, None, device), l3: dense(rng, i3, o3, Some(FINAL_INIT), device) }
+        Self {
+            l1: dense(rng, i1, o1, None, device),
+            l2: dense(rng, i2, o2, None, device),
+            l3: dense(rng, i3, o3, Some(FINAL_INIT), device),
+        }
     }
 
     /// Actions in [−1, 1] for a batch of observations `[batch, obs_dim]`.
@@ -68,7 +78,11 @@ impl Actor {
     /// down without bound (seen in burn 0.22: 24 ms → 333 ms within 500 steps).
     pub fn soft_update(&self, online: &Actor, tau: f32) -> Self {
         let online = online.valid();
-        Self { l1: polyak(&self.l1, &online.l1, tau), l2: polyak(&self.l2, &online.l2, tau), l3: polyak(&self.l3, &online.l3, tau) }
+        Self {
+            l1: polyak(&self.l1, &online.l1, tau),
+            l2: polyak(&self.l2, &online.l2, tau),
+            l3: polyak(&self.l3, &online.l3, tau),
+        }
     }
 
     /// The weights in the flat format of `boidspe_shared::actor` (read off the autodiff device).
@@ -97,7 +111,11 @@ impl Critic {
     pub fn new(layout: &ActorLayout, rng: &mut ChaCha8Rng, device: &Device) -> Self {
         let [h1, h2] = layout.hidden.map(|h| h as usize);
         let input = (layout.obs_dim + layout.action_dim) as usize;
-        Self { l1: dense(rng, input, h1, None, device), l2: dense(rng, h1, h2, None, device), l3: dense(rng, h2, 1, Some(FINAL_INIT), device) }
+        Self {
+            l1: dense(rng, input, h1, None, device),
+            l2: dense(rng, h1, h2, None, device),
+            l3: dense(rng, h2, 1, Some(FINAL_INIT), device),
+        }
     }
 
     /// Q(o, a) as `[batch, 1]`.
@@ -109,7 +127,11 @@ impl Critic {
     /// As [`Actor::soft_update`].
     pub fn soft_update(&self, online: &Critic, tau: f32) -> Self {
         let online = online.valid();
-        Self { l1: polyak(&self.l1, &online.l1, tau), l2: polyak(&self.l2, &online.l2, tau), l3: polyak(&self.l3, &online.l3, tau) }
+        Self {
+            l1: polyak(&self.l1, &online.l1, tau),
+            l2: polyak(&self.l2, &online.l2, tau),
+            l3: polyak(&self.l3, &online.l3, tau),
+        }
     }
 }
 

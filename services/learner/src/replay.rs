@@ -111,7 +111,8 @@ fn map_size(capacity: usize, row: usize) -> usize {
 impl Replay {
     /// A buffer in anonymous memory.
     pub fn new(capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
-        let map = MmapMut::map_anon(map_size(capacity, row_len(obs_dim, action_dim))).expect("anonymous memory for the replay buffer");
+        let map = MmapMut::map_anon(map_size(capacity, row_len(obs_dim, action_dim)))
+            .expect("anonymous memory for the replay buffer");
         Self::init(map, capacity, obs_dim, action_dim)
     }
 
@@ -124,7 +125,8 @@ impl Replay {
     }
 
     fn init(map: MmapMut, capacity: usize, obs_dim: usize, action_dim: usize) -> Self {
-        let mut replay = Self { obs_dim, action_dim, row: row_len(obs_dim, action_dim), capacity, map, len: 0, next: 0, pushed: 0 };
+        let mut replay =
+            Self { obs_dim, action_dim, row: row_len(obs_dim, action_dim), capacity, map, len: 0, next: 0, pushed: 0 };
         replay.map[..8].copy_from_slice(REPLAY_MAGIC);
         for (i, v) in [(CAPACITY, capacity), (OBS_DIM, obs_dim), (ACTION_DIM, action_dim)] {
             replay.set_word(i, v as u64);
@@ -135,9 +137,16 @@ impl Replay {
 
     /// The buffer a learner of this shape left in `path` — stopped, or killed — and `sampler` as
     /// of the buffer's last checkpoint. A file of another shape or a damaged one is refused.
-    pub fn open(path: &Path, capacity: usize, obs_dim: usize, action_dim: usize, sampler: &mut ChaCha8Rng) -> Result<(Self, Restored), String> {
+    pub fn open(
+        path: &Path,
+        capacity: usize,
+        obs_dim: usize,
+        action_dim: usize,
+        sampler: &mut ChaCha8Rng,
+    ) -> Result<(Self, Restored), String> {
         let bad = |what: String| format!("replay buffer {}: {what}", path.display());
-        let file = OpenOptions::new().read(true).write(true).open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+        let file =
+            OpenOptions::new().read(true).write(true).open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
         let row = row_len(obs_dim, action_dim);
         let size = file.metadata().map_err(|e| bad(e.to_string()))?.len();
         if size < HEADER_BYTES as u64 {
@@ -339,7 +348,10 @@ mod tests {
         let mut restored_sampler = ChaCha8Rng::seed_from_u64(0);
         let (restored, how) = Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap();
         assert_eq!(how, Restored::Checkpointed);
-        assert_eq!((restored.len(), restored.pushed(), restored.checksum()), (replay.len(), replay.pushed(), replay.checksum()));
+        assert_eq!(
+            (restored.len(), restored.pushed(), restored.checksum()),
+            (replay.len(), replay.pushed(), replay.checksum())
+        );
         let (mut a, mut b) = (Batch::default(), Batch::default());
         replay.sample(&mut sampler, 16, &mut a);
         restored.sample(&mut restored_sampler, 16, &mut b);
@@ -382,7 +394,14 @@ mod tests {
     fn a_row_splits_into_its_columns() {
         let mut batch = Batch::default();
         batch.push_row(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], 2, 1);
-        assert_eq!((batch.obs.as_slice(), batch.actions.as_slice(), batch.rewards.as_slice()), (&[1.0, 2.0][..], &[3.0][..], &[4.0][..]));
-        assert_eq!((batch.next_obs.as_slice(), batch.terminated.as_slice()), (&[5.0, 6.0][..], &[7.0][..]), "truncated (8) is not a column");
+        assert_eq!(
+            (batch.obs.as_slice(), batch.actions.as_slice(), batch.rewards.as_slice()),
+            (&[1.0, 2.0][..], &[3.0][..], &[4.0][..])
+        );
+        assert_eq!(
+            (batch.next_obs.as_slice(), batch.terminated.as_slice()),
+            (&[5.0, 6.0][..], &[7.0][..]),
+            "truncated (8) is not a column"
+        );
     }
 }

@@ -24,7 +24,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
-use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
+use crate::checkpoint::{
+    STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer,
+    stream_counters, stream_from,
+};
 use crate::nets::{FINAL_INIT, dense, export, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
@@ -67,10 +70,17 @@ impl GaussianActor {
     fn sample(&self, obs: Tensor<2>, noise: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
         let h = self.hidden(obs);
         let mean = self.mean.forward(h.clone());
-        let log_std = self.log_std.forward(h).tanh().add_scalar(1.0).mul_scalar(0.5 * (LOG_STD_MAX - LOG_STD_MIN)).add_scalar(LOG_STD_MIN);
+        let log_std = self
+            .log_std
+            .forward(h)
+            .tanh()
+            .add_scalar(1.0)
+            .mul_scalar(0.5 * (LOG_STD_MAX - LOG_STD_MIN))
+            .add_scalar(LOG_STD_MIN);
         let action = mean.add(log_std.clone().exp().mul(noise.clone())).tanh();
         // log N(u; μ, σ) = −ε²/2 − log σ − log √(2π), less the squashing's log-Jacobian.
-        let gaussian = noise.powi_scalar(2).mul_scalar(-0.5).sub(log_std).sub_scalar(0.5 * (2.0 * std::f32::consts::PI).ln());
+        let gaussian =
+            noise.powi_scalar(2).mul_scalar(-0.5).sub(log_std).sub_scalar(0.5 * (2.0 * std::f32::consts::PI).ln());
         let squash = action.clone().powi_scalar(2).neg().add_scalar(1.0 + SQUASH_EPSILON).log();
         (action, gaussian.sub(squash).sum_dim(1))
     }
@@ -196,7 +206,11 @@ impl Algorithm for Sac {
         let seen = flown(action.clone(), self.config.action);
         let q = self.critics.q1.forward(t.obs.clone(), seen.clone()).min_pair(self.critics.q2.forward(t.obs, seen));
         let log_prob_values = values(log_prob.clone().inner());
-        let actor_loss = log_prob.mul_scalar(alpha).sub(q).mean().add(action_penalty(action, self.config.action_penalty, self.config.action));
+        let actor_loss = log_prob.mul_scalar(alpha).sub(q).mean().add(action_penalty(
+            action,
+            self.config.action_penalty,
+            self.config.action,
+        ));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);
@@ -248,7 +262,10 @@ impl Algorithm for Sac {
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
-        let keys: Vec<&str> = ["updates", "log_alpha_bits", "log_alpha_m_bits", "log_alpha_v_bits", "log_alpha_steps"].into_iter().chain(STREAM_KEYS).collect();
+        let keys: Vec<&str> = ["updates", "log_alpha_bits", "log_alpha_m_bits", "log_alpha_v_bits", "log_alpha_steps"]
+            .into_iter()
+            .chain(STREAM_KEYS)
+            .collect();
         let restored = load_counters(&dir.join("algorithm.txt"), &self.counters(), &keys)?;
         self.actor = load_module(&self.actor, &dir.join("actor.bpk"))?;
         self.critics = load_module(&self.critics, &dir.join("critics.bpk"))?;
@@ -256,7 +273,12 @@ impl Algorithm for Sac {
         self.actor_optimizer = load_optimizer(&self.actor_optimizer, &dir.join("actor_adam.bpk"))?;
         self.critic_optimizer = load_optimizer(&self.critic_optimizer, &dir.join("critic_adam.bpk"))?;
         self.updates = restored[0];
-        self.log_alpha = ScalarAdam { value: f64::from_bits(restored[1]), m: f64::from_bits(restored[2]), v: f64::from_bits(restored[3]), steps: restored[4] };
+        self.log_alpha = ScalarAdam {
+            value: f64::from_bits(restored[1]),
+            m: f64::from_bits(restored[2]),
+            v: f64::from_bits(restored[3]),
+            steps: restored[4],
+        };
         self.noise = stream_from(&restored[5..]);
         Ok(())
     }

@@ -33,7 +33,9 @@ use std::time::Instant;
 
 use boidspe_shared::actor::{ActorLayout, write_weights_file};
 use boidspe_shared::bus::{Bus, IDLE_REPORT, Inlet, SliceInlet, SliceOutlet};
-use boidspe_shared::messages::{EPISODE, EpisodeEnd, HealthKind, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader};
+use boidspe_shared::messages::{
+    EPISODE, EpisodeEnd, HealthKind, ProcessSlot, TRANSITION, TransitionHeader, WEIGHTS, WeightsHeader,
+};
 use boidspe_shared::resume::{ResumePoint, checkpoint_dir, replay_path, weights_path};
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
 use boidspe_shared::scenario::{LearnMode, Role};
@@ -52,7 +54,8 @@ pub const INPUTS_HEADER: &str = "segment,pipeline,agent,role,ticks,transitions,m
 /// `learning.csv`'s header. `actor_mean_abs` and `actor_saturated` describe the actor's outputs
 /// on the last batch's observations (mean |a|, and the share with |a| > 0.99): an actor stuck at
 /// zero or at its bounds shows there.
-pub const LEARNING_HEADER: &str = "role,version,updates,transitions,critic_loss,actor_loss,actor_mean_abs,actor_saturated";
+pub const LEARNING_HEADER: &str =
+    "role,version,updates,transitions,critic_loss,actor_loss,actor_mean_abs,actor_saturated";
 
 /// One learning role.
 struct RoleLearner<S: Service> {
@@ -81,7 +84,11 @@ struct UpdateSchedule {
 impl UpdateSchedule {
     /// Updates owed in all once `pushed` transitions have been pushed.
     fn owed(&self, pushed: u64) -> u64 {
-        if pushed < self.threshold { 0 } else { (self.per_transition * (pushed - self.threshold) as f64).floor() as u64 }
+        if pushed < self.threshold {
+            0
+        } else {
+            (self.per_transition * (pushed - self.threshold) as f64).floor() as u64
+        }
     }
 }
 
@@ -107,7 +114,12 @@ impl KeepAlive<'_> {
 impl<S: Service> RoleLearner<S> {
     /// Trains the updates the transitions owe, at most `most`; returns how many it ran.
     /// `keep_alive` runs between updates (see [`KeepAlive`]).
-    fn train_owed(&mut self, schedule: &UpdateSchedule, most: u64, keep_alive: &mut KeepAlive) -> Result<u64, StageError> {
+    fn train_owed(
+        &mut self,
+        schedule: &UpdateSchedule,
+        most: u64,
+        keep_alive: &mut KeepAlive,
+    ) -> Result<u64, StageError> {
         let updates = schedule.owed(self.replay.pushed()).saturating_sub(self.algorithm.updates()).min(most);
         for _ in 0..updates {
             self.replay.sample(&mut self.sampling, schedule.batch_size, &mut self.batch);
@@ -154,7 +166,9 @@ impl<S: Service> RoleLearner<S> {
     fn checkpoint(&mut self, run_dir: &Path) -> Result<(), StageError> {
         let dir = checkpoint_dir(run_dir, self.role);
         let (new, old) = (dir.with_extension("new"), dir.with_extension("old"));
-        let fail = |what: &str, path: &Path, e: std::io::Error| StageError::Failure(format!("cannot {what} {}: {e}", path.display()));
+        let fail = |what: &str, path: &Path, e: std::io::Error| {
+            StageError::Failure(format!("cannot {what} {}: {e}", path.display()))
+        };
         let _ = std::fs::remove_dir_all(&new);
         std::fs::create_dir_all(&new).map_err(|e| fail("create", &new, e))?;
         self.algorithm.save(&new).map_err(|e| StageError::Failure(e.to_string()))?;
@@ -181,12 +195,14 @@ fn restore(
 ) -> Result<(Box<dyn Algorithm>, Replay, ChaCha8Rng), StageError> {
     let l = &ctx.scenario.learner;
     let layout = ActorLayout::of_scenario(&ctx.scenario);
-    let (capacity, obs_dim, action_dim) = (l.replay_capacity as usize, layout.obs_dim as usize, layout.action_dim as usize);
+    let (capacity, obs_dim, action_dim) =
+        (l.replay_capacity as usize, layout.obs_dim as usize, layout.action_dim as usize);
     let path = replay_path(&ctx.run_dir, role);
     let dir = checkpoint_dir(&ctx.run_dir, role);
     // `up --resume` refuses a run whose learning role has no replay file before any stage starts.
     if resume.is_fresh() || !path.exists() {
-        std::fs::create_dir_all(path.parent().expect("in checkpoint/")).map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(path.parent().expect("in checkpoint/"))
+            .map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
         let replay = Replay::create(&path, capacity, obs_dim, action_dim).map_err(StageError::Failure)?;
         return Ok((algorithm, replay, sampling));
     }
@@ -200,7 +216,14 @@ fn restore(
     }
     let (updates, transitions, checksum) = (algorithm.updates(), replay.pushed(), replay.checksum());
     let after_crash = how == Restored::AfterCrash;
-    tracing::info!(role = role.name(), updates, transitions, replay_checksum = checksum, after_crash, "resumed from the checkpoint");
+    tracing::info!(
+        role = role.name(),
+        updates,
+        transitions,
+        replay_checksum = checksum,
+        after_crash,
+        "resumed from the checkpoint"
+    );
     Ok((algorithm, replay, sampling))
 }
 
@@ -248,13 +271,21 @@ where
     let mut inputs: Vec<AgentInput> = Vec::new();
     let mut inlets: Vec<SliceInlet<S, TransitionHeader, f32>> = Vec::new();
     let pipelines = s.scale.pipelines;
-    for (pipeline, (agent, team)) in (0..pipelines).flat_map(|p| teams.iter().enumerate().filter(|(_, t)| t.learn).map(move |at| (p, at))) {
+    for (pipeline, (agent, team)) in
+        (0..pipelines).flat_map(|p| teams.iter().enumerate().filter(|(_, t)| t.learn).map(move |at| (p, at)))
+    {
         let role = match roles.iter().position(|r| r.role == team.role) {
             Some(i) => i,
             None => {
                 let index = team.role.index();
                 let seed = rng::derive_seed(s.seed, u64::from(index));
-                let (algorithm, replay, sampling) = restore(ctx, team.role, &resume, build(&s.learner_of(team), layout, seed), rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0))?;
+                let (algorithm, replay, sampling) = restore(
+                    ctx,
+                    team.role,
+                    &resume,
+                    build(&s.learner_of(team), layout, seed),
+                    rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0),
+                )?;
                 roles.push(RoleLearner {
                     role: team.role,
                     algorithm,
@@ -287,12 +318,15 @@ where
             transitions: 0,
         });
     }
-    let episodes: Vec<Inlet<S, EpisodeEnd>> = (0..pipelines).map(|p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?;
+    let episodes: Vec<Inlet<S, EpisodeEnd>> =
+        (0..pipelines).map(|p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?;
     if roles.is_empty() {
         return Err(StageError::Failure("no team learns: a learner has nothing to do".into()));
     }
     let log_path = ctx.run_dir.join("learning.csv");
-    let (file, new) = resume.open_table(&log_path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", log_path.display())))?;
+    let (file, new) = resume
+        .open_table(&log_path)
+        .map_err(|e| StageError::Failure(format!("cannot open {}: {e}", log_path.display())))?;
     let mut log = BufWriter::new(file);
     let write_error = |e: std::io::Error| StageError::Failure(format!("cannot write learning.csv: {e}"));
     if new {
@@ -305,22 +339,35 @@ where
     };
     let sync_ticks = u64::from(l.sync_ticks);
     // Throughput mode's burst: what one meeting's transitions owe (at least one update).
-    let burst = ((l.updates_per_transition * (sync_ticks * u64::from(s.arena.count) * inputs.len() as u64) as f64).ceil() as u64).max(1);
+    let burst = ((l.updates_per_transition * (sync_ticks * u64::from(s.arena.count) * inputs.len() as u64) as f64)
+        .ceil() as u64)
+        .max(1);
     let deterministic = l.mode == LearnMode::Deterministic;
     let links = StageLinks::new(bus, ProcessSlot::Learner, s.run.poll_spins)?;
-    let listeners: Vec<&Listener<S>> = inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
+    let listeners: Vec<&Listener<S>> =
+        inlets.iter().map(|i| i.listener()).chain(episodes.iter().map(|e| e.listener())).collect();
     let mut progress = 0u64;
     let report = |tick: u64| links.report(HealthKind::Progress, tick).map_err(StageError::from);
 
     let cell = std::cell::RefCell::new((roles, &mut log));
-    let publish = |roles: &mut Vec<RoleLearner<S>>, log: &mut BufWriter<File>, role: usize, version: u64| -> Result<(), StageError> {
+    let publish = |roles: &mut Vec<RoleLearner<S>>,
+                   log: &mut BufWriter<File>,
+                   role: usize,
+                   version: u64|
+     -> Result<(), StageError> {
         let r = &mut roles[role];
         r.publish(version)?;
         let actor = r.last.actor_loss.map_or(String::new(), |a| a.to_string());
         let name = r.role.name();
         let (mean_abs, saturated) = r.actor_outputs();
-        writeln!(log, "{name},{version},{},{},{},{actor},{mean_abs},{saturated}", r.algorithm.updates(), r.replay.pushed(), r.last.critic_loss)
-            .map_err(write_error)?;
+        writeln!(
+            log,
+            "{name},{version},{},{},{},{actor},{mean_abs},{saturated}",
+            r.algorithm.updates(),
+            r.replay.pushed(),
+            r.last.critic_loss
+        )
+        .map_err(write_error)?;
         r.publications += 1;
         if r.publications.is_multiple_of(u64::from(l.checkpoint_every)) {
             log.flush().map_err(write_error)?;
@@ -343,7 +390,10 @@ where
         for (input, inlet) in inputs.iter_mut().zip(&inlets) {
             while let Some(sample) = inlet.receive()? {
                 let h = *sample.user_header();
-                if h.obs_dim as usize != obs_dim || h.action_dim as usize != action_dim || sample.payload().len() != h.count as usize * row {
+                if h.obs_dim as usize != obs_dim
+                    || h.action_dim as usize != action_dim
+                    || sample.payload().len() != h.count as usize * row
+                {
                     return Err(StageError::Failure(format!(
                         "pipeline {} agent {}: transitions of {} × ({} obs, {} actions) in {} floats, expected rows of {row}",
                         input.pipeline,
@@ -405,18 +455,13 @@ where
         }
         Ok(progress)
     };
-    let ended = links.serve(
-        bus,
-        &listeners,
-        &mut take_inputs,
-        || {
-            let (roles, log) = &mut *cell.borrow_mut();
-            for role in 0..roles.len() {
-                publish(roles, log, role, 0)?;
-            }
-            Ok(())
-        },
-    )?;
+    let ended = links.serve(bus, &listeners, &mut take_inputs, || {
+        let (roles, log) = &mut *cell.borrow_mut();
+        for role in 0..roles.len() {
+            publish(roles, log, role, 0)?;
+        }
+        Ok(())
+    })?;
     // What arrived before the stop is taken too: a pipeline's transitions are published before its
     // last episode, and the run is stopped after every pipeline's last one, so they all count.
     take_inputs()?;
@@ -432,13 +477,20 @@ where
     for input in &inputs {
         let (pipeline, agent) = (input.pipeline, input.agent);
         let role = roles[input.role].role.name();
-        let (ticks, transitions, missed, non_finite) = (input.taken_ticks, input.transitions, input.missed, input.non_finite);
-        writeln!(counts, "{},{pipeline},{agent},{role},{ticks},{transitions},{missed},{non_finite}", resume.segment).map_err(counts_error)?;
+        let (ticks, transitions, missed, non_finite) =
+            (input.taken_ticks, input.transitions, input.missed, input.non_finite);
+        writeln!(counts, "{},{pipeline},{agent},{role},{ticks},{transitions},{missed},{non_finite}", resume.segment)
+            .map_err(counts_error)?;
         if non_finite > 0 {
             tracing::warn!(pipeline, agent, refused = non_finite, "transitions with a non-finite value refused");
         }
         if missed > 0 {
-            tracing::warn!(pipeline, agent, missed, "ticks of transitions were overwritten before the learner took them");
+            tracing::warn!(
+                pipeline,
+                agent,
+                missed,
+                "ticks of transitions were overwritten before the learner took them"
+            );
         }
     }
     counts.flush().map_err(counts_error)?;
@@ -447,10 +499,17 @@ where
         let mut weights = Vec::new();
         r.algorithm.export_actor(&mut weights);
         let path = weights_path(&ctx.run_dir, r.role);
-        write_weights_file(&path, &layout, &weights).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
+        write_weights_file(&path, &layout, &weights)
+            .map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
         r.checkpoint(&ctx.run_dir)?;
         let (updates, transitions) = (r.algorithm.updates(), r.replay.pushed());
-        tracing::info!(role = name, updates, transitions, replay_checksum = r.replay.checksum(), "final weights and checkpoint written");
+        tracing::info!(
+            role = name,
+            updates,
+            transitions,
+            replay_checksum = r.replay.checksum(),
+            "final weights and checkpoint written"
+        );
     }
     Ok(ended)
 }

@@ -14,7 +14,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
-use crate::checkpoint::{STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer, stream_counters, stream_from};
+use crate::checkpoint::{
+    STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer,
+    stream_counters, stream_from,
+};
 use crate::nets::{Actor, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
@@ -102,7 +105,12 @@ impl Algorithm for Td3 {
             return TrainStats { critic_loss: critic_loss_value, actor_loss: None };
         }
         let action = self.actor.forward(t.obs.clone());
-        let actor_loss = self.critics.q1.forward(t.obs, flown(action.clone(), self.config.action)).mean().neg().add(action_penalty(action, self.config.action_penalty, self.config.action));
+        let actor_loss =
+            self.critics.q1.forward(t.obs, flown(action.clone(), self.config.action)).mean().neg().add(action_penalty(
+                action,
+                self.config.action_penalty,
+                self.config.action,
+            ));
         let actor_loss_value = values(actor_loss.clone().inner())[0];
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
         self.actor = self.actor_optimizer.step(self.config.actor_lr, self.actor.clone(), grads);

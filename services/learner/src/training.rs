@@ -107,4 +107,3 @@ impl TwinCritic {
         Self { q1: self.q1.soft_update(&online.q1, tau), q2: self.q2.soft_update(&online.q2, tau) }
     }
 }
-

@@ -6,8 +6,8 @@
 use boidspe_learner::algorithm::Algorithm;
 use boidspe_learner::build;
 use boidspe_learner::replay::{Batch, Replay, row_len};
-use boidspe_shared::actor::{ActorLayout, FlatActor};
 use boidspe_shared::action::cap_outputs;
+use boidspe_shared::actor::{ActorLayout, FlatActor};
 use boidspe_shared::exploration::Explorer;
 use boidspe_shared::scenario::{AlgorithmKind, Learner, Scenario};
 use rand::{Rng, SeedableRng};
@@ -22,7 +22,8 @@ fn defaults(kind: AlgorithmKind) -> Learner {
         AlgorithmKind::Td3 => "td3",
         AlgorithmKind::Sac => "sac",
     };
-    let text = format!("[learner]\nalgorithm = \"{name}\"\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n");
+    let text =
+        format!("[learner]\nalgorithm = \"{name}\"\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n");
     Scenario::parse(&text, std::path::Path::new("conformance.toml")).unwrap().learner
 }
 
@@ -74,7 +75,12 @@ fn weights(algo: &dyn Algorithm) -> Vec<f32> {
 fn action_error(algo: &dyn Algorithm) -> f32 {
     let probes: Vec<f32> = (0..50).flat_map(|i| [(i as f32 / 25.0) - 1.0, 0.5 - (i % 7) as f32 / 7.0, 0.3]).collect();
     let acts = algo.act(&probes, 50);
-    probes.chunks(3).zip(acts.chunks(3)).map(|(o, a)| best(o).iter().zip(a).map(|(b, a)| (b - a).abs()).sum::<f32>()).sum::<f32>() / 150.0
+    probes
+        .chunks(3)
+        .zip(acts.chunks(3))
+        .map(|(o, a)| best(o).iter().zip(a).map(|(b, a)| (b - a).abs()).sum::<f32>())
+        .sum::<f32>()
+        / 150.0
 }
 
 fn each_kind(check: impl Fn(AlgorithmKind)) {
@@ -129,7 +135,10 @@ fn save_then_load_resumes_training_exactly() {
         train(restored.as_mut(), &replay, &mut twin_sampling, 5);
         assert!(weights(restored.as_ref()) == weights(original.as_ref()), "{kind:?}: training goes on identically");
         let other = ActorLayout { hidden: [16, 16], ..LAYOUT };
-        assert!(build(&config(kind), other, 7).load(&dir).is_err(), "{kind:?}: a checkpoint of another layout is refused");
+        assert!(
+            build(&config(kind), other, 7).load(&dir).is_err(),
+            "{kind:?}: a checkpoint of another layout is refused"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     });
 }

@@ -61,9 +61,16 @@ pub enum Boundary {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Obstacle {
-    Box { center: DVec3, half_extents: DVec3 },
+    Box {
+        center: DVec3,
+        half_extents: DVec3,
+    },
     /// A vertical cylinder.
-    Cylinder { center: DVec3, radius: f64, half_height: f64 },
+    Cylinder {
+        center: DVec3,
+        radius: f64,
+        half_height: f64,
+    },
 }
 
 /// Everything that fixes an arena's dynamics; validated before it gets here.
@@ -210,7 +217,9 @@ impl CollisionLog {
         )
     }
     fn write(&self, counts: CollisionCounts, touched: Touched) {
-        for (slot, value) in self.counts.iter().zip([counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle]) {
+        for (slot, value) in
+            self.counts.iter().zip([counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle])
+        {
             slot.store(value, Ordering::Relaxed);
         }
         self.touched.store(touched.any, Ordering::Relaxed);
@@ -219,7 +228,13 @@ impl CollisionLog {
 }
 
 impl EventHandler for CollisionLog {
-    fn handle_collision_event(&self, _: &RigidBodySet, colliders: &ColliderSet, event: CollisionEvent, _: Option<&ContactPair>) {
+    fn handle_collision_event(
+        &self,
+        _: &RigidBodySet,
+        colliders: &ColliderSet,
+        event: CollisionEvent,
+        _: Option<&ContactPair>,
+    ) {
         let CollisionEvent::Started(a, b, _) = event else { return };
         let (Some(a), Some(b)) = (colliders.get(a), colliders.get(b)) else { return };
         let (a, b) = (a.user_data, b.user_data);
@@ -420,9 +435,12 @@ impl Arena {
             ControlMode::Velocity { max_speed, .. } | ControlMode::Kinematic { max_speed } => {
                 Setpoint::Velocity(velocity_target(along_free_axes(commands[index]), max_speed))
             }
-            ControlMode::RotorSpeed => Setpoint::Rpm(commands[index].map(|r| if r.is_finite() { r as f64 } else { 0.0 })),
+            ControlMode::RotorSpeed => {
+                Setpoint::Rpm(commands[index].map(|r| if r.is_finite() { r as f64 } else { 0.0 }))
+            }
         };
-        let setpoints: [Setpoint; MAX_UAVS_PER_ARENA] = std::array::from_fn(|i| if i < modes.len() { setpoints(i) } else { Setpoint::Rpm([0.0; 4]) });
+        let setpoints: [Setpoint; MAX_UAVS_PER_ARENA] =
+            std::array::from_fn(|i| if i < modes.len() { setpoints(i) } else { Setpoint::Rpm([0.0; 4]) });
         self.step_setpoints(&setpoints[..self.uavs.len()]);
     }
 
@@ -477,7 +495,10 @@ impl Arena {
         states.extend(uavs.iter().map(|u| body_state(&world.bodies[u.body])));
         for (uav, state) in uavs.iter_mut().zip(states.iter()) {
             if uav.attitude_each_substep {
-                uav.rpm = uav.pid.attitude_loop(physics_dt, state.rotation, &uav.target).map(|r| r.clamp(0.0, vehicle.max_rpm()));
+                uav.rpm = uav
+                    .pid
+                    .attitude_loop(physics_dt, state.rotation, &uav.target)
+                    .map(|r| r.clamp(0.0, vehicle.max_rpm()));
             }
         }
         // All wrenches from the states at the start of the sub-step, before any is applied.
@@ -491,7 +512,15 @@ impl Arena {
             let mut wrench = own_wrench(vehicle, &spec.aero, state, uav.lagged, &uav.rpm, &uav.last_rpm);
             let downwash: f64 = (0..uavs.len())
                 .filter(|&other| other != index)
-                .map(|other| downwash_magnitude(vehicle, spec.aero.downwash, state.position, states[other].position, &uavs[other].rpm))
+                .map(|other| {
+                    downwash_magnitude(
+                        vehicle,
+                        spec.aero.downwash,
+                        state.position,
+                        states[other].position,
+                        &uavs[other].rpm,
+                    )
+                })
                 .sum();
             wrench.force += (uav.lagged * -DVec3::Z) * downwash;
             wrenches.push(wrench);
@@ -600,7 +629,12 @@ impl Arena {
     }
 
     pub fn snapshot(&self) -> ArenaSnapshot {
-        ArenaSnapshot { world: self.world.clone(), uavs: self.uavs.clone(), collisions: self.collisions.read(), tick: self.tick }
+        ArenaSnapshot {
+            world: self.world.clone(),
+            uavs: self.uavs.clone(),
+            collisions: self.collisions.read(),
+            tick: self.tick,
+        }
     }
 
     pub fn restore(&mut self, snapshot: &ArenaSnapshot) {
@@ -639,7 +673,9 @@ fn validate(spec: &ArenaSpec) -> Result<(), ArenaError> {
     }
     for (index, o) in spec.obstacles.iter().enumerate() {
         let ok = match *o {
-            Obstacle::Box { center, half_extents } => center.is_finite() && half_extents.is_finite() && half_extents.cmpgt(DVec3::ZERO).all(),
+            Obstacle::Box { center, half_extents } => {
+                center.is_finite() && half_extents.is_finite() && half_extents.cmpgt(DVec3::ZERO).all()
+            }
             Obstacle::Cylinder { center, radius, half_height } => {
                 center.is_finite() && radius.is_finite() && half_height.is_finite() && radius > 0.0 && half_height > 0.0
             }
@@ -674,7 +710,11 @@ fn add_static_geometry(colliders: &mut ColliderSet, spec: &ArenaSpec) {
             let t = THICKNESS;
             // Slabs overlap at the edges so that no gap opens at a corner.
             let wide = half + DVec3::splat(t);
-            colliders.insert(slab(DVec3::new(centre.x, centre.y, min.z - t), DVec3::new(wide.x, wide.y, t), KIND_FLOOR));
+            colliders.insert(slab(
+                DVec3::new(centre.x, centre.y, min.z - t),
+                DVec3::new(wide.x, wide.y, t),
+                KIND_FLOOR,
+            ));
             colliders.insert(slab(DVec3::new(centre.x, centre.y, max.z + t), DVec3::new(wide.x, wide.y, t), KIND_WALL));
             colliders.insert(slab(DVec3::new(min.x - t, centre.y, centre.z), DVec3::new(t, wide.y, wide.z), KIND_WALL));
             colliders.insert(slab(DVec3::new(max.x + t, centre.y, centre.z), DVec3::new(t, wide.y, wide.z), KIND_WALL));
@@ -685,13 +725,15 @@ fn add_static_geometry(colliders: &mut ColliderSet, spec: &ArenaSpec) {
     for o in &spec.obstacles {
         let collider = match *o {
             Obstacle::Box { center, half_extents } => slab(center, half_extents, KIND_OBSTACLE),
-            Obstacle::Cylinder { center, radius, half_height } => ColliderBuilder::cylinder(half_height as Real, radius as Real)
-                .translation(to_f32(center))
-                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                .friction(0.5)
-                .restitution(0.0)
-                .user_data(KIND_OBSTACLE)
-                .build(),
+            Obstacle::Cylinder { center, radius, half_height } => {
+                ColliderBuilder::cylinder(half_height as Real, radius as Real)
+                    .translation(to_f32(center))
+                    .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+                    .friction(0.5)
+                    .restitution(0.0)
+                    .user_data(KIND_OBSTACLE)
+                    .build()
+            }
         };
         colliders.insert(collider);
     }

@@ -7,10 +7,10 @@
 //! attitude loop at every physics sub-step (240 Hz, gain ≈ 0.8) with the same gains, which settles;
 //! `physics fly --attitude-rate physics` shows its step response beside the reference's.
 
-use boidspe_shared::action::action_velocity;
 use crate::forces::RigidState;
 use crate::math::{DMat3, DQuat, DVec3, euler_from_quat};
 use crate::vehicle::{GRAVITY, Vehicle};
+use boidspe_shared::action::action_velocity;
 
 const P_FOR: DVec3 = DVec3::new(0.4, 0.4, 1.25);
 const I_FOR: DVec3 = DVec3::new(0.05, 0.05, 0.05);
@@ -74,7 +74,8 @@ impl DslPid {
         integral.z = integral.z.clamp(-0.15, 0.15);
         self.integral_pos_e = integral;
 
-        let target_thrust = P_FOR * pos_e + I_FOR * integral + D_FOR * vel_e + DVec3::new(0.0, 0.0, vehicle.mass * GRAVITY);
+        let target_thrust =
+            P_FOR * pos_e + I_FOR * integral + D_FOR * vel_e + DVec3::new(0.0, 0.0, vehicle.mass * GRAVITY);
         let body_z = state.rotation * DVec3::Z;
         let scalar_thrust = target_thrust.dot(body_z).max(0.0);
         let thrust_pwm = ((scalar_thrust / (4.0 * vehicle.kf)).sqrt() - PWM2RPM_CONST) / PWM2RPM_SCALE;
@@ -133,7 +134,8 @@ mod tests {
     #[test]
     fn level_hover_commands_the_hover_rpm() {
         let vehicle = Vehicle::cf2x();
-        let state = RigidState { position: DVec3::Z, rotation: DQuat::IDENTITY, linvel: DVec3::ZERO, angvel: DVec3::ZERO };
+        let state =
+            RigidState { position: DVec3::Z, rotation: DQuat::IDENTITY, linvel: DVec3::ZERO, angvel: DVec3::ZERO };
         let mut pid = DslPid::new();
         let target = pid.position_loop(&vehicle, 1.0 / 48.0, &state, state.position, 0.0, DVec3::ZERO);
         let rpm = pid.attitude_loop(1.0 / 48.0, state.rotation, &target);

@@ -61,7 +61,9 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
             .flat_map(|t| {
                 let mode = match (p.flight, t.control) {
                     (scenario::Flight::Kinematic, _) => ControlMode::Kinematic { max_speed: t.max_speed },
-                    (scenario::Flight::Quadrotor, scenario::CommandKind::Velocity) => ControlMode::Velocity { max_speed: t.max_speed, attitude_rate },
+                    (scenario::Flight::Quadrotor, scenario::CommandKind::Velocity) => {
+                        ControlMode::Velocity { max_speed: t.max_speed, attitude_rate }
+                    }
                     (scenario::Flight::Quadrotor, scenario::CommandKind::RotorSpeed) => ControlMode::RotorSpeed,
                 };
                 std::iter::repeat_n(mode, t.count as usize)
@@ -194,5 +196,4 @@ impl Arenas {
     pub fn arena(&self, index: usize) -> &Arena {
         &self.arenas[index]
     }
-
 }

@@ -33,7 +33,12 @@ impl Rules {
             capture_radius: e.capture_radius,
             hold_ticks: (e.hold_s * hz).round() as u32,
             max_ticks: s.episode_max_ticks(),
-            crash_on: [class(CollisionClass::Uav), class(CollisionClass::Floor), class(CollisionClass::Wall), class(CollisionClass::Obstacle)],
+            crash_on: [
+                class(CollisionClass::Uav),
+                class(CollisionClass::Floor),
+                class(CollisionClass::Wall),
+                class(CollisionClass::Obstacle),
+            ],
             end_on_out_of_bounds: e.end_on_out_of_bounds,
             control_dt: 1.0 / hz,
             evader_target: e.evader_target.map(|t| (DVec3::from_array(t.center), t.radius)),
@@ -41,7 +46,6 @@ impl Rules {
             evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
         }
     }
-
 }
 
 /// One arena's episode in progress.
@@ -92,7 +96,15 @@ impl Judge {
     }
 
     /// The message for an episode that ended with `outcome`.
-    pub fn summary(&self, rules: &Rules, arena: &Arena, arena_index: u32, episode: u32, outcome: Outcome, end_tick: u64) -> EpisodeEnd {
+    pub fn summary(
+        &self,
+        rules: &Rules,
+        arena: &Arena,
+        arena_index: u32,
+        episode: u32,
+        outcome: Outcome,
+        end_tick: u64,
+    ) -> EpisodeEnd {
         let ticks = arena.tick() as u32;
         let (counts, touched) = arena.collisions();
         EpisodeEnd {
@@ -102,7 +114,11 @@ impl Judge {
             end_tick,
             ticks,
             // Capture time: when the hold completed and the capture was declared.
-            capture_s: if outcome == Outcome::Capture { (f64::from(ticks) * rules.control_dt) as f32 } else { f32::NAN },
+            capture_s: if outcome == Outcome::Capture {
+                (f64::from(ticks) * rules.control_dt) as f32
+            } else {
+                f32::NAN
+            },
             min_distance: self.min_distance as f32,
             collisions: [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle],
             last: 0,

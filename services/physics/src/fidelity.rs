@@ -13,8 +13,8 @@ use crate::vehicle::Vehicle;
 
 /// The columns of a reference file, in order.
 pub const COLUMNS: [&str; 23] = [
-    "tick", "t", "drone", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz", "rpm0", "rpm1", "rpm2",
-    "rpm3", "tvx", "tvy", "tvz",
+    "tick", "t", "drone", "x", "y", "z", "qx", "qy", "qz", "qw", "vx", "vy", "vz", "wx", "wy", "wz", "rpm0", "rpm1",
+    "rpm2", "rpm3", "tvx", "tvy", "tvz",
 ];
 
 /// The contact columns of two-drone contact cases, after [`COLUMNS`].
@@ -99,13 +99,19 @@ impl Trajectory {
         if header != base && !contacts {
             return Err(FidelityError::Header { path: path.into(), found: header.into() });
         }
-        let names: Vec<&'static str> = COLUMNS.iter().chain(if contacts { &CONTACT_COLUMNS[..] } else { &[] }).copied().collect();
+        let names: Vec<&'static str> =
+            COLUMNS.iter().chain(if contacts { &CONTACT_COLUMNS[..] } else { &[] }).copied().collect();
         let mut rows = Vec::new();
         for (index, line) in lines.filter(|(_, l)| !l.trim().is_empty()) {
             let line_no = index + 1;
             let fields: Vec<&str> = line.trim().split(',').collect();
             if fields.len() != names.len() {
-                return Err(FidelityError::Fields { path: path.into(), line: line_no, expected: names.len(), found: fields.len() });
+                return Err(FidelityError::Fields {
+                    path: path.into(),
+                    line: line_no,
+                    expected: names.len(),
+                    found: fields.len(),
+                });
             }
             let mut v = [f64::NAN; 26];
             for (slot, (field, column)) in v.iter_mut().zip(fields.iter().zip(names.iter().copied())) {
@@ -152,7 +158,12 @@ impl Trajectory {
         }
         if ticks.last().is_some_and(|t| t.len() != drones) {
             let line = ticks.iter().map(Vec::len).sum::<usize>() + 2;
-            return Err(FidelityError::Order { path: path.into(), line, tick: ticks.len() as u64 - 1, drone: ticks.last().map_or(0, Vec::len) });
+            return Err(FidelityError::Order {
+                path: path.into(),
+                line,
+                tick: ticks.len() as u64 - 1,
+                drone: ticks.last().map_or(0, Vec::len),
+            });
         }
         if contacts && drones != 2 {
             return Err(FidelityError::ContactDrones { path: path.into(), drones });
@@ -172,8 +183,26 @@ impl Trajectory {
             let s = &row.state;
             let q = s.rotation;
             let fields = [
-                row.t, s.position.x, s.position.y, s.position.z, q.x, q.y, q.z, q.w, s.linvel.x, s.linvel.y, s.linvel.z, s.angvel.x,
-                s.angvel.y, s.angvel.z, row.rpm[0], row.rpm[1], row.rpm[2], row.rpm[3], row.target_vel.x, row.target_vel.y,
+                row.t,
+                s.position.x,
+                s.position.y,
+                s.position.z,
+                q.x,
+                q.y,
+                q.z,
+                q.w,
+                s.linvel.x,
+                s.linvel.y,
+                s.linvel.z,
+                s.angvel.x,
+                s.angvel.y,
+                s.angvel.z,
+                row.rpm[0],
+                row.rpm[1],
+                row.rpm[2],
+                row.rpm[3],
+                row.target_vel.x,
+                row.target_vel.y,
                 row.target_vel.z,
             ];
             let _ = write!(out, "{},", row.tick);
@@ -248,7 +277,12 @@ pub fn fly(reference: &Trajectory, options: &FlyOptions) -> Result<Trajectory, F
     let mut arena = reference_arena(drones, options)?;
     let initial: Vec<InitialState> = reference.ticks[0]
         .iter()
-        .map(|r| InitialState { position: r.state.position, rotation: r.state.rotation, linvel: r.state.linvel, angvel: r.state.angvel })
+        .map(|r| InitialState {
+            position: r.state.position,
+            rotation: r.state.rotation,
+            linvel: r.state.linvel,
+            angvel: r.state.angvel,
+        })
         .collect();
     arena.reset(&initial)?;
     if reference.contacts {

@@ -164,7 +164,12 @@ mod tests {
     use super::*;
 
     fn level_at(z: f64) -> RigidState {
-        RigidState { position: DVec3::new(0.0, 0.0, z), rotation: DQuat::IDENTITY, linvel: DVec3::ZERO, angvel: DVec3::ZERO }
+        RigidState {
+            position: DVec3::new(0.0, 0.0, z),
+            rotation: DQuat::IDENTITY,
+            linvel: DVec3::ZERO,
+            angvel: DVec3::ZERO,
+        }
     }
 
     #[test]
@@ -217,7 +222,10 @@ mod tests {
         // Straight above, both rules agree; the column widens with the drop.
         for dz in [0.01, 0.1, 0.4] {
             let above = below + DVec3::Z * dz;
-            assert_eq!(downwash_magnitude(&v, Downwash::Wake, below, above, &rpm), downwash_magnitude(&v, Downwash::Capped, below, above, &rpm));
+            assert_eq!(
+                downwash_magnitude(&v, Downwash::Wake, below, above, &rpm),
+                downwash_magnitude(&v, Downwash::Capped, below, above, &rpm)
+            );
         }
         let edge = 2.0 * v.frame_radius() + WAKE_SPREAD * 1.0;
         assert!(downwash_magnitude(&v, Downwash::Wake, below, below + DVec3::new(edge - 1e-3, 0.0, 1.0), &rpm) > 0.0);

@@ -89,7 +89,8 @@ impl Rewards {
         let mut pursuer_sum = 0.0;
         if let [only] = self.pursuers[..] {
             let d = self.positions[only].distance(evader);
-            let r = p.distance_gain * (self.last_distance[index] - d) - if d > p.far_distance { p.far_penalty } else { 0.0 }
+            let r = p.distance_gain * (self.last_distance[index] - d)
+                - if d > p.far_distance { p.far_penalty } else { 0.0 }
                 + if d < p.near_distance { p.near_reward } else { 0.0 };
             self.last_distance[index] = d;
             out[only] = r as f32;
@@ -127,7 +128,8 @@ impl Rewards {
             Some(Outcome::Reached) => -p.target_reward,
             _ => 0.0,
         };
-        let crash = |i: usize| if outcome == Some(Outcome::Crash) && touched & (1 << i) != 0 { -p.crash_penalty } else { 0.0 };
+        let crash =
+            |i: usize| if outcome == Some(Outcome::Crash) && touched & (1 << i) != 0 { -p.crash_penalty } else { 0.0 };
         let mut pursuer_crashes = 0.0;
         for &i in &self.pursuers {
             out[i] += (pursuer_bonus + crash(i)) as f32;
@@ -146,7 +148,9 @@ mod tests {
     use std::path::Path;
 
     fn rewards(pursuers: u32) -> Rewards {
-        let text = format!("[reward]\ndistance_gain = 10.0\n[[team]]\nrole = \"pursuer\"\ncount = {pursuers}\n[[team]]\nrole = \"evader\"\n");
+        let text = format!(
+            "[reward]\ndistance_gain = 10.0\n[[team]]\nrole = \"pursuer\"\ncount = {pursuers}\n[[team]]\nrole = \"evader\"\n"
+        );
         Rewards::new(&Scenario::parse(&text, Path::new("r.toml")).unwrap())
     }
 

@@ -7,7 +7,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use boidspe_shared::bus::{Bus, SliceOutlet};
-use boidspe_shared::messages::{COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState};
+use boidspe_shared::messages::{
+    COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState,
+};
 use boidspe_shared::resume::{ResumePoint, pipeline_file};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
@@ -33,7 +35,9 @@ impl Recorder {
     /// A new recording, or for a resumed run more rows for the one its first segment began.
     fn create(ctx: &StageContext, resume: &ResumePoint) -> Result<Self, StageError> {
         let path = ctx.run_dir.join(pipeline_file(RECORDING, ctx.pipeline));
-        let (file, new) = resume.open_table(&path).map_err(|e| StageError::Failure(format!("cannot open {}: {e}", path.display())))?;
+        let (file, new) = resume
+            .open_table(&path)
+            .map_err(|e| StageError::Failure(format!("cannot open {}: {e}", path.display())))?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
         if new {
             writeln!(out, "{RECORDING_HEADER}").map_err(write_error)?;
@@ -164,7 +168,14 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            let mut end = self.judges[a].summary(&self.rules, self.arenas.arena(a), (first + a) as u32, episode as u32, outcome, self.tick);
+            let mut end = self.judges[a].summary(
+                &self.rules,
+                self.arenas.arena(a),
+                (first + a) as u32,
+                episode as u32,
+                outcome,
+                self.tick,
+            );
             [end.pursuer_return, end.evader_return] = self.rewards.returns(a);
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
@@ -173,7 +184,12 @@ impl<S: Service> Physics<S> {
                 continue;
             }
             let hold = self.judges[a].hold_progress(&self.rules);
-            self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState { reward: self.uav_rewards[i], ended: self.ended[a], hold, ..frame_entry(&self.arenas, i) }));
+            self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState {
+                reward: self.uav_rewards[i],
+                ended: self.ended[a],
+                hold,
+                ..frame_entry(&self.arenas, i)
+            }));
             self.arenas.reset(a).map_err(|e| StageError::Failure(format!("arena {}: {e}", first + a)))?;
             reset = true;
             self.judges[a] = Judge::default();
@@ -222,7 +238,12 @@ pub const TIMING: &str = "timing.json";
 
 impl TickTimer {
     pub fn new() -> Self {
-        Self { last: None, periods_ns: Vec::with_capacity(TIMED_TICKS), steps_ns: Vec::with_capacity(TIMED_TICKS), started: None }
+        Self {
+            last: None,
+            periods_ns: Vec::with_capacity(TIMED_TICKS),
+            steps_ns: Vec::with_capacity(TIMED_TICKS),
+            started: None,
+        }
     }
 
     fn tick(&mut self) {
@@ -254,7 +275,8 @@ impl TickTimer {
             v
         };
         let (periods, steps) = (sorted(&self.periods_ns), sorted(&self.steps_ns));
-        let pct = |v: &[u64], p: f64| v.get(((v.len() as f64 - 1.0) * p).round() as usize).map_or(0.0, |ns| *ns as f64 / 1e3);
+        let pct =
+            |v: &[u64], p: f64| v.get(((v.len() as f64 - 1.0) * p).round() as usize).map_or(0.0, |ns| *ns as f64 / 1e3);
         let elapsed = match (self.started, self.last) {
             (Some(a), Some(b)) => b.duration_since(a).as_secs_f64(),
             _ => 0.0,
@@ -336,11 +358,18 @@ where
                     t.tick();
                 }
                 if tick != physics.tick || physics.done() {
-                    return Err(StageError::Failure(format!("commands for tick {tick} while at tick {}", physics.tick)));
+                    return Err(StageError::Failure(format!(
+                        "commands for tick {tick} while at tick {}",
+                        physics.tick
+                    )));
                 }
                 let commands = sample.payload();
                 if commands.len() != physics.commands.len() {
-                    return Err(StageError::Failure(format!("{} commands for {} UAVs", commands.len(), physics.commands.len())));
+                    return Err(StageError::Failure(format!(
+                        "{} commands for {} UAVs",
+                        commands.len(),
+                        physics.commands.len()
+                    )));
                 }
                 physics.commands.copy_from_slice(commands);
                 drop(sample);
@@ -369,7 +398,8 @@ where
     }
     if let Some(t) = &timer {
         let path = ctx.run_dir.join(pipeline_file(TIMING, ctx.pipeline));
-        std::fs::write(&path, t.summary()).map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
+        std::fs::write(&path, t.summary())
+            .map_err(|e| StageError::Failure(format!("cannot write {}: {e}", path.display())))?;
     }
     Ok(ended)
 }

@@ -44,12 +44,7 @@ impl Vehicle {
         Self {
             mass: 0.027,
             inertia: DVec3::new(1.4e-5, 1.4e-5, 2.17e-5),
-            rotors: [
-                DVec3::new(a, -a, 0.0),
-                DVec3::new(-a, -a, 0.0),
-                DVec3::new(-a, a, 0.0),
-                DVec3::new(a, a, 0.0),
-            ],
+            rotors: [DVec3::new(a, -a, 0.0), DVec3::new(-a, -a, 0.0), DVec3::new(-a, a, 0.0), DVec3::new(a, a, 0.0)],
             yaw_sign: [-1.0, 1.0, -1.0, 1.0],
             kf: 3.16e-10,
             km: 7.94e-12,

@@ -110,7 +110,8 @@ fn the_same_seed_and_commands_give_bit_identical_states() {
 
 #[test]
 fn snapshot_restore_continue_is_bit_identical() {
-    let mut arena = arena(spec(AeroEffects::PYB_GND_DRAG_DW, vec![VELOCITY; 2]), &[at(-0.4, 0.0, 1.0), at(0.4, 0.05, 1.0)]);
+    let mut arena =
+        arena(spec(AeroEffects::PYB_GND_DRAG_DW, vec![VELOCITY; 2]), &[at(-0.4, 0.0, 1.0), at(0.4, 0.05, 1.0)]);
     let step = |arena: &mut boidspe_physics::arena::Arena, ticks: u32| {
         (0..ticks)
             .map(|_| {
@@ -185,7 +186,10 @@ fn a_one_dimensional_arena_moves_uavs_along_x_only_at_full_speed_along_it() {
 fn kinematic_flight_moves_at_the_commanded_velocity_from_the_first_tick_and_a_wall_still_stops_it() {
     const KINEMATIC: ControlMode = ControlMode::Kinematic { max_speed: 0.5 };
     // Aerodynamics on, to show that they do not act: no downwash from the UAV straight above.
-    let mut arena = arena(spec(AeroEffects::PYB_GND_DRAG_DW, vec![KINEMATIC; 3]), &[at(0.0, 0.0, 1.0), at(0.0, 0.0, 1.5), at(2.5, 1.0, 1.0)]);
+    let mut arena = arena(
+        spec(AeroEffects::PYB_GND_DRAG_DW, vec![KINEMATIC; 3]),
+        &[at(0.0, 0.0, 1.0), at(0.0, 0.0, 1.5), at(2.5, 1.0, 1.0)],
+    );
     for tick in 1..=48u32 {
         // Up and along +y at 0.5 * 0.6 = 0.3 m/s; the one above hovers; the third heads into the +x wall.
         arena.step(&[[0.0, 0.6, 0.8, 0.6], [0.0; 4], TOWARD_PLUS_X]);

@@ -13,7 +13,8 @@ use boidspe_physics::fidelity::{Deviation, FlyOptions, ReferenceMode, Trajectory
 use common::reference;
 
 const CASES: [&str; 3] = ["hover", "steps", "ground"];
-const MODES: [(ReferenceMode, &str); 2] = [(ReferenceMode::Pyb, "pyb"), (ReferenceMode::PybGndDragDw, "pyb_gnd_drag_dw")];
+const MODES: [(ReferenceMode, &str); 2] =
+    [(ReferenceMode::Pyb, "pyb"), (ReferenceMode::PybGndDragDw, "pyb_gnd_drag_dw")];
 
 fn deviation(case: &str, mode: ReferenceMode, suffix: &str, one_tick: bool) -> Deviation {
     let theirs = Trajectory::read(&reference(&format!("{case}_{suffix}.csv"))).unwrap();
@@ -57,7 +58,15 @@ fn physics_fly_writes_the_same_columns_rows_and_order() {
     let out = std::env::temp_dir().join(format!("boidspe-fly-{}.csv", std::process::id()));
     let input = reference("steps_pyb_gnd_drag_dw.csv");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_physics"))
-        .args(["fly", input.to_str().unwrap(), "--mode", "pyb-gnd-drag-dw", "--one-tick", "--out", out.to_str().unwrap()])
+        .args([
+            "fly",
+            input.to_str().unwrap(),
+            "--mode",
+            "pyb-gnd-drag-dw",
+            "--one-tick",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .status()
         .unwrap();
     assert!(status.success());

@@ -33,7 +33,11 @@ fn free_fall_matches_semi_implicit_euler_under_g() {
         let s = arena.uav_state(0).body;
         // v_n = −g n dt, z_n = z0 − g dt² n(n+1)/2: semi-implicit Euler, exact up to f32 rounding.
         assert!((s.linvel.z + GRAVITY * n * dt).abs() < 1e-5, "tick {tick}: vz {}", s.linvel.z);
-        assert!((s.position.z - (2.5 - GRAVITY * dt * dt * n * (n + 1.0) / 2.0)).abs() < 1e-5, "tick {tick}: z {}", s.position.z);
+        assert!(
+            (s.position.z - (2.5 - GRAVITY * dt * dt * n * (n + 1.0) / 2.0)).abs() < 1e-5,
+            "tick {tick}: z {}",
+            s.position.z
+        );
     }
 }
 

@@ -30,14 +30,21 @@ fn bare_rapier(n: usize, steps: usize) -> u64 {
     let mut colliders = ColliderSet::new();
     let handles: Vec<_> = (0..n)
         .map(|i| {
-            let h = bodies.insert(RigidBodyBuilder::dynamic().translation(Vector::new(i as f32, 0.0, 1.0)).can_sleep(false));
-            colliders.insert_with_parent(ColliderBuilder::cylinder(0.0125, 0.06).active_events(ActiveEvents::COLLISION_EVENTS), h, &mut bodies);
+            let h = bodies
+                .insert(RigidBodyBuilder::dynamic().translation(Vector::new(i as f32, 0.0, 1.0)).can_sleep(false));
+            colliders.insert_with_parent(
+                ColliderBuilder::cylinder(0.0125, 0.06).active_events(ActiveEvents::COLLISION_EVENTS),
+                h,
+                &mut bodies,
+            );
             h
         })
         .collect();
     let params = IntegrationParameters { num_solver_iterations: 1, ..IntegrationParameters::default() };
-    let (mut pipeline, mut islands, mut broad, mut narrow) = (PhysicsPipeline::new(), IslandManager::new(), BroadPhaseBvh::new(), NarrowPhase::new());
-    let (mut ij, mut mj, mut soft, mut ccd) = (ImpulseJointSet::new(), MultibodyJointSet::new(), SoftBodySet::new(), CCDSolver::new());
+    let (mut pipeline, mut islands, mut broad, mut narrow) =
+        (PhysicsPipeline::new(), IslandManager::new(), BroadPhaseBvh::new(), NarrowPhase::new());
+    let (mut ij, mut mj, mut soft, mut ccd) =
+        (ImpulseJointSet::new(), MultibodyJointSet::new(), SoftBodySet::new(), CCDSolver::new());
     let mut step = |bodies: &mut RigidBodySet, colliders: &mut ColliderSet| {
         for h in &handles {
             let b = &mut bodies[*h];
@@ -45,7 +52,21 @@ fn bare_rapier(n: usize, steps: usize) -> u64 {
             b.reset_torques(false);
             b.add_force(Vector::new(0.0, 0.0, 9.8 * b.mass()), false);
         }
-        pipeline.step(Vector::new(0.0, 0.0, -9.8), &params, &mut islands, &mut broad, &mut narrow, bodies, colliders, &mut ij, &mut mj, &mut soft, &mut ccd, &(), &());
+        pipeline.step(
+            Vector::new(0.0, 0.0, -9.8),
+            &params,
+            &mut islands,
+            &mut broad,
+            &mut narrow,
+            bodies,
+            colliders,
+            &mut ij,
+            &mut mj,
+            &mut soft,
+            &mut ccd,
+            &(),
+            &(),
+        );
     };
     for _ in 0..100 {
         step(&mut bodies, &mut colliders);
@@ -74,9 +95,23 @@ fn ticks_allocate_only_what_rapiers_own_step_does() {
     let physics_rate = ControlMode::Velocity { max_speed: 0.5, attitude_rate: AttitudeRate::Physics };
     let kinematic = ControlMode::Kinematic { max_speed: 0.5 };
     let modes = vec![VELOCITY, VELOCITY, physics_rate, ControlMode::RotorSpeed, VELOCITY, kinematic];
-    let initial = [at(-0.4, 0.0, 1.0), at(0.4, 0.0, 1.0), at(0.0, 1.0, 1.0), at(0.0, -1.0, 0.5), at(2.7, 2.0, 1.5), at(-2.7, -2.0, 1.5)];
+    let initial = [
+        at(-0.4, 0.0, 1.0),
+        at(0.4, 0.0, 1.0),
+        at(0.0, 1.0, 1.0),
+        at(0.0, -1.0, 0.5),
+        at(2.7, 2.0, 1.5),
+        at(-2.7, -2.0, 1.5),
+    ];
     let mut arena = arena(spec(aero, modes), &initial);
-    let commands = [[1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0], [0.0, 0.3, 1.0, 0.5], [0.0; 4], [1.0, 0.0, 0.0, 1.0], [-1.0, 0.0, 0.0, 1.0]];
+    let commands = [
+        [1.0, 0.0, 0.0, 1.0],
+        [-1.0, 0.0, 0.0, 1.0],
+        [0.0, 0.3, 1.0, 0.5],
+        [0.0; 4],
+        [1.0, 0.0, 0.0, 1.0],
+        [-1.0, 0.0, 0.0, 1.0],
+    ];
     (0..240).for_each(|_| arena.step(&commands));
     let first = allocations_during(|| (0..240).for_each(|_| arena.step(&commands)));
     let second = allocations_during(|| (0..240).for_each(|_| arena.step(&commands)));

@@ -37,7 +37,11 @@ fn pos(s: &UavState) -> V3 {
 /// A direction at full speed, or hover for a zero direction.
 fn full_speed(dir: V3) -> [f32; 4] {
     let n = norm(dir);
-    if n > 1e-12 && n.is_finite() { [(dir[0] / n) as f32, (dir[1] / n) as f32, (dir[2] / n) as f32, 1.0] } else { [0.0; 4] }
+    if n > 1e-12 && n.is_finite() {
+        [(dir[0] / n) as f32, (dir[1] / n) as f32, (dir[2] / n) as f32, 1.0]
+    } else {
+        [0.0; 4]
+    }
 }
 
 /// What a brain knows of its arena, fixed for the run.
@@ -212,7 +216,9 @@ mod tests {
     use std::path::Path;
 
     fn scenario(pursuer: &str, evader: &str) -> Scenario {
-        let text = format!("seed = 5\n[[team]]\nrole = \"pursuer\"\nbrain = \"{pursuer}\"\n[[team]]\nrole = \"evader\"\nbrain = \"{evader}\"\n");
+        let text = format!(
+            "seed = 5\n[[team]]\nrole = \"pursuer\"\nbrain = \"{pursuer}\"\n[[team]]\nrole = \"evader\"\nbrain = \"{evader}\"\n"
+        );
         Scenario::parse(&text, Path::new("t.toml")).unwrap()
     }
 

@@ -80,13 +80,22 @@ impl LearnedBrain {
             // The warm-up counts the steps of the earlier segments too, and of every pipeline: all
             // feed the one learner.
             // A warm-up step is a decision: `action_repeat` ticks.
-            warmup_ticks: (u64::from(l.warmup_steps) * u64::from(l.action_repeat)).saturating_sub(resume.steps_done).div_ceil(u64::from(s.total_arenas())),
+            warmup_ticks: (u64::from(l.warmup_steps) * u64::from(l.action_repeat))
+                .saturating_sub(resume.steps_done)
+                .div_ceil(u64::from(s.total_arenas())),
             repeat: l.action_repeat,
             // The explorers step once a decision.
             explorers: vec![Explorer::new(l, s.physics.control_hz as f64 / f64::from(l.action_repeat)); arenas],
             // Each segment draws its own noise, not the first segment's again.
             noise: (0..arenas)
-                .map(|a| rng::stream(s.seed, Stream::Exploration, rng::brain_index(agent, first_arena + a as u32), u64::from(resume.segment)))
+                .map(|a| {
+                    rng::stream(
+                        s.seed,
+                        Stream::Exploration,
+                        rng::brain_index(agent, first_arena + a as u32),
+                        u64::from(resume.segment),
+                    )
+                })
                 .collect(),
             current: vec![0.0; arenas * obs_dim],
             previous: vec![0.0; arenas * obs_dim],
@@ -125,7 +134,14 @@ impl LearnedBrain {
     /// into `row` and returns true: r is the sum of the rewards of the ticks it was held.
     /// `final_states` are the states the arena's episode ended in when the frame says it ended
     /// (o' of its last transition; `states` are then the next episode's first).
-    pub fn observe(&mut self, arena: usize, states: &[UavState], final_states: Option<&[UavState]>, me: usize, row: &mut [f32]) -> bool {
+    pub fn observe(
+        &mut self,
+        arena: usize,
+        states: &[UavState],
+        final_states: Option<&[UavState]>,
+        me: usize,
+        row: &mut [f32],
+    ) -> bool {
         let (d, ad) = (self.obs_dim, self.action_dim);
         let obs = &mut self.current[arena * d..(arena + 1) * d];
         self.observer.observe(states, obs);
@@ -198,7 +214,9 @@ mod tests {
     use std::path::Path;
 
     fn brain_of(learner: &str, resume: &ResumePoint) -> LearnedBrain {
-        let text = format!("[learner]\nhidden = [8, 8]\n{learner}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n");
+        let text = format!(
+            "[learner]\nhidden = [8, 8]\n{learner}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n"
+        );
         LearnedBrain::new(&Scenario::parse(&text, Path::new("l.toml")).unwrap(), 0, 0, resume).unwrap()
     }
 
@@ -310,7 +328,10 @@ mod tests {
         assert!(matches!(b.load_weights(3, layout.hash(), &bad), Err(WeightsError::NonFinite { index: 3, .. })));
         assert_eq!(b.actor.weights(), &good[..], "the refused blobs were not taken");
         assert_eq!(b.version, Some(3), "but their versions arrived: the tick goes on with the old weights");
-        assert!(matches!(b.load_weights(2, layout.hash(), &vec![0.02; layout.param_count()]), Ok(false)), "an older version is ignored");
+        assert!(
+            matches!(b.load_weights(2, layout.hash(), &vec![0.02; layout.param_count()]), Ok(false)),
+            "an older version is ignored"
+        );
         assert_eq!((b.version, b.actor.weights()), (Some(3), &good[..]));
     }
 
@@ -338,7 +359,9 @@ mod tests {
     #[test]
     fn an_episode_s_last_transition_ends_in_its_final_state_and_says_how_it_ended() {
         let d = brain().layout().obs_dim as usize;
-        for (outcome, ends) in [(Outcome::Timeout, [0.0, 1.0]), (Outcome::Capture, [1.0, 0.0]), (Outcome::Crash, [1.0, 0.0])] {
+        for (outcome, ends) in
+            [(Outcome::Timeout, [0.0, 1.0]), (Outcome::Capture, [1.0, 0.0]), (Outcome::Crash, [1.0, 0.0])]
+        {
             // With a repeat of 4 too: the episode's end completes the decision early.
             for repeat in [1, 4] {
                 let mut b = brain_of(&format!("warmup_steps = 0\naction_repeat = {repeat}"), &ResumePoint::fresh(1));
@@ -350,7 +373,11 @@ mod tests {
                 let mut next = [uav(-1.5), uav(1.0)];
                 next[0].ended = outcome as u32;
                 assert!(b.observe(0, &next, Some(&[uav(0.6), uav(1.0)]), 0, &mut row));
-                assert!((row[d + 4] - 0.2).abs() < 1e-6, "o' is the final state, not the next episode's: {}", row[d + 4]);
+                assert!(
+                    (row[d + 4] - 0.2).abs() < 1e-6,
+                    "o' is the final state, not the next episode's: {}",
+                    row[d + 4]
+                );
                 assert_eq!(row[2 * d + 4..], ends, "{outcome:?}");
                 b.act(0, 1);
                 next[0].ended = 0;

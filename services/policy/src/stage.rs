@@ -6,7 +6,8 @@
 use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::bus::Bus;
 use boidspe_shared::messages::{
-    ACTION, ActionHeader, FRAME, FrameHeader, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS, WeightsHeader,
+    ACTION, ActionHeader, FRAME, FrameHeader, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS,
+    WeightsHeader,
 };
 use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::scenario::LearnMode;
@@ -31,18 +32,23 @@ where
     let s = &ctx.scenario;
     let uavs = s.uavs_per_arena();
     if agent >= uavs {
-        return Err(StageError::Failure(format!("agent {agent} does not exist: the scenario has {uavs} UAVs per arena")));
+        return Err(StageError::Failure(format!(
+            "agent {agent} does not exist: the scenario has {uavs} UAVs per arena"
+        )));
     }
     let team = s.uav_teams().nth(agent as usize).expect("agent within the arena").clone();
     let arenas = s.arena.count;
     let (n, me) = (uavs as usize, agent as usize);
     let view = ArenaView::new(s);
-    let scripted: Option<Vec<AgentBrain>> = (0..arenas).map(|a| AgentBrain::new(s, agent, ctx.first_arena() + a)).collect();
+    let scripted: Option<Vec<AgentBrain>> =
+        (0..arenas).map(|a| AgentBrain::new(s, agent, ctx.first_arena() + a)).collect();
     let mut driver = match scripted {
         Some(brains) => Driver::Scripted(brains),
         None => {
             let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(StageError::Failure)?;
-            Driver::Learned(Box::new(LearnedBrain::new(s, agent, ctx.first_arena(), &resume).map_err(StageError::Failure)?))
+            Driver::Learned(Box::new(
+                LearnedBrain::new(s, agent, ctx.first_arena(), &resume).map_err(StageError::Failure)?,
+            ))
         }
     };
     let learns = team.learn;
@@ -50,8 +56,13 @@ where
     let actions = bus.slice_outlet::<ActionHeader, [f32; 4]>(ACTION.of(agent), arenas as usize)?;
     let layout = ActorLayout::of_scenario(s);
     let row = row_len(&layout);
-    let transitions = if learns { Some(bus.slice_outlet::<TransitionHeader, f32>(TRANSITION.of(agent), arenas as usize * row)?) } else { None };
-    let weights = if learns { Some(bus.slice_inlet::<WeightsHeader, f32>(WEIGHTS.of(team.role.index()))?) } else { None };
+    let transitions = if learns {
+        Some(bus.slice_outlet::<TransitionHeader, f32>(TRANSITION.of(agent), arenas as usize * row)?)
+    } else {
+        None
+    };
+    let weights =
+        if learns { Some(bus.slice_inlet::<WeightsHeader, f32>(WEIGHTS.of(team.role.index()))?) } else { None };
     let sync_ticks = u64::from(s.learner.sync_ticks);
     let deterministic = s.learner.mode == LearnMode::Deterministic;
     // The version frame t needs before the agent acts on it.
@@ -70,7 +81,9 @@ where
     let act = |driver: &mut Driver, tick: u64, states: &[UavState]| -> Result<(), StageError> {
         let out = ActionHeader { tick, agent, arenas };
         match driver {
-            Driver::Scripted(brains) => actions.publish(out, arenas as usize, |a| brains[a].act(&view, me, &states[a * n..(a + 1) * n]))?,
+            Driver::Scripted(brains) => {
+                actions.publish(out, arenas as usize, |a| brains[a].act(&view, me, &states[a * n..(a + 1) * n]))?
+            }
             Driver::Learned(brain) => actions.publish(out, arenas as usize, |a| brain.act(a, tick))?,
         }
         Ok(())

@@ -4,10 +4,10 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
-use crate::limits::MAX_ARENAS;
 use super::error::{ErrorKind, ScenarioError};
 use super::physics::Boundary;
 use super::source::{S, Source, below, finite3, in_range, opt, positive};
+use crate::limits::MAX_ARENAS;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(tag = "shape", rename_all = "kebab-case")]
@@ -77,7 +77,8 @@ pub(super) struct RawObstacle {
 
 pub(super) fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, ScenarioError> {
     let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, "arena.count", v, 1..=MAX_ARENAS))?;
-    let bounds_min = raw.bounds_min.as_ref().map_or(Ok(DEFAULT_BOUNDS_MIN), |v| finite3(source, "arena.bounds_min", v))?;
+    let bounds_min =
+        raw.bounds_min.as_ref().map_or(Ok(DEFAULT_BOUNDS_MIN), |v| finite3(source, "arena.bounds_min", v))?;
     let bounds_max = match &raw.bounds_max {
         Some(v) => {
             let max = finite3(source, "arena.bounds_max", v)?;
@@ -90,7 +91,9 @@ pub(super) fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, Sc
                 raw.bounds_min.as_ref().map(|s| s.span()),
                 "arena.bounds_min",
                 ErrorKind::Inconsistent,
-                format!("{bounds_min:?} must be below the default maximum {DEFAULT_BOUNDS_MAX:?}; set arena.bounds_max"),
+                format!(
+                    "{bounds_min:?} must be below the default maximum {DEFAULT_BOUNDS_MAX:?}; set arena.bounds_max"
+                ),
             ));
         }
     };
@@ -100,8 +103,17 @@ pub(super) fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, Sc
         let span = o.span();
         let o = o.into_inner();
         let center = finite3(source, &key("center"), &o.center)?;
-        let missing = |k: &str| source.error(Some(span.clone()), &key(k), ErrorKind::MissingKey, format!("a {k} is required for this shape"));
-        let extra = |k: &str, sp: Range<usize>| source.error(Some(sp), &key(k), ErrorKind::UnknownKey, format!("`{k}` does not apply to this shape"));
+        let missing = |k: &str| {
+            source.error(
+                Some(span.clone()),
+                &key(k),
+                ErrorKind::MissingKey,
+                format!("a {k} is required for this shape"),
+            )
+        };
+        let extra = |k: &str, sp: Range<usize>| {
+            source.error(Some(sp), &key(k), ErrorKind::UnknownKey, format!("`{k}` does not apply to this shape"))
+        };
         obstacles.push(match *o.shape.get_ref() {
             Shape::Box => {
                 if let Some(r) = &o.radius {
@@ -129,7 +141,11 @@ pub(super) fn validate_arena(source: &Source, raw: RawArena) -> Result<Arena, Sc
                 Obstacle::Cylinder {
                     center,
                     radius: positive(source, &key("radius"), o.radius.as_ref().ok_or_else(|| missing("radius"))?)?,
-                    half_height: positive(source, &key("half_height"), o.half_height.as_ref().ok_or_else(|| missing("half_height"))?)?,
+                    half_height: positive(
+                        source,
+                        &key("half_height"),
+                        o.half_height.as_ref().ok_or_else(|| missing("half_height"))?,
+                    )?,
                 }
             }
         });

@@ -127,12 +127,19 @@ pub(super) struct RawController {
     pub(super) evader_lag_s: Option<S<f64>>,
 }
 
-pub(super) fn validate_controller(source: &Source, raw: RawController, episode: &Episode, arena: &Arena) -> Result<Controller, ScenarioError> {
+pub(super) fn validate_controller(
+    source: &Source,
+    raw: RawController,
+    episode: &Episode,
+    arena: &Arena,
+) -> Result<Controller, ScenarioError> {
     let key = |k: &str| format!("controller.{k}");
     let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
         value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
     };
-    let length = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v));
+    let length = |value: &Option<S<f64>>, k: &str, default: f64| {
+        value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v))
+    };
     let weight = |value: &Option<S<f64>>, k: &str, default: f64| number(value, k, default, 0.0..=100.0);
     let strike_distance = length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?;
     let c = Controller {
@@ -155,11 +162,20 @@ pub(super) fn validate_controller(source: &Source, raw: RawController, episode: 
         strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
         strike_distance,
         intercept_distance: length(&raw.intercept_distance, "intercept_distance", 2.0 * strike_distance)?,
-        evader_lag_s: raw.evader_lag_s.as_ref().map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0)).transpose()?,
+        evader_lag_s: raw
+            .evader_lag_s
+            .as_ref()
+            .map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0))
+            .transpose()?,
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());
-        return Err(source.error(span, "controller.policy_weight", ErrorKind::Inconsistent, "the three weights are all zero: no command would move a pursuer".into()));
+        return Err(source.error(
+            span,
+            "controller.policy_weight",
+            ErrorKind::Inconsistent,
+            "the three weights are all zero: no command would move a pursuer".into(),
+        ));
     }
     // The gates keep corner_inset off the faces of the layout's axes: from half the arena's extent
     // on, there is no room left between the faces for them.

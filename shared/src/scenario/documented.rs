@@ -111,7 +111,8 @@ fn documented(readme: &str) -> BTreeMap<String, BTreeSet<String>> {
 fn the_scenario_readme_documents_exactly_the_keys_the_parser_accepts() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/README.md")).unwrap();
     let docs = documented(&readme);
-    let sections: BTreeSet<String> = docs.keys().filter(|s| !["top", "arena.obstacles"].contains(&s.as_str())).cloned().collect();
+    let sections: BTreeSet<String> =
+        docs.keys().filter(|s| !["top", "arena.obstacles"].contains(&s.as_str())).cloned().collect();
     let top: BTreeSet<String> = docs["top"].union(&sections).cloned().collect();
     let accepted = [
         ("top", keys_of::<RawScenario>()),
@@ -132,7 +133,10 @@ fn the_scenario_readme_documents_exactly_the_keys_the_parser_accepts() {
         let written = if section == "top" { top.clone() } else { docs.get(section).cloned().unwrap_or_default() };
         let undocumented: Vec<_> = keys.difference(&written).collect();
         let unknown: Vec<_> = written.difference(&keys).collect();
-        assert!(undocumented.is_empty() && unknown.is_empty(), "[{section}]: accepted but not documented {undocumented:?}; documented but not accepted {unknown:?}");
+        assert!(
+            undocumented.is_empty() && unknown.is_empty(),
+            "[{section}]: accepted but not documented {undocumented:?}; documented but not accepted {unknown:?}"
+        );
     }
 }
 

@@ -57,7 +57,8 @@ pub(super) struct RawEpisode {
 }
 
 pub(super) fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physics) -> Result<Episode, ScenarioError> {
-    let capture_radius = raw.capture_radius.as_ref().map_or(Ok(0.2), |v| in_range(source, "episode.capture_radius", v, 0.0..=10.0))?;
+    let capture_radius =
+        raw.capture_radius.as_ref().map_or(Ok(0.2), |v| in_range(source, "episode.capture_radius", v, 0.0..=10.0))?;
     let hold_s = raw.hold_s.as_ref().map_or(Ok(0.5), |v| in_range(source, "episode.hold_s", v, 0.0..=3600.0))?;
     let max_s = raw.max_s.as_ref().map_or(Ok(20.0), |v| in_range(source, "episode.max_s", v, 0.0..=86_400.0))?;
     let tick = 1.0 / f64::from(physics.control_hz);
@@ -83,18 +84,36 @@ pub(super) fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physi
 }
 
 /// A target ball lies inside the arena, with a positive radius.
-pub(super) fn check_target(source: &Source, key: &str, span: Option<std::ops::Range<usize>>, t: &Target, arena: &Arena) -> Result<(), ScenarioError> {
-    let inside = t.center.iter().enumerate().all(|(a, c)| c.is_finite() && (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
+pub(super) fn check_target(
+    source: &Source,
+    key: &str,
+    span: Option<std::ops::Range<usize>>,
+    t: &Target,
+    arena: &Arena,
+) -> Result<(), ScenarioError> {
+    let inside = t
+        .center
+        .iter()
+        .enumerate()
+        .all(|(a, c)| c.is_finite() && (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
     if !inside {
         return Err(source.error(
             span,
             key,
             ErrorKind::Inconsistent,
-            format!("its center {:?} lies outside the arena bounds {:?}..{:?}", t.center, arena.bounds_min, arena.bounds_max),
+            format!(
+                "its center {:?} lies outside the arena bounds {:?}..{:?}",
+                t.center, arena.bounds_min, arena.bounds_max
+            ),
         ));
     }
     if !(t.radius.is_finite() && t.radius > 0.0) {
-        return Err(source.error(span, key, ErrorKind::OutOfRange, format!("its radius {} must be a positive finite number", t.radius)));
+        return Err(source.error(
+            span,
+            key,
+            ErrorKind::OutOfRange,
+            format!("its radius {} must be a positive finite number", t.radius),
+        ));
     }
     Ok(())
 }

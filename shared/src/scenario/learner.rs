@@ -2,9 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::limits::TRANSITION_DEPTH;
 use super::error::{ErrorKind, ScenarioError};
 use super::source::{S, Source, in_range, opt};
+use crate::limits::TRANSITION_DEPTH;
 
 /// The learning algorithm behind the learner's `Algorithm` trait.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -157,19 +157,34 @@ pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learn
     if let Some(h) = &raw.hidden
         && !hidden.iter().all(|w| (1..=4096).contains(w))
     {
-        return Err(source.error(Some(h.span()), &key("hidden"), ErrorKind::OutOfRange, format!("{hidden:?}: each width must be in [1, 4096]")));
+        return Err(source.error(
+            Some(h.span()),
+            &key("hidden"),
+            ErrorKind::OutOfRange,
+            format!("{hidden:?}: each width must be in [1, 4096]"),
+        ));
     }
     let warmup_hold_s = opt(&raw.warmup_hold_s, [0.5, 1.0]);
     if let Some(h) = &raw.warmup_hold_s
         && !(warmup_hold_s[0] > 0.0 && warmup_hold_s[0] <= warmup_hold_s[1] && warmup_hold_s[1] <= 3600.0)
     {
-        return Err(source.error(Some(h.span()), &key("warmup_hold_s"), ErrorKind::OutOfRange, format!("{warmup_hold_s:?}: [shortest, longest] with 0 < shortest ≤ longest ≤ 3600")));
+        return Err(source.error(
+            Some(h.span()),
+            &key("warmup_hold_s"),
+            ErrorKind::OutOfRange,
+            format!("{warmup_hold_s:?}: [shortest, longest] with 0 < shortest ≤ longest ≤ 3600"),
+        ));
     }
     let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
     if let Some(c) = &raw.command
         && c.get_ref().first().is_none_or(|program| program.is_empty())
     {
-        return Err(source.error(Some(c.span()), &key("command"), ErrorKind::OutOfRange, "the command needs a program".into()));
+        return Err(source.error(
+            Some(c.span()),
+            &key("command"),
+            ErrorKind::OutOfRange,
+            "the command needs a program".into(),
+        ));
     }
     let learner = Learner {
         command,

@@ -37,7 +37,6 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::limits::MAX_UAVS_PER_ARENA;
 use self::arena::{RawArena, validate_arena};
 use self::controller::{RawController, validate_controller};
 use self::episode::{RawEpisode, check_target, validate_episode};
@@ -50,6 +49,7 @@ use self::scale::{RawScale, validate_scale};
 use self::self_play::{RawSelfPlay, validate_self_play};
 use self::source::{S, Source, opt};
 use self::team::{RawTeam, validate_team};
+use crate::limits::MAX_UAVS_PER_ARENA;
 
 /// A validated scenario. Serialised, it is the resolved copy saved in every run directory: every
 /// default filled in, and it parses back to the same value.
@@ -159,7 +159,8 @@ impl Scenario {
     /// velocity command.
     pub fn evader_lag_s(&self) -> f64 {
         self.controller.evader_lag_s.unwrap_or_else(|| {
-            let on_velocity = self.teams.iter().filter(|t| t.role == Role::Evader).all(|t| t.control == CommandKind::Velocity);
+            let on_velocity =
+                self.teams.iter().filter(|t| t.role == Role::Evader).all(|t| t.control == CommandKind::Velocity);
             if self.physics.flight == Flight::Quadrotor && on_velocity { QUADROTOR_VELOCITY_LAG_S } else { 0.0 }
         })
     }
@@ -169,8 +170,6 @@ impl Scenario {
         toml::to_string(self).expect("a validated scenario serialises")
     }
 }
-
-
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -192,8 +191,9 @@ struct RawScenario {
 
 /// Why `teams` cannot be flown as `flight`, if they cannot.
 fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<String> {
-    (flight == Flight::Kinematic && teams.iter().any(|t| t.control == CommandKind::RotorSpeed))
-        .then(|| "kinematic flight moves each UAV at its commanded velocity; a team has control = \"rotor-speed\"".into())
+    (flight == Flight::Kinematic && teams.iter().any(|t| t.control == CommandKind::RotorSpeed)).then(|| {
+        "kinematic flight moves each UAV at its commanded velocity; a team has control = \"rotor-speed\"".into()
+    })
 }
 
 impl RawScenario {
@@ -244,24 +244,36 @@ impl RawScenario {
         let episode = validate_episode(source, raw_episode, &physics)?;
         let run = validate_run(source, self.run.map(|r| r.into_inner()).unwrap_or_default())?;
         let controller_span = self.controller.as_ref().map(|c| c.span());
-        let controller = validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode, &arena)?;
-        if controller.uses_states() && teams.iter().any(|t| t.role == Role::Pursuer && t.control == CommandKind::RotorSpeed) {
+        let controller =
+            validate_controller(source, self.controller.map(|c| c.into_inner()).unwrap_or_default(), &episode, &arena)?;
+        if controller.uses_states()
+            && teams.iter().any(|t| t.role == Role::Pursuer && t.control == CommandKind::RotorSpeed)
+        {
             return Err(source.error(
                 controller_span,
                 "controller",
                 ErrorKind::Inconsistent,
-                "the Boids and Apollonius terms steer velocity commands; a pursuer team has control = \"rotor-speed\"".into(),
+                "the Boids and Apollonius terms steer velocity commands; a pursuer team has control = \"rotor-speed\""
+                    .into(),
             ));
         }
         let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
         // One learner per role: its teams cannot ask for two penalties.
         for (i, team) in teams.iter().enumerate() {
-            if let Some(other) = teams[..i].iter().find(|o| o.role == team.role && o.learn && team.learn && o.action_penalty != team.action_penalty) {
+            if let Some(other) = teams[..i]
+                .iter()
+                .find(|o| o.role == team.role && o.learn && team.learn && o.action_penalty != team.action_penalty)
+            {
                 return Err(source.error(
                     teams_span.clone(),
                     &format!("team[{i}].action_penalty"),
                     ErrorKind::Inconsistent,
-                    format!("{:?} differs from {:?} of another learning {} team: one learner trains a role", team.action_penalty, other.action_penalty, team.role.name()),
+                    format!(
+                        "{:?} differs from {:?} of another learning {} team: one learner trains a role",
+                        team.action_penalty,
+                        other.action_penalty,
+                        team.role.name()
+                    ),
                 ));
             }
         }
@@ -276,7 +288,21 @@ impl RawScenario {
             check_target(source, "episode.evader_target", raw_target_span.clone(), t, &arena)?;
         }
         let scale = validate_scale(source, self.scale.map(|s| s.into_inner()).unwrap_or_default(), &run, &learner)?;
-        Ok(Scenario { name, seed, physics, arena, episode, run, controller, learner, reward, restart, scale, self_play, teams })
+        Ok(Scenario {
+            name,
+            seed,
+            physics,
+            arena,
+            episode,
+            run,
+            controller,
+            learner,
+            reward,
+            restart,
+            scale,
+            self_play,
+            teams,
+        })
     }
 }
 
@@ -293,7 +319,12 @@ mod tests {
     #[test]
     fn every_ready_scenario_is_valid() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
-        let files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+        let files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
         assert!(files.len() > 10, "{files:?}");
         for file in files {
             if let Err(e) = Scenario::load(&file) {
@@ -315,7 +346,9 @@ mod tests {
 
     #[test]
     fn the_resolved_copy_parses_back_to_the_same_scenario() {
-        let text = format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nhalf_extents = [0.1, 0.1, 0.1]\n");
+        let text = format!(
+            "{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nhalf_extents = [0.1, 0.1, 0.1]\n"
+        );
         let s = parse(&text).unwrap();
         let resolved = s.to_toml();
         assert_eq!(parse(&resolved).unwrap(), s, "{resolved}");
@@ -334,23 +367,68 @@ mod tests {
         fails("seed = \n", 1, "seed", ErrorKind::Syntax);
         fails(&format!("{MINIMAL}[physics]\nphysic_hz = 3\n"), 7, "physics.physic_hz", ErrorKind::UnknownKey);
         fails(&format!("{MINIMAL}[physics]\ncontrol_hz = \"fast\"\n"), 7, "physics.control_hz", ErrorKind::WrongType);
-        fails(&format!("{MINIMAL}[physics]\nsolver_iterations = 0\n"), 7, "physics.solver_iterations", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}[physics]\nphysics_hz = 240\ncontrol_hz = 50\n"), 8, "physics.control_hz", ErrorKind::Inconsistent);
+        fails(
+            &format!("{MINIMAL}[physics]\nsolver_iterations = 0\n"),
+            7,
+            "physics.solver_iterations",
+            ErrorKind::OutOfRange,
+        );
+        fails(
+            &format!("{MINIMAL}[physics]\nphysics_hz = 240\ncontrol_hz = 50\n"),
+            8,
+            "physics.control_hz",
+            ErrorKind::Inconsistent,
+        );
         fails(&format!("{MINIMAL}[physics]\nflight = \"ballistic\"\n"), 7, "physics.flight", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}control = \"rotor-speed\"\n[physics]\nflight = \"kinematic\"\n"), 8, "physics.flight", ErrorKind::Inconsistent);
+        fails(
+            &format!("{MINIMAL}control = \"rotor-speed\"\n[physics]\nflight = \"kinematic\"\n"),
+            8,
+            "physics.flight",
+            ErrorKind::Inconsistent,
+        );
         let rotor_speed = parse(&format!("{MINIMAL}control = \"rotor-speed\"\n")).unwrap();
         assert!(rotor_speed.flown(Flight::Kinematic).unwrap_err().contains("rotor-speed"));
         fails("seed = 1\n", 0, "team", ErrorKind::MissingKey);
         fails(&format!("{MINIMAL}max_speed = -1.0\n"), 6, "team[1].max_speed", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"), 6, "team[1].spawn_min", ErrorKind::Inconsistent);
-        fails(&format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"), 7, "arena.bounds_max", ErrorKind::Inconsistent);
+        fails(
+            &format!("{MINIMAL}spawn_min = [0.0, 0.0, 5.0]\nspawn_max = [1.0, 1.0, 6.0]\n"),
+            6,
+            "team[1].spawn_min",
+            ErrorKind::Inconsistent,
+        );
+        fails(
+            &format!("{MINIMAL}[arena]\nbounds_max = [1.0, 1.0, -1.0]\n"),
+            7,
+            "arena.bounds_max",
+            ErrorKind::Inconsistent,
+        );
         fails(&format!("{MINIMAL}[arena]\nboundary = \"rubber\"\n"), 7, "arena.boundary", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}[controller]\nherding = \"ceiling\"\n"), 7, "controller.herding", ErrorKind::OutOfRange);
+        fails(
+            &format!("{MINIMAL}[controller]\nherding = \"ceiling\"\n"),
+            7,
+            "controller.herding",
+            ErrorKind::OutOfRange,
+        );
         // The default arena is 3 m high: an inset of 1.5 m leaves the corner layout no room, but
         // the floor layout keeps it off the 6 m wide walls only.
-        fails(&format!("{MINIMAL}[controller]\napollonius_weight = 1.0\ncorner_inset = 1.5\n"), 8, "controller.corner_inset", ErrorKind::Inconsistent);
-        assert!(parse(&format!("{MINIMAL}[controller]\napollonius_weight = 1.0\nherding = \"floor\"\ncorner_inset = 1.5\n")).is_ok());
-        fails(&format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"), 7, "arena.obstacles[0].shape", ErrorKind::OutOfRange);
+        fails(
+            &format!("{MINIMAL}[controller]\napollonius_weight = 1.0\ncorner_inset = 1.5\n"),
+            8,
+            "controller.corner_inset",
+            ErrorKind::Inconsistent,
+        );
+        assert!(
+            parse(&format!(
+                "{MINIMAL}[controller]\napollonius_weight = 1.0\nherding = \"floor\"\ncorner_inset = 1.5\n"
+            ))
+            .is_ok()
+        );
+        fails(
+            &format!("{MINIMAL}[[arena.obstacles]]\nshape = \"cone\"\n"),
+            7,
+            "arena.obstacles[0].shape",
+            ErrorKind::OutOfRange,
+        );
         fails(
             &format!("{MINIMAL}[[arena.obstacles]]\nshape = \"box\"\ncenter = [0.0, 0.0, 1.0]\nradius = 1.0\n"),
             9,
@@ -372,7 +450,12 @@ mod tests {
         let named = parse(&format!("{MINIMAL}[controller]\nevader_lag_s = 0.3\n")).unwrap();
         assert_eq!((named.evader_lag_s(), named.clone().flown(Flight::Kinematic).unwrap().evader_lag_s()), (0.3, 0.3));
         assert_eq!(parse(&named.to_toml()).unwrap(), named);
-        fails(&format!("{MINIMAL}[controller]\nevader_lag_s = -0.1\n"), 7, "controller.evader_lag_s", ErrorKind::OutOfRange);
+        fails(
+            &format!("{MINIMAL}[controller]\nevader_lag_s = -0.1\n"),
+            7,
+            "controller.evader_lag_s",
+            ErrorKind::OutOfRange,
+        );
     }
 
     #[test]
@@ -381,10 +464,16 @@ mod tests {
         assert_eq!((c.strike_distance, c.intercept_distance), (0.75 * 0.4, 2.0 * 0.75 * 0.4));
         let c = parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\n")).unwrap().controller;
         assert_eq!((c.strike_distance, c.intercept_distance), (0.05, 0.1));
-        let named = parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\nintercept_distance = 0.5\n")).unwrap();
+        let named =
+            parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\nintercept_distance = 0.5\n")).unwrap();
         assert_eq!((named.controller.strike_distance, named.controller.intercept_distance), (0.05, 0.5));
         assert_eq!(parse(&named.to_toml()).unwrap(), named);
-        fails(&format!("{MINIMAL}[controller]\nintercept_distance = 0.0\n"), 7, "controller.intercept_distance", ErrorKind::OutOfRange);
+        fails(
+            &format!("{MINIMAL}[controller]\nintercept_distance = 0.0\n"),
+            7,
+            "controller.intercept_distance",
+            ErrorKind::OutOfRange,
+        );
     }
 
     #[test]
@@ -418,8 +507,18 @@ mod tests {
         assert_eq!(parse(&s.to_toml()).unwrap(), s);
         assert_eq!(parse(MINIMAL).unwrap().pipeline_budget(0), u64::from(parse(MINIMAL).unwrap().run.episodes));
         fails(&format!("{MINIMAL}[scale]\npipelines = 0\n"), 7, "scale.pipelines", ErrorKind::OutOfRange);
-        fails(&format!("{MINIMAL}[run]\nepisodes = 2\n[scale]\npipelines = 3\n"), 9, "scale.pipelines", ErrorKind::Inconsistent);
-        fails(&format!("{MINIMAL}[learner]\ncommand = [\"python3\"]\n[scale]\npipelines = 2\n"), 9, "scale.pipelines", ErrorKind::Inconsistent);
+        fails(
+            &format!("{MINIMAL}[run]\nepisodes = 2\n[scale]\npipelines = 3\n"),
+            9,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+        );
+        fails(
+            &format!("{MINIMAL}[learner]\ncommand = [\"python3\"]\n[scale]\npipelines = 2\n"),
+            9,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+        );
     }
 
     const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
@@ -428,7 +527,11 @@ mod tests {
     fn a_self_play_section_resolves_its_gate_and_parses_back() {
         let s = parse(SELF_PLAY).unwrap();
         let sp = s.self_play.unwrap();
-        assert_eq!((sp.steps, sp.gate, sp.successes, sp.window), (1000, GateForm::Window, 2, 4), "the window defaults to twice the successes");
+        assert_eq!(
+            (sp.steps, sp.gate, sp.successes, sp.window),
+            (1000, GateForm::Window, 2, 4),
+            "the window defaults to twice the successes"
+        );
         assert_eq!(sp.safe_area, Target { center: [-2.0, -2.0, 1.5], radius: 0.5 });
         assert_eq!(parse(&s.to_toml()).unwrap(), s, "{}", s.to_toml());
         let consecutive = parse(&SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"")).unwrap();
@@ -440,12 +543,32 @@ mod tests {
 
     #[test]
     fn a_broken_self_play_section_names_its_key() {
-        fails(&SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"\nwindow = 3"), 5, "self_play.window", ErrorKind::Inconsistent);
-        fails(&SELF_PLAY.replace("successes = 2", "successes = 4\nwindow = 3"), 4, "self_play.window", ErrorKind::Inconsistent);
+        fails(
+            &SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"\nwindow = 3"),
+            5,
+            "self_play.window",
+            ErrorKind::Inconsistent,
+        );
+        fails(
+            &SELF_PLAY.replace("successes = 2", "successes = 4\nwindow = 3"),
+            4,
+            "self_play.window",
+            ErrorKind::Inconsistent,
+        );
         fails(&SELF_PLAY.replace("[2.0, 0.0, 1.5]", "[2.0, 0.0, 9.0]"), 4, "self_play.goal", ErrorKind::Inconsistent);
         fails(&SELF_PLAY.replace("radius = 0.5", "radius = 0.0"), 5, "self_play.safe_area", ErrorKind::OutOfRange);
-        fails(&SELF_PLAY.replacen("brain = \"actor\"\n", "brain = \"pure-pursuit\"\n", 1), 1, "team[0].brain", ErrorKind::Inconsistent);
+        fails(
+            &SELF_PLAY.replacen("brain = \"actor\"\n", "brain = \"pure-pursuit\"\n", 1),
+            1,
+            "team[0].brain",
+            ErrorKind::Inconsistent,
+        );
         fails(&SELF_PLAY.replace("steps = 1000\n", ""), 1, "self_play", ErrorKind::MissingKey);
-        fails(&format!("{MINIMAL}[episode]\nevader_target = {{ center = [0.0, 0.0, -1.0], radius = 0.2 }}\n"), 7, "episode.evader_target", ErrorKind::Inconsistent);
+        fails(
+            &format!("{MINIMAL}[episode]\nevader_target = {{ center = [0.0, 0.0, -1.0], radius = 0.2 }}\n"),
+            7,
+            "episode.evader_target",
+            ErrorKind::Inconsistent,
+        );
     }
 }

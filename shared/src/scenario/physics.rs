@@ -86,8 +86,10 @@ pub(super) struct RawPhysics {
 }
 
 pub(super) fn validate_physics(source: &Source, raw: RawPhysics) -> Result<Physics, ScenarioError> {
-    let physics_hz = raw.physics_hz.as_ref().map_or(Ok(240), |v| in_range(source, "physics.physics_hz", v, 1..=100_000))?;
-    let control_hz = raw.control_hz.as_ref().map_or(Ok(48), |v| in_range(source, "physics.control_hz", v, 1..=100_000))?;
+    let physics_hz =
+        raw.physics_hz.as_ref().map_or(Ok(240), |v| in_range(source, "physics.physics_hz", v, 1..=100_000))?;
+    let control_hz =
+        raw.control_hz.as_ref().map_or(Ok(48), |v| in_range(source, "physics.control_hz", v, 1..=100_000))?;
     if physics_hz % control_hz != 0 {
         let span = raw.control_hz.as_ref().or(raw.physics_hz.as_ref()).map(|s| s.span());
         return Err(source.error(

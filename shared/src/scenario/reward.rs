@@ -67,8 +67,12 @@ pub(super) struct RawReward {
 
 pub(super) fn validate_reward(source: &Source, raw: RawReward, episode: &Episode) -> Result<Reward, ScenarioError> {
     let key = |k: &str| format!("reward.{k}");
-    let number = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, 0.0..=1e6));
-    let length = |value: &Option<S<f64>>, k: &str, default: f64| value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v));
+    let number = |value: &Option<S<f64>>, k: &str, default: f64| {
+        value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, 0.0..=1e6))
+    };
+    let length = |value: &Option<S<f64>>, k: &str, default: f64| {
+        value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v))
+    };
     Ok(Reward {
         distance_gain: number(&raw.distance_gain, "distance_gain", 10.0)?,
         far_distance: length(&raw.far_distance, "far_distance", 3.0)?,

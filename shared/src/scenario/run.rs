@@ -37,10 +37,19 @@ pub(super) fn validate_run(source: &Source, raw: RawRun) -> Result<Run, Scenario
     Ok(Run {
         episodes: raw.episodes.as_ref().map_or(Ok(10), |v| in_range(source, "run.episodes", v, 1..=10_000_000))?,
         record: opt(&raw.record, true),
-        stall_timeout_s: raw.stall_timeout_s.as_ref().map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
-        poll_spins: raw.poll_spins.as_ref().map_or(Ok(DEFAULT_POLL_SPINS), |v| in_range(source, "run.poll_spins", v, 0..=1_000_000))?,
+        stall_timeout_s: raw
+            .stall_timeout_s
+            .as_ref()
+            .map_or(Ok(10.0), |v| in_range(source, "run.stall_timeout_s", v, 0.5..=3600.0))?,
+        poll_spins: raw
+            .poll_spins
+            .as_ref()
+            .map_or(Ok(DEFAULT_POLL_SPINS), |v| in_range(source, "run.poll_spins", v, 0..=1_000_000))?,
         eval_trials: raw.eval_trials.as_ref().map_or(Ok(5), |v| in_range(source, "run.eval_trials", v, 1..=1_000))?,
-        eval_episodes: raw.eval_episodes.as_ref().map_or(Ok(20), |v| in_range(source, "run.eval_episodes", v, 1..=100_000))?,
+        eval_episodes: raw
+            .eval_episodes
+            .as_ref()
+            .map_or(Ok(20), |v| in_range(source, "run.eval_episodes", v, 1..=100_000))?,
     })
 }
 

@@ -2,11 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::limits::MAX_PIPELINES;
 use super::error::{ErrorKind, ScenarioError};
 use super::learner::Learner;
 use super::run::Run;
 use super::source::{S, Source, in_range};
+use crate::limits::MAX_PIPELINES;
 
 /// `[scale]`: rollout pipelines (physics, controller and policies each) feeding the one learner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -22,8 +22,14 @@ pub(super) struct RawScale {
     pub(super) pipelines: Option<S<u32>>,
 }
 
-pub(super) fn validate_scale(source: &Source, raw: RawScale, run: &Run, learner: &Learner) -> Result<Scale, ScenarioError> {
-    let pipelines = raw.pipelines.as_ref().map_or(Ok(1), |v| in_range(source, "scale.pipelines", v, 1..=MAX_PIPELINES))?;
+pub(super) fn validate_scale(
+    source: &Source,
+    raw: RawScale,
+    run: &Run,
+    learner: &Learner,
+) -> Result<Scale, ScenarioError> {
+    let pipelines =
+        raw.pipelines.as_ref().map_or(Ok(1), |v| in_range(source, "scale.pipelines", v, 1..=MAX_PIPELINES))?;
     let span = raw.pipelines.as_ref().map(|v| v.span());
     if pipelines > 1 && !learner.command.is_empty() {
         return Err(source.error(
@@ -34,7 +40,12 @@ pub(super) fn validate_scale(source: &Source, raw: RawScale, run: &Run, learner:
         ));
     }
     if run.episodes < pipelines {
-        return Err(source.error(span, "scale.pipelines", ErrorKind::Inconsistent, format!("{pipelines} pipelines cannot share {} episodes", run.episodes)));
+        return Err(source.error(
+            span,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+            format!("{pipelines} pipelines cannot share {} episodes", run.episodes),
+        ));
     }
     Ok(Scale { pipelines })
 }

@@ -46,7 +46,13 @@ pub(super) struct RawSelfPlay {
     pub(super) safe_area: S<Target>,
 }
 
-pub(super) fn validate_self_play(source: &Source, raw: S<RawSelfPlay>, arena: &Arena, teams: &[Team], learner: &Learner) -> Result<SelfPlay, ScenarioError> {
+pub(super) fn validate_self_play(
+    source: &Source,
+    raw: S<RawSelfPlay>,
+    arena: &Arena,
+    teams: &[Team],
+    learner: &Learner,
+) -> Result<SelfPlay, ScenarioError> {
     let span = raw.span();
     let raw = raw.into_inner();
     let key = |k: &str| format!("self_play.{k}");
@@ -55,7 +61,10 @@ pub(super) fn validate_self_play(source: &Source, raw: S<RawSelfPlay>, arena: &A
             Some(span),
             &format!("team[{t}].brain"),
             ErrorKind::Inconsistent,
-            format!("in self-play both sides learn in turn: every team needs brain = \"actor\" (team {t} is {:?})", teams[t].brain),
+            format!(
+                "in self-play both sides learn in turn: every team needs brain = \"actor\" (team {t} is {:?})",
+                teams[t].brain
+            ),
         ));
     }
     if !learner.command.is_empty() {
@@ -71,7 +80,12 @@ pub(super) fn validate_self_play(source: &Source, raw: S<RawSelfPlay>, arena: &A
     let successes = raw.successes.as_ref().map_or(Ok(5), |v| in_range(source, &key("successes"), v, 1..=100_000))?;
     let window = match (gate, &raw.window) {
         (GateForm::Consecutive, Some(w)) => {
-            return Err(source.error(Some(w.span()), &key("window"), ErrorKind::Inconsistent, "a consecutive gate has no window".into()));
+            return Err(source.error(
+                Some(w.span()),
+                &key("window"),
+                ErrorKind::Inconsistent,
+                "a consecutive gate has no window".into(),
+            ));
         }
         (GateForm::Consecutive, None) => successes,
         (GateForm::Window, w) => {

@@ -20,8 +20,20 @@ impl Source<'_> {
         self.text[..offset.min(self.text.len())].bytes().filter(|&b| b == b'\n').count() + 1
     }
 
-    pub(super) fn error(&self, span: Option<Range<usize>>, key: &str, kind: ErrorKind, message: String) -> ScenarioError {
-        ScenarioError { file: self.file.into(), line: span.map_or(0, |s| self.line_of(s.start)), key: key.into(), kind, message }
+    pub(super) fn error(
+        &self,
+        span: Option<Range<usize>>,
+        key: &str,
+        kind: ErrorKind,
+        message: String,
+    ) -> ScenarioError {
+        ScenarioError {
+            file: self.file.into(),
+            line: span.map_or(0, |s| self.line_of(s.start)),
+            key: key.into(),
+            kind,
+            message,
+        }
     }
 
     /// A deserialisation error, classified, with the key read off the line it points at.
@@ -63,7 +75,9 @@ impl Source<'_> {
         let on_line = line.split_once('=').map(|(k, _)| k.trim().to_string()).filter(|k| !k.starts_with('['));
         let own = named.map(str::to_string).or(on_line);
         // An error on a table header is about that table itself (an unknown section, say).
-        if let Some(header) = line.strip_prefix('[').map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string()) {
+        if let Some(header) =
+            line.strip_prefix('[').map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        {
             return header;
         }
         match (table, own) {
@@ -109,7 +123,12 @@ pub(super) fn positive(source: &Source, key: &str, value: &S<f64>) -> Result<f64
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(source.error(Some(value.span()), key, ErrorKind::OutOfRange, format!("{v} must be a positive finite number")))
+        Err(source.error(
+            Some(value.span()),
+            key,
+            ErrorKind::OutOfRange,
+            format!("{v} must be a positive finite number"),
+        ))
     }
 }
 

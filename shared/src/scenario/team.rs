@@ -4,10 +4,10 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use crate::limits::MAX_UAVS_PER_ARENA;
 use super::arena::{Arena, SPAWN_INSET};
 use super::error::{ErrorKind, ScenarioError};
 use super::source::{S, Source, below, finite3, in_range, opt, positive};
+use crate::limits::MAX_UAVS_PER_ARENA;
 
 /// Which side a team plays.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -116,12 +116,18 @@ pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: R
     if let Some(c) = &raw.command
         && c.get_ref().first().is_none_or(|program| program.is_empty())
     {
-        return Err(source.error(Some(c.span()), &key("command"), ErrorKind::OutOfRange, "the command needs a program".into()));
+        return Err(source.error(
+            Some(c.span()),
+            &key("command"),
+            ErrorKind::OutOfRange,
+            "the command needs a program".into(),
+        ));
     }
     let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, &key("count"), v, 1..=MAX_UAVS_PER_ARENA))?;
     let max_speed = raw.max_speed.as_ref().map_or(Ok(0.5), |v| in_range(source, &key("max_speed"), v, 0.0..=10.0))?;
     let inset = |b: [f64; 3], sign: f64| b.map(|c| c + sign * SPAWN_INSET);
-    let spawn_min = raw.spawn_min.as_ref().map_or(Ok(inset(arena.bounds_min, 1.0)), |v| finite3(source, &key("spawn_min"), v))?;
+    let spawn_min =
+        raw.spawn_min.as_ref().map_or(Ok(inset(arena.bounds_min, 1.0)), |v| finite3(source, &key("spawn_min"), v))?;
     let spawn_max = match &raw.spawn_max {
         Some(v) => {
             below(source, &key("spawn_max"), &spawn_min, v)?;
@@ -129,7 +135,8 @@ pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: R
         }
         None => inset(arena.bounds_max, -1.0),
     };
-    let inside = |p: &[f64; 3]| p.iter().enumerate().all(|(a, c)| (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
+    let inside =
+        |p: &[f64; 3]| p.iter().enumerate().all(|(a, c)| (arena.bounds_min[a]..=arena.bounds_max[a]).contains(c));
     for (name, corner, span) in [("spawn_min", spawn_min, &raw.spawn_min), ("spawn_max", spawn_max, &raw.spawn_max)] {
         if !inside(&corner) {
             return Err(source.error(
@@ -175,11 +182,21 @@ pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: R
     if let Some(w) = &raw.weights
         && brain != Brain::Actor
     {
-        return Err(source.error(Some(w.span()), &key("weights"), ErrorKind::Inconsistent, "weights load into an actor brain only".into()));
+        return Err(source.error(
+            Some(w.span()),
+            &key("weights"),
+            ErrorKind::Inconsistent,
+            "weights load into an actor brain only".into(),
+        ));
     }
     let action_penalty = match &raw.action_penalty {
         Some(v) if brain != Brain::Actor => {
-            return Err(source.error(Some(v.span()), &key("action_penalty"), ErrorKind::Inconsistent, "only an actor's loss has an action penalty".into()));
+            return Err(source.error(
+                Some(v.span()),
+                &key("action_penalty"),
+                ErrorKind::Inconsistent,
+                "only an actor's loss has an action penalty".into(),
+            ));
         }
         Some(v) => Some(in_range(source, &key("action_penalty"), v, 0.0..=1e6)?),
         None => None,
@@ -192,7 +209,10 @@ pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: R
         weights: raw.weights.map(|w| w.into_inner()),
         action_penalty,
         command,
-        random_change_s: raw.random_change_s.as_ref().map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
+        random_change_s: raw
+            .random_change_s
+            .as_ref()
+            .map_or(Ok(1.0), |v| positive(source, &key("random_change_s"), v))?,
         control,
         max_speed,
         spawn_min,

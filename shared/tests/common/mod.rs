@@ -25,7 +25,10 @@ pub fn flowing_stage(name: &str, slot: ProcessSlot) -> FlowingStage {
     let run = format!("{name}-{}", std::process::id());
     let topology = Topology { agents: 1, pipelines: 1 };
     let orchestrator = Bus::<local::Service>::join(&run, "orchestrator", topology, 1).unwrap();
-    let topics = (orchestrator.create_topic::<Control>(&CONTROL).unwrap(), orchestrator.create_topic::<Health>(HEALTH.of(slot.index())).unwrap());
+    let topics = (
+        orchestrator.create_topic::<Control>(&CONTROL).unwrap(),
+        orchestrator.create_topic::<Health>(HEALTH.of(slot.index())).unwrap(),
+    );
     let control = orchestrator.outlet::<Control>(&CONTROL).unwrap();
     let (polling, polls) = std::sync::mpsc::channel();
     let (done, ended) = std::sync::mpsc::channel();

@@ -52,7 +52,9 @@ fn main() -> ExitCode {
                     || {
                         while let Some(frame) = frames.receive()? {
                             let tick = frame.user_header().tick;
-                            actions.publish(ActionHeader { tick, agent, arenas }, arenas as usize, |a| NON_FINITE[(tick as usize + a) % 3])?;
+                            actions.publish(ActionHeader { tick, agent, arenas }, arenas as usize, |a| {
+                                NON_FINITE[(tick as usize + a) % 3]
+                            })?;
                             last.set(tick);
                         }
                         Ok(last.get())

@@ -19,7 +19,9 @@ impl Encirclement {
     /// `corner_inset` from each face.
     pub fn nearest_corner(&self, at: DVec3) -> DVec3 {
         let (lo, hi, inset) = (self.bounds_min, self.bounds_max, self.params.corner_inset);
-        DVec3::from_array(std::array::from_fn(|a| if at[a] - lo[a] <= hi[a] - at[a] { lo[a] + inset } else { hi[a] - inset }))
+        DVec3::from_array(std::array::from_fn(|a| {
+            if at[a] - lo[a] <= hi[a] - at[a] { lo[a] + inset } else { hi[a] - inset }
+        }))
     }
 
     /// The cap layout's `slots` gates: a cap `ring_radius` out on the evader's side away from the
@@ -55,7 +57,9 @@ mod tests {
         let away = DVec3::new(-1.0, 1.0, 1.0).normalize();
         let pursuers = [[0.0, 0.0, 1.5], [0.5, 0.0, 1.5], [0.0, 0.5, 1.5], [0.5, 0.5, 1.5]]
             .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });
-        let nearest_to = |e: DVec3| (0..4).min_by(|&x, &y| pursuers[x].position.distance(e).total_cmp(&pursuers[y].position.distance(e)));
+        let nearest_to = |e: DVec3| {
+            (0..4).min_by(|&x, &y| pursuers[x].position.distance(e).total_cmp(&pursuers[y].position.distance(e)))
+        };
         // Targets on a cap on the far side: each ring_radius out, 10° off the way away from the
         // corner, no two alike.
         let on_cap = |targets: &[DVec3], e: DVec3| {
@@ -78,6 +82,9 @@ mod tests {
         let s = plan.striker.unwrap();
         let beside = evader.position + (pursuers[s].position - evader.position).normalize() * PARAMS.strike_distance;
         assert!(heading(&pursuers, &out, s, evader).distance(beside) < 1e-9);
-        on_cap(&(0..4).filter(|&i| i != s).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(), evader.position);
+        on_cap(
+            &(0..4).filter(|&i| i != s).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(),
+            evader.position,
+        );
     }
 }

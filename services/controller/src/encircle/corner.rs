@@ -89,14 +89,24 @@ mod tests {
         let corner = DVec3::new(2.6, -2.6, 2.6);
         let evader = Boid { position: DVec3::new(2.0, -2.0, 2.0), velocity: DVec3::ZERO };
         let reach = evader.position.distance(corner) + PARAMS.ring_radius;
-        let ways = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, -1.0), DVec3::new(-1.0, 1.0, -1.0).normalize()];
+        let ways = [
+            DVec3::new(-1.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(0.0, 0.0, -1.0),
+            DVec3::new(-1.0, 1.0, -1.0).normalize(),
+        ];
         let gates = ways.map(|w| corner + w * reach);
         let pursuers = each_holds_its_gate(&mut a, evader, gates, [3, 1, 0, 2]);
         let mut out = [DVec3::ZERO; 4];
         // The evader is between the gates and the corner: every gate is farther from the corner.
         assert!(gates.iter().all(|g| g.distance(corner) > evader.position.distance(corner)));
         // While one strikes, the others close to the strike ring.
-        let mut tight = Encirclement::new(Controller { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut tight = Encirclement::new(
+            Controller { strike_coverage: 0.0, strike_ring_radius: 0.2, ..PARAMS },
+            [-3.0, -3.0, 0.0],
+            [3.0, 3.0, 3.0],
+            8,
+        );
         let plan = tight.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
         let striker = plan.striker.expect("strike_coverage 0 always strikes");
         let reach = evader.position.distance(corner) + 0.2;
@@ -121,7 +131,8 @@ mod tests {
         let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
         assert!(target.distance(cut) < 1e-9);
         // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
-        let mut longer = Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
+        let mut longer =
+            Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
         longer.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
         let target = heading(&pursuers, &out, 2, evader);
         let beside = evader.position + DVec3::new(0.35, 0.2, 0.0).normalize() * PARAMS.strike_distance;

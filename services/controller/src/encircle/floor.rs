@@ -68,7 +68,13 @@ impl Encirclement {
 
     /// Floor herding's block ahead of an evader that runs along a wall (see `WALL_BLOCK_NEAR`),
     /// if it does; `ratio(i)` is pursuer i's speed ratio, and `striker` takes no part.
-    fn wall_block(&self, evader: Boid, pursuers: &[Boid], ratio: impl Fn(usize) -> f64, striker: usize) -> Option<DVec3> {
+    fn wall_block(
+        &self,
+        evader: Boid,
+        pursuers: &[Boid],
+        ratio: impl Fn(usize) -> f64,
+        striker: usize,
+    ) -> Option<DVec3> {
         let (e, lo, hi) = (evader.position, self.bounds_min, self.bounds_max);
         // The nearest wall: its axis, the evader's distance to it and the block's line beside it.
         let (wall_axis, distance, line) = [
@@ -99,7 +105,6 @@ impl Encirclement {
             .min_by(f64::total_cmp);
         Some(start + run * met.unwrap_or(WALL_BLOCK_AHEAD).min(room))
     }
-
 }
 
 #[cfg(test)]
@@ -119,7 +124,8 @@ mod tests {
         let pursuers = each_holds_its_gate(&mut a, evader, gates, [2, 0, 3, 1]);
         let mut out = [DVec3::ZERO; 4];
         // Near, off to one side and below: the striker's target is straight above the evader.
-        let mut striking = Encirclement::new(Controller { strike_coverage: 0.0, ..floor }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
+        let mut striking =
+            Encirclement::new(Controller { strike_coverage: 0.0, ..floor }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut near = pursuers;
         near[1].position = evader.position + DVec3::new(0.1, 0.1, -0.05);
         let plan = striking.steer(evader, 0.65, &near, &[0.5; 4], &mut out);
@@ -130,7 +136,13 @@ mod tests {
 
     #[test]
     fn the_floor_striker_backs_off_upward_while_the_evader_dives_into_the_floor() {
-        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, strike_coverage: 0.0, intercept_distance: 0.5, ..PARAMS };
+        let floor = Controller {
+            herding: Herding::Floor,
+            ring_radius: 1.0,
+            strike_coverage: 0.0,
+            intercept_distance: 0.5,
+            ..PARAMS
+        };
         let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut out = [DVec3::ZERO; 4];
         let place_for = |a: &mut Encirclement, out: &mut [DVec3; 4], height: f64, sinking: f64| {
@@ -152,7 +164,14 @@ mod tests {
 
     #[test]
     fn a_ring_pursuer_blocks_an_evader_that_runs_along_a_wall_while_another_strikes() {
-        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, ring_height: 0.25, corner_inset: 1.0, strike_coverage: 0.0, ..PARAMS };
+        let floor = Controller {
+            herding: Herding::Floor,
+            ring_radius: 1.0,
+            ring_height: 0.25,
+            corner_inset: 1.0,
+            strike_coverage: 0.0,
+            ..PARAMS
+        };
         // Low, 0.3 m off the −y wall, running +x along it; the striker just above, the others
         // trailing on the open side.
         let running = Boid { position: DVec3::new(0.0, -2.7, 0.3), velocity: DVec3::new(0.6, 0.05, 0.0) };
@@ -188,7 +207,10 @@ mod tests {
         assert!((met.distance(start) - 1.3 * met.distance(ahead)).abs() < 1e-9, "{met}");
         // Slower than WALL_BLOCK_SPEED along the wall, or farther than WALL_BLOCK_NEAR from it:
         // no block, every ring gate stays corner_inset off the walls.
-        for evader in [Boid { velocity: DVec3::new(0.2, 0.5, 0.0), ..running }, Boid { position: DVec3::new(0.0, -2.3, 0.3), ..running }] {
+        for evader in [
+            Boid { velocity: DVec3::new(0.2, 0.5, 0.0), ..running },
+            Boid { position: DVec3::new(0.0, -2.3, 0.3), ..running },
+        ] {
             let t = targets(evader);
             assert!(t.iter().all(|g| g.y >= -2.0 - 1e-9), "{evader:?}: {t:?}");
         }
@@ -198,7 +220,14 @@ mod tests {
     fn no_wall_block_stands_behind_an_evader_already_at_the_corner_it_runs_toward() {
         // Regression: the block stopped WALL_BLOCK_OFFSET short of the end wall even when the
         // evader was nearer to it than that, which put the block behind the evader.
-        let floor = Controller { herding: Herding::Floor, ring_radius: 1.0, ring_height: 0.25, corner_inset: 1.0, strike_coverage: 0.0, ..PARAMS };
+        let floor = Controller {
+            herding: Herding::Floor,
+            ring_radius: 1.0,
+            ring_height: 0.25,
+            corner_inset: 1.0,
+            strike_coverage: 0.0,
+            ..PARAMS
+        };
         // 0.2 m off the −y wall, running +x along it, 0.25 m from the +x wall.
         let pursuers = [[2.75, -2.8, 0.45], [2.0, -2.0, 0.6], [1.5, -1.8, 0.6], [1.8, -1.2, 0.6]]
             .map(|p| Boid { position: DVec3::from_array(p), velocity: DVec3::ZERO });

@@ -194,7 +194,14 @@ impl Encirclement {
 
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
     /// written to `out`. `speeds[i]` is pursuer i's maximum speed, `evader_speed` the evader's.
-    pub fn steer(&mut self, evader: Boid, evader_speed: f64, pursuers: &[Boid], speeds: &[f64], out: &mut [DVec3]) -> Plan {
+    pub fn steer(
+        &mut self,
+        evader: Boid,
+        evader_speed: f64,
+        pursuers: &[Boid],
+        speeds: &[f64],
+        out: &mut [DVec3],
+    ) -> Plan {
         let n = pursuers.len();
         let p = self.params;
         let e = evader.position;
@@ -203,7 +210,8 @@ impl Encirclement {
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
         // A pursuer at least as fast as the evader needs no enclosure to catch it.
-        let nearest = (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
+        let nearest =
+            (0..n).min_by(|&a, &b| pursuers[a].position.distance(e).total_cmp(&pursuers[b].position.distance(e)));
         let cap_corner = (p.herding == Herding::Cap).then(|| self.nearest_corner(e));
         let striker = match cap_corner {
             Some(corner) => nearest.filter(|&i| e.distance(corner) < p.strike_corner_distance || ratio(i) <= 1.0),
@@ -236,7 +244,8 @@ impl Encirclement {
         let mut assigned = 0;
         if let Some(m) = block_gate {
             let distance = |i: usize| pursuers[i].position.distance(self.gates[m]);
-            if let Some(i) = (0..n).filter(|&i| Some(i) != striker).min_by(|&a, &b| distance(a).total_cmp(&distance(b))) {
+            if let Some(i) = (0..n).filter(|&i| Some(i) != striker).min_by(|&a, &b| distance(a).total_cmp(&distance(b)))
+            {
                 self.slot_of[i] = m;
                 self.taken[m] = true;
                 assigned = 1;
@@ -328,13 +337,23 @@ mod fixtures {
     }
 
     pub(super) fn tetrahedron(r: f64) -> [DVec3; 4] {
-        [DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, -1.0, -1.0), DVec3::new(-1.0, 1.0, -1.0), DVec3::new(-1.0, -1.0, 1.0)]
-            .map(|v| v.normalize() * r)
+        [
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(1.0, -1.0, -1.0),
+            DVec3::new(-1.0, 1.0, -1.0),
+            DVec3::new(-1.0, -1.0, 1.0),
+        ]
+        .map(|v| v.normalize() * r)
     }
 
     /// Four pursuers each a little off a different gate, `order[i]` being pursuer i's: each must
     /// steer straight for its own gate, with no striker. Returns the pursuers.
-    pub(super) fn each_holds_its_gate(a: &mut Encirclement, evader: Boid, gates: [DVec3; 4], order: [usize; 4]) -> [Boid; 4] {
+    pub(super) fn each_holds_its_gate(
+        a: &mut Encirclement,
+        evader: Boid,
+        gates: [DVec3; 4],
+        order: [usize; 4],
+    ) -> [Boid; 4] {
         let pursuers = order.map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
         let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
@@ -351,7 +370,6 @@ mod fixtures {
     pub(super) fn heading(pursuers: &[Boid], out: &[DVec3], i: usize, evader: Boid) -> DVec3 {
         pursuers[i].position + (out[i] - evader.velocity / 0.5) * PARAMS.approach_radius
     }
-
 }
 
 #[cfg(test)]
@@ -401,7 +419,8 @@ mod tests {
 
     #[test]
     fn the_striker_flies_the_evaders_estimated_command_and_the_others_its_velocity() {
-        let planner = |ticks| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(ticks);
+        let planner =
+            |ticks| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(ticks);
         let (mut lagged, mut plain) = (planner(3.0), planner(0.0));
         let centre = DVec3::new(0.0, 0.0, 1.5);
         let pursuers = tetrahedron(0.6).map(|p| Boid { position: centre + p, velocity: DVec3::ZERO });
@@ -416,7 +435,10 @@ mod tests {
         };
         let only_the_striker = |(s, extra): (usize, [DVec3; 4]), expected: DVec3| {
             for (i, e) in extra.iter().enumerate() {
-                assert!(e.distance(if i == s { expected } else { DVec3::ZERO }) < 1e-9, "pursuer {i} (striker {s}): {e}");
+                assert!(
+                    e.distance(if i == s { expected } else { DVec3::ZERO }) < 1e-9,
+                    "pursuer {i} (striker {s}): {e}"
+                );
             }
         };
         // No change seen yet: the command is the velocity.

@@ -107,7 +107,8 @@ impl LocalWakes {
             let service_name = ServiceName::new(&name).map_err(|e| anyhow::anyhow!("service `{name}`: {e:?}"))?;
             // A service gone since the listing is no matter: it has nothing to carry.
             let Ok(service) = self.node.service_builder(&service_name).event().open() else { continue };
-            let listener = service.listener_builder().create().map_err(|e| anyhow::anyhow!("a listener on `{name}`: {e:?}"))?;
+            let listener =
+                service.listener_builder().create().map_err(|e| anyhow::anyhow!("a listener on `{name}`: {e:?}"))?;
             self.listeners.insert(name, (service, listener));
         }
         Ok(found)
@@ -117,7 +118,10 @@ impl LocalWakes {
 /// Waits until one of `fds` is readable or `timeout` has passed (`ppoll`: the WaitSet's epoll
 /// counts whole milliseconds, and the link's own wake-up listener is not of the domain's type).
 fn wait_readable(fds: &mut [libc::pollfd], timeout: Duration) -> anyhow::Result<()> {
-    let ts = libc::timespec { tv_sec: timeout.as_secs() as libc::time_t, tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32) };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+    };
     // SAFETY: `fds` is a valid, exclusively borrowed array of `fds.len()` pollfd; `ts` lives
     // through the call; a null signal mask leaves the process's as it is.
     #[allow(unsafe_code)]
@@ -150,15 +154,24 @@ fn serve(ctx: &StageContext, cli: &Cli) -> anyhow::Result<Ended> {
     let bus = ctx.join::<ipc::Service>(ProcessSlot::Link)?;
     let control = bus.inlet::<Control>(&CONTROL)?;
     let domain = domain_config(&ctx.run_id);
-    let node = || NodeBuilder::new().config(&domain).create::<ipc::Service>().map_err(|e| anyhow::anyhow!("the link's node: {e:?}"));
+    let node = || {
+        NodeBuilder::new()
+            .config(&domain)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("the link's node: {e:?}"))
+    };
     let mut local = LocalWakes { node: node()?, listeners: BTreeMap::new() };
-    let carrier = ZenohCarrier::create(zenoh_config(cli)?).map_err(|e| anyhow::anyhow!("zenoh session on {:?} / {:?}: {e}", cli.listen, cli.connect))?;
+    let carrier = ZenohCarrier::create(zenoh_config(cli)?)
+        .map_err(|e| anyhow::anyhow!("zenoh session on {:?} / {:?}: {e}", cli.listen, cli.connect))?;
     let mut link = Link::new(node()?, Tunnel::new(carrier, &domain)).with_filter(|name| crosses_hosts(name.as_str()));
     let remote = link.listener().map_err(|e| anyhow::anyhow!("the link's wake-up listener: {e}"))?;
     tracing::info!(listen = ?cli.listen, connect = ?cli.connect, "link up");
 
-    let (discovery, longest_wait, linger) =
-        (Duration::from_millis(cli.discovery_ms), Duration::from_millis(cli.longest_wait_ms), Duration::from_millis(cli.linger_ms));
+    let (discovery, longest_wait, linger) = (
+        Duration::from_millis(cli.discovery_ms),
+        Duration::from_millis(cli.longest_wait_ms),
+        Duration::from_millis(cli.linger_ms),
+    );
     let mut next_discovery = Instant::now();
     let mut stop_at = None;
     let mut fds = Vec::new();
@@ -214,5 +227,7 @@ fn serve(ctx: &StageContext, cli: &Cli) -> anyhow::Result<Ended> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    stage_main(ProcessSlot::Link, &cli.stage, |ctx| serve(ctx, &cli).context("link").map_err(|e| StageError::Failure(format!("{e:#}"))))
+    stage_main(ProcessSlot::Link, &cli.stage, |ctx| {
+        serve(ctx, &cli).context("link").map_err(|e| StageError::Failure(format!("{e:#}")))
+    })
 }

@@ -48,7 +48,6 @@ enum Command {
     },
 }
 
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
