@@ -14,7 +14,8 @@ while [ $# -gt 0 ]; do
         *) echo "physics-results: unknown option $1 (known: --out FILE)" >&2; exit 2 ;;
     esac
 done
-cargo build --release -p boidspe-physics --bin physics
+# The whole workspace, as every script builds it: one feature set, so nothing builds twice.
+cargo build --release --workspace --bins
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # `physics fly` prints one line: "max deviation from the reference: position P m, velocity V m/s,

@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# Builds every binary of the workspace (the end-to-end tests run the orchestrator, which starts
-# physics, policy and controller from beside itself) and the Zenoh link of runs split across
-# hosts (tests/tests/cross_host.rs; Zenoh's first build takes ~7 minutes on 2 cores), then runs
-# every test.
+# Every test of the workspace, in the release profile: the end-to-end tests run the orchestrator,
+# which starts physics, policy and controller from beside itself, so every binary is built first,
+# and the Zenoh link of runs split across hosts (tests/tests/cross_host.rs; its first build takes
+# minutes). One profile for the tests, `orchestrator up`, the benchmarks and the result scripts,
+# so that the heavy dependencies build once.
+#   ./scripts/test.sh [cargo test arguments]   every test
+#   ./scripts/test.sh --quick                  the unit tests and the in-process pipeline
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
-cargo build --workspace --bins
-cargo build -p boidspe-link --features zenoh
-cargo test --workspace --no-fail-fast "$@"
+if [ "${1:-}" = "--quick" ]; then
+    shift
+    cargo test --release --workspace --lib --bins "$@"
+    exec cargo test --release -p boidspe-tests --test in_process "$@"
+fi
+cargo build --release --workspace --bins
+cargo build --release -p boidspe-link --features zenoh
+cargo test --release --workspace --no-fail-fast "$@"
