@@ -133,29 +133,54 @@ fn show_evaluation(dir: &std::path::Path, record: bool) {
     }
 }
 
-/// Exit status for Ctrl-C, as shells report SIGINT.
+/// Exit status for Ctrl-C, as shells report SIGINT; every interruption ends so.
 const EXIT_INTERRUPTED: u8 = 130;
 
-fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
-    Scenario::load(path).map_err(|e| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_BAD_INPUT)
-    })
+/// Why a subcommand did not succeed. [`Failure::exit`] is the one mapping from it to what the
+/// user sees and the exit status: 1 a failure, 2 bad input, 130 interrupted.
+enum Failure {
+    /// A scenario, a flag or a run directory that cannot be used (exit 2).
+    BadInput(String),
+    /// A run or evaluation that failed or was interrupted, with its run directory.
+    Run(RunFailure, PathBuf),
+    /// Anything else that failed (exit 1).
+    Failed(String),
 }
 
-fn failed(e: &RunFailure, dir: &std::path::Path) -> ExitCode {
-    eprintln!("error: {e}");
-    let log = dir.join("stages.log");
-    if log.is_file()
-        && matches!(e, RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. })
-    {
-        eprintln!("the stages' log: {}", log.display());
+impl Failure {
+    fn exit(self) -> ExitCode {
+        match self {
+            Failure::BadInput(message) => {
+                eprintln!("error: {message}");
+                ExitCode::from(EXIT_BAD_INPUT)
+            }
+            Failure::Failed(message) => {
+                eprintln!("error: {message}");
+                ExitCode::from(EXIT_FAILURE)
+            }
+            Failure::Run(e, dir) => {
+                eprintln!("error: {e}");
+                let log = dir.join("stages.log");
+                if log.is_file()
+                    && matches!(
+                        e,
+                        RunFailure::ProcessExited { .. } | RunFailure::Hung { .. } | RunFailure::StartTimeout { .. }
+                    )
+                {
+                    eprintln!("the stages' log: {}", log.display());
+                }
+                if dir.join("checkpoint").is_dir() {
+                    println!("to go on with it: orchestrator up --resume {}", dir.display());
+                }
+                println!("run: {}", dir.display());
+                ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
+            }
+        }
     }
-    if dir.join("checkpoint").is_dir() {
-        println!("to go on with it: orchestrator up --resume {}", dir.display());
-    }
-    println!("run: {}", dir.display());
-    ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
+}
+
+fn load(path: &std::path::Path) -> Result<Scenario, Failure> {
+    Scenario::load(path).map_err(|e| Failure::BadInput(e.to_string()))
 }
 
 /// After a learning run: the learning curve, the wall time to a 95% capture rate, and the
@@ -165,7 +190,7 @@ fn report_learning(
     file: &std::path::Path,
     report: &boidspe_orchestrator::run::RunReport,
     run_id: &str,
-) -> Result<(), ExitCode> {
+) -> Result<(), Failure> {
     let points = curve(&report.episodes, &report.wall_s);
     match write_curve(&report.dir, &s.name, &points) {
         Ok(png) => println!("learning curve: {}", png.display()),
@@ -198,196 +223,180 @@ fn report_learning(
             show_evaluation(&dir, s.run.record);
             Ok(())
         }
-        Err(e) => Err(failed(&e, &dir)),
+        Err(e) => Err(Failure::Run(e, dir)),
     }
 }
 
 fn main() -> ExitCode {
     init_tracing();
     boidspe_orchestrator::supervisor::stop_on_hangup();
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Validate { scenario } => match load(&scenario) {
-            Ok(s) => {
-                let pipelines = match s.scale.pipelines {
-                    1 => String::new(),
-                    n => format!(" in each of {n} pipelines"),
-                };
-                println!(
-                    "{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)",
-                    scenario.display(),
-                    s.arena.count,
-                    s.uavs_per_arena(),
-                    s.run.episodes
-                );
-                ExitCode::SUCCESS
-            }
-            Err(code) => code,
-        },
+    let result = match Cli::parse().command {
+        Command::Validate { scenario } => validate(&scenario),
         Command::Clean { min_age_s } => {
             clean_stale_runs(min_age_s);
-            ExitCode::SUCCESS
+            Ok(())
         }
         Command::Up { scenario, runs_dir, resume, timing, role, listen, connect, pipelines } => {
-            if resume.is_some() && role != HostPart::All {
-                eprintln!("error: --resume goes on with a run on one host; a run split across hosts does not resume");
-                return ExitCode::from(EXIT_BAD_INPUT);
-            }
-            let (scenario, resume) = match (scenario, resume) {
-                (_, Some(dir)) if !dir.join("scenario.toml").is_file() => {
-                    eprintln!(
-                        "error: cannot resume: {} is not a run directory (it has no scenario.toml)",
-                        dir.display()
-                    );
-                    return ExitCode::from(EXIT_BAD_INPUT);
-                }
-                (_, Some(dir)) => (dir.join("scenario.toml"), Some(dir)),
-                (Some(file), None) => (file, None),
-                (None, None) => unreachable!("clap asks for a scenario unless --resume is given"),
-            };
-            let s = match load(&scenario) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            let earlier = match &resume {
-                Some(dir) => match read_earlier(dir, &s) {
-                    Ok(e) => {
-                        let phase = s.self_play.as_ref().map_or(String::new(), |sp| {
-                            format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status())
-                        });
-                        println!(
-                            "resuming {}: segment {}, {} of {} episodes done{phase}",
-                            dir.display(),
-                            e.point.segment,
-                            e.episodes.len(),
-                            s.run.episodes
-                        );
-                        Some(e)
-                    }
-                    Err(e) => {
-                        eprintln!("error: cannot resume: {e}");
-                        return ExitCode::from(EXIT_BAD_INPUT);
-                    }
-                },
-                None => None,
-            };
-            let hosting = match Hosting::for_role(&s, role, Endpoints { listen, connect }, pipelines) {
-                Ok(h) => h,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(EXIT_BAD_INPUT);
-                }
-            };
-            clean_stale_runs(STALE_AFTER_S);
-            let run_id = new_run_id(&s.name);
-            let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
-            if role == HostPart::Rollout {
-                return match run_rollout(&s, &dir, &run_id, timing, &hosting) {
-                    Ok(report) => {
-                        println!(
-                            "{} episodes played in pipelines {:?}; the learner's host holds the run's tables",
-                            report.episodes, hosting.pipelines
-                        );
-                        if s.run.record {
-                            plot_after_run(&report.dir);
-                        }
-                        println!("run: {}", report.dir.display());
-                        ExitCode::SUCCESS
-                    }
-                    Err(e) => failed(&e, &dir),
-                };
-            }
-            match run(&s, &dir, &run_id, false, timing, earlier, &hosting) {
-                Ok(report) => {
-                    let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
-                    println!("{} episodes, {captures} captures", report.episodes.len());
-                    if timing {
-                        for (label, file) in [
-                            ("tick timing", "timing.json"),
-                            ("peak RSS (KiB)", run::MEMORY),
-                            ("context switches", run::SWITCHES),
-                        ] {
-                            match std::fs::read_to_string(report.dir.join(file)) {
-                                Ok(t) => print!("{label}: {t}"),
-                                Err(e) => eprintln!("warning: no {file}: {e}"),
-                            }
-                        }
-                    }
-                    // A split run's recordings are on its rollout hosts, which plot them.
-                    if s.run.record && role == HostPart::All {
-                        plot_after_run(&report.dir);
-                    }
-                    if s.learns()
-                        && let Err(code) = report_learning(&s, &scenario, &report, &run_id)
-                    {
-                        return code;
-                    }
-                    println!("run: {}", report.dir.display());
-                    ExitCode::SUCCESS
-                }
-                Err(e) => failed(&e, &dir),
-            }
+            up(scenario, runs_dir, resume, timing, role, Endpoints { listen, connect }, pipelines)
         }
-        Command::Plot { run_dir, max_episodes } => match plot_run(&run_dir, max_episodes) {
-            Ok(files) => {
-                for f in &files {
-                    println!("{}", f.display());
-                }
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(if matches!(e, PlotError::Input(_)) { EXIT_BAD_INPUT } else { EXIT_FAILURE })
-            }
-        },
-        Command::Approach { run_dirs, within } => {
-            if let Some(bad) = within.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
-                eprintln!("error: --within: {bad} is not a distance above 0 m");
-                return ExitCode::from(EXIT_BAD_INPUT);
-            }
-            let dirs: Vec<&std::path::Path> = run_dirs.iter().map(PathBuf::as_path).collect();
-            match approach_of_runs(&dirs, &within) {
-                Ok(table) => {
-                    print!("{table}");
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(EXIT_BAD_INPUT)
-                }
-            }
-        }
+        Command::Plot { run_dir, max_episodes } => plot(&run_dir, max_episodes),
+        Command::Approach { run_dirs, within } => approach(&run_dirs, &within),
         Command::Eval { scenario, trials, episodes, runs_dir, flight } => {
-            let s = match load(&scenario) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            let s = match flight {
-                None => s,
-                Some(f) => match s.flown(f) {
-                    Ok(s) => s,
-                    Err(message) => {
-                        eprintln!("error: {}: --flight: {message}", scenario.display());
-                        return ExitCode::from(EXIT_BAD_INPUT);
-                    }
-                },
-            };
-            clean_stale_runs(STALE_AFTER_S);
-            let run_id = new_run_id(&format!("{}-eval", s.name));
-            let dir = runs_dir.join(&run_id);
-            let flown = flight.map_or(String::new(), |f| {
-                format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name())
-            });
-            let command =
-                format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
-            match evaluate(&s, &dir, &run_id, trials, episodes, &command) {
-                Ok((dir, _)) => {
-                    show_evaluation(&dir, s.run.record);
-                    println!("run: {}", dir.display());
-                    ExitCode::SUCCESS
-                }
-                Err(e) => failed(&e, &dir),
+            eval(&scenario, trials, episodes, &runs_dir, flight)
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => failure.exit(),
+    }
+}
+
+fn validate(scenario: &std::path::Path) -> Result<(), Failure> {
+    let s = load(scenario)?;
+    let pipelines = match s.scale.pipelines {
+        1 => String::new(),
+        n => format!(" in each of {n} pipelines"),
+    };
+    println!(
+        "{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)",
+        scenario.display(),
+        s.arena.count,
+        s.uavs_per_arena(),
+        s.run.episodes
+    );
+    Ok(())
+}
+
+fn up(
+    scenario: Option<PathBuf>,
+    runs_dir: PathBuf,
+    resume: Option<PathBuf>,
+    timing: bool,
+    role: HostPart,
+    endpoints: Endpoints,
+    pipelines: Vec<u32>,
+) -> Result<(), Failure> {
+    if resume.is_some() && role != HostPart::All {
+        return Err(Failure::BadInput(
+            "--resume goes on with a run on one host; a run split across hosts does not resume".into(),
+        ));
+    }
+    let (scenario, resume) = match (scenario, resume) {
+        (_, Some(dir)) if !dir.join("scenario.toml").is_file() => {
+            return Err(Failure::BadInput(format!(
+                "cannot resume: {} is not a run directory (it has no scenario.toml)",
+                dir.display()
+            )));
+        }
+        (_, Some(dir)) => (dir.join("scenario.toml"), Some(dir)),
+        (Some(file), None) => (file, None),
+        (None, None) => unreachable!("clap asks for a scenario unless --resume is given"),
+    };
+    let s = load(&scenario)?;
+    let earlier = match &resume {
+        Some(dir) => {
+            let e = read_earlier(dir, &s).map_err(|e| Failure::BadInput(format!("cannot resume: {e}")))?;
+            let phase = s
+                .self_play
+                .as_ref()
+                .map_or(String::new(), |sp| format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status()));
+            println!(
+                "resuming {}: segment {}, {} of {} episodes done{phase}",
+                dir.display(),
+                e.point.segment,
+                e.episodes.len(),
+                s.run.episodes
+            );
+            Some(e)
+        }
+        None => None,
+    };
+    let hosting = Hosting::for_role(&s, role, endpoints, pipelines).map_err(Failure::BadInput)?;
+    clean_stale_runs(STALE_AFTER_S);
+    let run_id = new_run_id(&s.name);
+    let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
+    if role == HostPart::Rollout {
+        let report = run_rollout(&s, &dir, &run_id, timing, &hosting).map_err(|e| Failure::Run(e, dir.clone()))?;
+        println!(
+            "{} episodes played in pipelines {:?}; the learner's host holds the run's tables",
+            report.episodes, hosting.pipelines
+        );
+        if s.run.record {
+            plot_after_run(&report.dir);
+        }
+        println!("run: {}", report.dir.display());
+        return Ok(());
+    }
+    let report = run(&s, &dir, &run_id, false, timing, earlier, &hosting).map_err(|e| Failure::Run(e, dir.clone()))?;
+    let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
+    println!("{} episodes, {captures} captures", report.episodes.len());
+    if timing {
+        for (label, file) in
+            [("tick timing", "timing.json"), ("peak RSS (KiB)", run::MEMORY), ("context switches", run::SWITCHES)]
+        {
+            match std::fs::read_to_string(report.dir.join(file)) {
+                Ok(t) => print!("{label}: {t}"),
+                Err(e) => eprintln!("warning: no {file}: {e}"),
             }
         }
     }
+    // A split run's recordings are on its rollout hosts, which plot them.
+    if s.run.record && role == HostPart::All {
+        plot_after_run(&report.dir);
+    }
+    if s.learns() {
+        report_learning(&s, &scenario, &report, &run_id)?;
+    }
+    println!("run: {}", report.dir.display());
+    Ok(())
+}
+
+fn plot(run_dir: &std::path::Path, max_episodes: usize) -> Result<(), Failure> {
+    match plot_run(run_dir, max_episodes) {
+        Ok(files) => {
+            for f in &files {
+                println!("{}", f.display());
+            }
+            Ok(())
+        }
+        Err(e @ PlotError::Input(_)) => Err(Failure::BadInput(e.to_string())),
+        Err(e) => Err(Failure::Failed(e.to_string())),
+    }
+}
+
+fn approach(run_dirs: &[PathBuf], within: &[f64]) -> Result<(), Failure> {
+    if let Some(bad) = within.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+        return Err(Failure::BadInput(format!("--within: {bad} is not a distance above 0 m")));
+    }
+    let dirs: Vec<&std::path::Path> = run_dirs.iter().map(PathBuf::as_path).collect();
+    let table = approach_of_runs(&dirs, within).map_err(|e| Failure::BadInput(e.to_string()))?;
+    print!("{table}");
+    Ok(())
+}
+
+fn eval(
+    scenario: &std::path::Path,
+    trials: u32,
+    episodes: u32,
+    runs_dir: &std::path::Path,
+    flight: Option<Flight>,
+) -> Result<(), Failure> {
+    let s = load(scenario)?;
+    let s = match flight {
+        None => s,
+        Some(f) => {
+            s.flown(f).map_err(|message| Failure::BadInput(format!("{}: --flight: {message}", scenario.display())))?
+        }
+    };
+    clean_stale_runs(STALE_AFTER_S);
+    let run_id = new_run_id(&format!("{}-eval", s.name));
+    let dir = runs_dir.join(&run_id);
+    let flown = flight.map_or(String::new(), |f| {
+        format!(" --flight {}", f.to_possible_value().expect("no skipped variants").get_name())
+    });
+    let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
+    let (dir, _) = evaluate(&s, &dir, &run_id, trials, episodes, &command).map_err(|e| Failure::Run(e, dir.clone()))?;
+    show_evaluation(&dir, s.run.record);
+    println!("run: {}", dir.display());
+    Ok(())
 }
