@@ -306,7 +306,8 @@ where
         let pipelines: Vec<u32> = (0..s.scale.pipelines).collect();
         let members = stages_of(s, &pipelines, true);
         let topics = Topics::create(&bus, s, &pipelines, &members)?;
-        let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(BusError::Node)?;
+        let resume =
+            ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(|e| BusError::Node(e.to_string()))?;
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
             episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,

@@ -103,7 +103,7 @@ pub struct Earlier {
 /// resumed, saying why.
 pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> {
     let arenas = scenario.total_arenas() as usize;
-    let last = ResumePoint::read(dir, arenas)?;
+    let last = ResumePoint::read(dir, arenas).map_err(|e| e.to_string())?;
     let table = dir.join("episodes.csv");
     let text = std::fs::read_to_string(&table).map_err(|e| format!("cannot read {}: {e}", table.display()))?;
     let mut lines = text.lines();
@@ -300,7 +300,7 @@ pub fn run(
             link: hosting.link.as_ref(),
         };
         if !point.is_fresh() {
-            point.write(dir).map_err(RunFailure::Io)?;
+            point.write(dir).map_err(|e| RunFailure::Io(e.to_string()))?;
         }
         let phases_before = machine.as_ref().map_or(0, |m| m.history().len());
         let (result, stage_failures) = run_segment(&ctx, &launch, dir, timing, hosting, &mut |e| {

@@ -94,20 +94,19 @@ impl ResumePoint {
 
     /// The resume point in `run_dir`, or a fresh start where there is none; `arenas` is the
     /// scenario's arena count, which the file must match.
-    pub fn read(run_dir: &Path, arenas: usize) -> Result<Self, String> {
+    pub fn read(run_dir: &Path, arenas: usize) -> Result<Self, ResumeError> {
         let path = run_dir.join(RESUME_FILE);
         let text = match std::fs::read_to_string(&path) {
             Ok(text) => text,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Self::fresh(arenas)),
-            Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
+            Err(source) => return Err(ResumeError::Read { path, source }),
         };
-        let point: Self = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let point: Self = match toml::from_str(&text) {
+            Ok(point) => point,
+            Err(source) => return Err(ResumeError::Parse { path, source }),
+        };
         if point.arena_episodes.len() != arenas {
-            return Err(format!(
-                "{}: arena_episodes holds {} arenas, the scenario has {arenas}",
-                path.display(),
-                point.arena_episodes.len()
-            ));
+            return Err(ResumeError::Arenas { path, found: point.arena_episodes.len(), expected: arenas });
         }
         Ok(point)
     }
@@ -127,11 +126,26 @@ impl ResumePoint {
         Ok((file, fresh))
     }
 
-    pub fn write(&self, run_dir: &Path) -> Result<(), String> {
+    pub fn write(&self, run_dir: &Path) -> Result<(), ResumeError> {
         let path = run_dir.join(RESUME_FILE);
-        let text = toml::to_string(self).map_err(|e| format!("cannot encode the resume point: {e}"))?;
-        std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        let text = toml::to_string(self)?;
+        std::fs::write(&path, text).map_err(|source| ResumeError::Write { path, source })
     }
+}
+
+/// Why a run's resume point cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    #[error("cannot read {}: {source}", .path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{}: {source}", .path.display())]
+    Parse { path: PathBuf, source: toml::de::Error },
+    #[error("{}: arena_episodes holds {found} arenas, the scenario has {expected}", .path.display())]
+    Arenas { path: PathBuf, found: usize, expected: usize },
+    #[error("cannot encode the resume point: {0}")]
+    Encode(#[from] toml::ser::Error),
+    #[error("cannot write {}: {source}", .path.display())]
+    Write { path: PathBuf, source: std::io::Error },
 }
 
 #[cfg(test)]
@@ -148,7 +162,7 @@ mod tests {
         point.write(&dir).unwrap();
         assert_eq!(ResumePoint::read(&dir, 3).unwrap(), point);
         assert_eq!(point.finished_episodes(), 12);
-        let wrong = ResumePoint::read(&dir, 2).unwrap_err();
+        let wrong = ResumePoint::read(&dir, 2).unwrap_err().to_string();
         assert!(wrong.contains("holds 3 arenas, the scenario has 2"), "{wrong}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -3,7 +3,7 @@
 //! uniform sampling into a reusable [`Batch`].
 
 use std::fs::{File, OpenOptions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use boidspe_shared::hash::fnv1a;
 pub use boidspe_shared::messages::transition_row_len as row_len;
@@ -117,8 +117,8 @@ impl Replay {
     }
 
     /// A new, empty buffer in the file `path` (sparse: only what is written takes disk space).
-    pub fn create(path: &Path, capacity: usize, obs_dim: usize, action_dim: usize) -> Result<Self, String> {
-        let fail = |e: std::io::Error| format!("cannot create the replay buffer {}: {e}", path.display());
+    pub fn create(path: &Path, capacity: usize, obs_dim: usize, action_dim: usize) -> Result<Self, ReplayError> {
+        let fail = |source| ReplayError::Create { path: path.into(), source };
         let file = OpenOptions::new().read(true).write(true).create(true).truncate(true).open(path).map_err(fail)?;
         file.set_len(map_size(capacity, row_len(obs_dim, action_dim)) as u64).map_err(fail)?;
         Ok(Self::init(map_file(&file).map_err(fail)?, capacity, obs_dim, action_dim))
@@ -143,16 +143,16 @@ impl Replay {
         obs_dim: usize,
         action_dim: usize,
         sampler: &mut ChaCha8Rng,
-    ) -> Result<(Self, Restored), String> {
-        let bad = |what: String| format!("replay buffer {}: {what}", path.display());
-        let file =
-            OpenOptions::new().read(true).write(true).open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+    ) -> Result<(Self, Restored), ReplayError> {
+        let bad = |what: String| ReplayError::Refused { path: path.into(), what };
+        let io = |source| ReplayError::Open { path: path.into(), source };
+        let file = OpenOptions::new().read(true).write(true).open(path).map_err(io)?;
         let row = row_len(obs_dim, action_dim);
-        let size = file.metadata().map_err(|e| bad(e.to_string()))?.len();
+        let size = file.metadata().map_err(io)?.len();
         if size < HEADER_BYTES as u64 {
             return Err(bad("not a replay buffer file".into()));
         }
-        let map = map_file(&file).map_err(|e| bad(format!("cannot map: {e}")))?;
+        let map = map_file(&file).map_err(io)?;
         let mut replay = Self { obs_dim, action_dim, row, capacity, map, len: 0, next: 0, pushed: 0 };
         if &replay.map[..8] != REPLAY_MAGIC {
             return Err(bad("not a replay buffer file".into()));
@@ -275,7 +275,7 @@ impl Replay {
 
     /// Records the checksum and `sampler`'s state in the header, marks the buffer clean and
     /// flushes it to its file, so that [`Replay::open`] restores exactly this.
-    pub fn checkpoint(&mut self, sampler: &ChaCha8Rng) -> Result<(), String> {
+    pub fn checkpoint(&mut self, sampler: &ChaCha8Rng) -> Result<(), ReplayError> {
         let position = sampler.get_word_pos();
         let key = sampler.get_seed();
         let checksum = self.checksum();
@@ -287,8 +287,21 @@ impl Replay {
             self.set_word(SAMPLER + 3 + i, u64::from_le_bytes(key[8 * i..8 * i + 8].try_into().expect("8 bytes")));
         }
         self.set_word(CLEAN, 1);
-        self.map.flush().map_err(|e| format!("cannot write the replay buffer: {e}"))
+        self.map.flush().map_err(ReplayError::Flush)
     }
+}
+
+/// Why a replay buffer file cannot be made, opened or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error("cannot create the replay buffer {}: {source}", .path.display())]
+    Create { path: PathBuf, source: std::io::Error },
+    #[error("cannot open the replay buffer {}: {source}", .path.display())]
+    Open { path: PathBuf, source: std::io::Error },
+    #[error("replay buffer {}: {what}", .path.display())]
+    Refused { path: PathBuf, what: String },
+    #[error("cannot write the replay buffer: {0}")]
+    Flush(std::io::Error),
 }
 
 /// Maps `file` shared and writable.
@@ -367,14 +380,14 @@ mod tests {
         assert_eq!((after_crash.len(), after_crash.pushed(), after_crash.checksum()), (len, pushed, checksum));
         drop(after_crash);
 
-        assert!(Replay::open(&path, 8, 2, 1, &mut restored_sampler).unwrap_err().contains("capacity 4"));
+        assert!(Replay::open(&path, 8, 2, 1, &mut restored_sampler).unwrap_err().to_string().contains("capacity 4"));
         let mut again = Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap().0;
         again.checkpoint(&restored_sampler).unwrap();
         drop(again);
         let mut bytes = std::fs::read(&path).unwrap();
         bytes[HEADER_BYTES + 4] ^= 0x40;
         std::fs::write(&path, &bytes).unwrap();
-        assert!(Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap_err().contains("checksum"));
+        assert!(Replay::open(&path, 4, 2, 1, &mut restored_sampler).unwrap_err().to_string().contains("checksum"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

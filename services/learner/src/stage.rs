@@ -178,7 +178,7 @@ impl<S: Service> RoleLearner<S> {
         }
         std::fs::rename(&new, &dir).map_err(|e| fail("move into place", &new, e))?;
         let _ = std::fs::remove_dir_all(&old);
-        self.replay.checkpoint(&self.sampling).map_err(StageError::Failure)
+        self.replay.checkpoint(&self.sampling).map_err(|e| StageError::Failure(e.to_string()))
     }
 }
 
@@ -203,15 +203,16 @@ fn restore(
     if resume.is_fresh() || !path.exists() {
         std::fs::create_dir_all(path.parent().expect("in checkpoint/"))
             .map_err(|e| StageError::Failure(format!("cannot create {}: {e}", dir.display())))?;
-        let replay = Replay::create(&path, capacity, obs_dim, action_dim).map_err(StageError::Failure)?;
+        let replay =
+            Replay::create(&path, capacity, obs_dim, action_dim).map_err(|e| StageError::Failure(e.to_string()))?;
         return Ok((algorithm, replay, sampling));
     }
-    let fail = |e: String| StageError::Failure(format!("cannot resume: {e}"));
-    let (replay, how) = Replay::open(&path, capacity, obs_dim, action_dim, &mut sampling).map_err(fail)?;
+    let fail = |e: &dyn std::fmt::Display| StageError::Failure(format!("cannot resume: {e}"));
+    let (replay, how) = Replay::open(&path, capacity, obs_dim, action_dim, &mut sampling).map_err(|e| fail(&e))?;
     // A kill between the two renames of a checkpoint leaves it under `.old`.
     let saved = [dir.clone(), dir.with_extension("old")].into_iter().find(|d| d.is_dir());
     match &saved {
-        Some(d) => algorithm.load(d).map_err(|e| fail(e.to_string()))?,
+        Some(d) => algorithm.load(d).map_err(|e| fail(&e))?,
         None => tracing::warn!(role = role.name(), "no checkpoint of the networks yet: they start afresh"),
     }
     let (updates, transitions, checksum) = (algorithm.updates(), replay.pushed(), replay.checksum());
@@ -266,7 +267,8 @@ where
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);
     let teams: Vec<_> = s.uav_teams().collect();
-    let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(StageError::Failure)?;
+    let resume =
+        ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(|e| StageError::Failure(e.to_string()))?;
     let mut roles: Vec<RoleLearner<S>> = Vec::new();
     let mut inputs: Vec<AgentInput> = Vec::new();
     let mut inlets: Vec<SliceInlet<S, TransitionHeader, f32>> = Vec::new();

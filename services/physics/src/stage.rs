@@ -309,7 +309,8 @@ where
     Listener<S>: SynchronousMultiplexing,
 {
     let scenario = &ctx.scenario;
-    let resume = ResumePoint::read(&ctx.run_dir, scenario.total_arenas() as usize).map_err(StageError::Failure)?;
+    let resume = ResumePoint::read(&ctx.run_dir, scenario.total_arenas() as usize)
+        .map_err(|e| StageError::Failure(e.to_string()))?;
     let first = ctx.first_arena() as usize;
     let own_episodes = resume.pipeline_episodes(scenario, ctx.pipeline);
     let arenas = Arenas::starting_at(scenario, first as u64, own_episodes)

@@ -45,7 +45,8 @@ where
     let mut driver = match scripted {
         Some(brains) => Driver::Scripted(brains),
         None => {
-            let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize).map_err(StageError::Failure)?;
+            let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize)
+                .map_err(|e| StageError::Failure(e.to_string()))?;
             Driver::Learned(Box::new(
                 LearnedBrain::new(s, agent, ctx.first_arena(), &resume).map_err(StageError::Failure)?,
             ))
