@@ -58,11 +58,10 @@ MIN_PWM, MAX_PWM = 20000, 65535
 MIXER = np.array([[-0.5, -0.5, -1], [-0.5, 0.5, 1], [0.5, 0.5, -1], [0.5, -0.5, 1]])
 
 # How far `check` may find the loop from the reference. The CSVs print 9 significant digits, RPMs
-# to 1e-4: the controller's RPMs match to that. Replaying the printed RPMs open loop, the README
-# finds gym-pybullet-drones itself off its own printed positions by up to 2.7e-5 m over the 6 s
-# of the steps cases (the rounding, amplified); this loop is off by 2.9e-5 m there and by 3e-7 m
-# in the ground cases. Drag coefficients 10% larger put it 3e-2 m off, a ground effect 5%
-# stronger 8e-3 m, a reaction-torque coefficient 1% larger 6e-3 m.
+# to 1e-4, and the controller's RPMs match to that. Replaying the printed RPMs open loop amplifies
+# their rounding over the 6 s of the steps cases, so the position tolerance is loose enough for
+# that, and tight enough that a drag, ground-effect or reaction-torque coefficient a few percent
+# off fails it.
 CHECK_RPM, CHECK_POSITION_M = 1e-3, 1e-4
 
 
