@@ -106,6 +106,28 @@ echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) 
     done
 } >> "$runs/a.md"
 
+# --- Task A by the observation's unit of relative position -------------------------------------
+{
+    echo
+    echo "### A, by the unit of the observation's relative positions"
+    echo
+    echo "The same task with \`[learner] relative_unit_m\` (the metres of another UAV's relative position"
+    echo "that read as 1) at 1 (metres) and 0.1 beside the default 0.02 of the table above. In metres the"
+    echo "learned pursuers stop short of the evader, outside its capture radius (0.2 m), and seldom capture."
+    echo
+    echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
+    echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
+} >> "$runs/a.md"
+for unit in 1.0 0.1; do
+    for algorithm in ddpg td3; do
+        name=task-a-$algorithm-unit-$unit
+        sed "s/^algorithm = \"ddpg\"/algorithm = \"$algorithm\"\nrelative_unit_m = $unit/" "$task_a" > "$runs/$name.toml"
+        read -r dir _ < <(train "$runs/$name.toml" "$name")
+        learned_row "learned, $algorithm, relative_unit_m = $unit" "$dir" "$(captures "$dir/eval/eval.csv")" 100 "$name" >> "$runs/a.md"
+        rm -f "$out/plots/$name-curve.png"
+    done
+done
+
 # --- Tasks B and C ----------------------------------------------------------------------------
 {
     echo

@@ -3,10 +3,13 @@
 //!
 //! Per UAV, 13 numbers; the agent's own UAV first, then the others in UAV order:
 //! - position: its own relative to the arena's centre divided by the arena's half extents (in
-//!   [−1, 1]); the others' relative to its own in units of [`RELATIVE_SCALE`] — relative
-//!   positions because what pursuit needs is where the others are from here, and in metres
-//!   because a capture is decided at a fifth of one: divided by the half extents, 0.2 m read as
-//!   0.07 beside features of order 1, and the actor learned to ignore them;
+//!   [−1, 1]); the others' relative to its own in units of `[learner] relative_unit_m` (2 cm by
+//!   default) — relative
+//!   positions because what pursuit needs is where the others are from here, and in units that
+//!   fine because a capture is decided within 0.2 m held for a while: the critic and the actor
+//!   must tell holding at 0.15 m from hovering at 0.4 m, and with the relative position in
+//!   metres (0.4 m read as 0.4 beside features of order 1) the learned pursuers stopped about
+//!   0.4 m short of the evader and seldom captured. `docs/results/learning.md` has the sweep;
 //! - quaternion (x, y, z, w), sign chosen so that w ≥ 0 (q and −q are the same attitude);
 //! - angular velocity (world frame) / [`ANGVEL_SCALE`];
 //! - linear velocity (world frame) / [`VELOCITY_SCALE`].
@@ -24,8 +27,6 @@ pub const UAV_FEATURES: usize = 13;
 pub const ANGVEL_SCALE: f32 = 10.0;
 /// m/s that read as 1.
 pub const VELOCITY_SCALE: f32 = 1.0;
-/// m of another UAV's position relative to the agent's own that read as 1.
-pub const RELATIVE_SCALE: f32 = 1.0;
 
 /// Numbers after the UAVs: the hold's progress and the episode's time.
 pub const EPISODE_FEATURES: usize = 2;
@@ -43,16 +44,19 @@ pub struct Observer {
     half: [f32; 3],
     /// Control ticks of the episode's time limit.
     max_ticks: f32,
+    /// m of relative position that read as 1.
+    relative_unit: f32,
 }
 
 impl Observer {
     /// Agent `me` of an arena with bounds `min`..`max`, in episodes of `max_ticks` ticks.
-    pub fn new(me: usize, min: [f64; 3], max: [f64; 3], max_ticks: u32) -> Self {
+    pub fn new(me: usize, min: [f64; 3], max: [f64; 3], max_ticks: u32, relative_unit_m: f64) -> Self {
         Self {
             me,
             centre: std::array::from_fn(|a| ((min[a] + max[a]) / 2.0) as f32),
             half: std::array::from_fn(|a| ((max[a] - min[a]) / 2.0) as f32),
             max_ticks: max_ticks.max(1) as f32,
+            relative_unit: relative_unit_m as f32,
         }
     }
 
@@ -72,7 +76,7 @@ impl Observer {
                 slot[a] = if i == self.me {
                     (s.position[a] - self.centre[a]) / self.half[a]
                 } else {
-                    (s.position[a] - own[a]) / RELATIVE_SCALE
+                    (s.position[a] - own[a]) / self.relative_unit
                 };
             }
             let sign = if s.orientation[3] < 0.0 { -1.0 } else { 1.0 };
@@ -100,7 +104,7 @@ mod tests {
             ..UavState::default()
         };
         let states = [uav(1.5, 1.0), uav(-1.5, -1.0)];
-        let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 480);
+        let observer = Observer::new(1, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 480, 0.02);
         let mut out = [0.0; 28];
         let mut states = states;
         states[1].hold = 0.25;
@@ -110,6 +114,6 @@ mod tests {
         assert_eq!(out[0..3], [-0.5, 0.0, 0.0], "own position from the centre");
         assert_eq!(out[6], 1.0, "w made non-negative");
         assert_eq!(out[10], 0.5);
-        assert_eq!(out[13..16], [3.0, 0.0, 0.0], "the other is 3 m away along +x, in metres");
+        assert_eq!(out[13..16], [150.0, 0.0, 0.0], "the other is 3 m away along +x, in 2 cm units");
     }
 }

@@ -72,7 +72,13 @@ impl LearnedBrain {
         let l = &s.learner;
         Ok(Self {
             actor,
-            observer: Observer::new(agent as usize, s.arena.bounds_min, s.arena.bounds_max, s.episode_max_ticks()),
+            observer: Observer::new(
+                agent as usize,
+                s.arena.bounds_min,
+                s.arena.bounds_max,
+                s.episode_max_ticks(),
+                s.learner.relative_unit_m,
+            ),
             obs_dim,
             action_dim: layout.action_dim as usize,
             action_space: l.action,
