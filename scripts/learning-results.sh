@@ -112,7 +112,7 @@ echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) 
     echo "### A, by the unit of the observation's relative positions"
     echo
     echo "The same task with \`[learner] relative_unit_m\` (the metres of another UAV's relative position"
-    echo "that read as 1) at 1 (metres) and 0.1 beside the default 0.02 of the table above. In metres the"
+    echo "that read as 1) at 1 (metres, the default) and 0.1 beside the scenario's 0.02 of the table above. In metres the"
     echo "learned pursuers stop short of the evader, outside its capture radius (0.2 m), and seldom capture."
     echo
     echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
@@ -121,7 +121,7 @@ echo "| scripted: pure pursuit | $(evaluate "$runs/task-a-pure-pursuit.toml" 5) 
 for unit in 1.0 0.1; do
     for algorithm in ddpg td3; do
         name=task-a-$algorithm-unit-$unit
-        sed "s/^algorithm = \"ddpg\"/algorithm = \"$algorithm\"\nrelative_unit_m = $unit/" "$task_a" > "$runs/$name.toml"
+        sed "s/^algorithm = \"ddpg\"/algorithm = \"$algorithm\"/; s/^relative_unit_m = .*/relative_unit_m = $unit/" "$task_a" > "$runs/$name.toml"
         read -r dir _ < <(train "$runs/$name.toml" "$name")
         learned_row "learned, $algorithm, relative_unit_m = $unit" "$dir" "$(captures "$dir/eval/eval.csv")" 100 "$name" >> "$runs/a.md"
         rm -f "$out/plots/$name-curve.png"
@@ -145,6 +145,13 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
     frozen "scenarios/$name.toml" "$dir/pursuer.weights" "$runs/$name-frozen.toml"
     learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 "$name" >> "$runs/bc.md"
 done
+# Over the module with the unit of the pursuers that learn alone (the scenario keeps the metre).
+sed "s/^algorithm = \"ddpg\"/algorithm = \"ddpg\"\nrelative_unit_m = 0.02/" scenarios/train-1v1-linear.toml > "$runs/c-unit-0.02.toml"
+grep -q '^relative_unit_m = 0.02' "$runs/c-unit-0.02.toml"
+read -r dir _ < <(train "$runs/c-unit-0.02.toml" c-unit-0.02)
+frozen "$runs/c-unit-0.02.toml" "$dir/pursuer.weights" "$runs/c-unit-0.02-frozen.toml"
+learned_row "learned: \`train-1v1-linear\`, relative_unit_m = 0.02" "$dir" "$(evaluate "$runs/c-unit-0.02-frozen.toml" 25)" 500 c-unit-0.02 >> "$runs/bc.md"
+rm -f "$out/plots/c-unit-0.02-curve.png"
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
 sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"

@@ -3,13 +3,13 @@
 //!
 //! Per UAV, 13 numbers; the agent's own UAV first, then the others in UAV order:
 //! - position: its own relative to the arena's centre divided by the arena's half extents (in
-//!   [−1, 1]); the others' relative to its own in units of `[learner] relative_unit_m` (2 cm by
-//!   default) — relative
-//!   positions because what pursuit needs is where the others are from here, and in units that
-//!   fine because a capture is decided within 0.2 m held for a while: the critic and the actor
-//!   must tell holding at 0.15 m from hovering at 0.4 m, and with the relative position in
-//!   metres (0.4 m read as 0.4 beside features of order 1) the learned pursuers stopped about
-//!   0.4 m short of the evader and seldom captured. `docs/results/learning.md` has the sweep;
+//!   [−1, 1]); the others' relative to its own in units of `[learner] relative_unit_m` (1 m by
+//!   default) — relative positions because what pursuit needs is where the others are from here.
+//!   A pursuer that learns alone needs a finer unit (the no-module scenarios set 2 cm): a capture
+//!   is decided within 0.2 m held for a while, the critic and the actor must tell holding at
+//!   0.15 m from hovering at 0.4 m, and in metres (0.4 m read as 0.4 beside features of order 1)
+//!   the learned pursuers stopped short of the evader and seldom captured. Over the Boids and
+//!   Apollonius module the metre does better. `docs/results/learning.md` compares them;
 //! - quaternion (x, y, z, w), sign chosen so that w ≥ 0 (q and −q are the same attitude);
 //! - angular velocity (world frame) / [`ANGVEL_SCALE`];
 //! - linear velocity (world frame) / [`VELOCITY_SCALE`].

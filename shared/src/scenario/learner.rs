@@ -203,7 +203,7 @@ pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learn
         adam_epsilon: number(&raw.adam_epsilon, "adam_epsilon", 1e-8, 0.0..=1.0)?,
         action: opt(&raw.action, ActionSpace::Velocity),
         action_repeat: count(&raw.action_repeat, "action_repeat", 4, 1..=1_000)?,
-        relative_unit_m: number(&raw.relative_unit_m, "relative_unit_m", 0.02, 1e-4..=100.0)?,
+        relative_unit_m: number(&raw.relative_unit_m, "relative_unit_m", 1.0, 1e-4..=100.0)?,
         warmup_steps: count(&raw.warmup_steps, "warmup_steps", 2_500, 0..=u32::MAX)?,
         warmup_hold_s,
         sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=(TRANSITION_DEPTH as u32 - 2))?,
