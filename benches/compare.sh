@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The lockstep tick of two commits side by side on this machine. Builds each (release, in a
-# worktree of its own; the two share one target folder, so only the workspace's own crates build
-# twice, and a commit compared with itself builds once), then runs every case RUNS times per
+# worktree of its own, or in place for this checkout's clean HEAD; the two share one target
+# folder, so only the workspace's own crates build twice, and a commit compared with itself
+# builds once), then runs every case RUNS times per
 # commit, the two commits' runs interleaved so that
 # the machine's drift (a noisy VM moves a median by up to 2× within minutes) falls on both alike.
 # The scenarios are this checkout's, as benches/run.sh makes them (1 arena, recording off).
@@ -43,11 +44,19 @@ trap cleanup EXIT
 # The worktrees are made just before their builds, and not kept: cargo tells a workspace crate's
 # build up to date by the files' times, not their paths, so a kept tree older than the other
 # commit's build would be taken for built.
+# The checkout itself, when a side is its HEAD and nothing tracked is changed: built in place, so
+# that a target folder that already holds the checkout's build (CI's) builds nothing again.
+head=$(git rev-parse --short HEAD)
+clean=$([ -z "$(git status --porcelain --untracked-files=no)" ] && echo yes || true)
 for side in 0 1; do
   commit=${commits[$side]}
   [ -d "$work/bin-$commit" ] && continue
-  tree=$work/tree-$side
-  git worktree add --quiet --detach "$tree" "$commit"
+  if [ "$commit" = "$head" ] && [ -n "$clean" ]; then
+    tree=$root
+  else
+    tree=$work/tree-$side
+    git worktree add --quiet --detach "$tree" "$commit"
+  fi
   (cd "$tree" && CARGO_TARGET_DIR=$target cargo build --quiet --release --workspace --bins)
   # The orchestrator starts the stages from beside itself: every binary of the build goes along.
   mkdir -p "$work/bin-$commit"

@@ -90,7 +90,7 @@ pub struct Controller {
     /// interception point, nearer for its place at `strike_distance`; the default is twice that.
     pub intercept_distance: f64,
     /// s: how far the evader's horizontal velocity lags its command, for the striker to fly the
-    /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`]).
+    /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`](super::Scenario::evader_lag_s)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evader_lag_s: Option<f64>,
 }
