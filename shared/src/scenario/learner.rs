@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ErrorKind, ScenarioError};
-use super::source::{S, Source, in_range, opt};
+use super::source::{S, Source, command, in_range, opt};
 use crate::limits::TRANSITION_DEPTH;
 
 /// The learning algorithm behind the learner's `Algorithm` trait.
@@ -178,17 +178,7 @@ pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learn
             format!("{warmup_hold_s:?}: [shortest, longest] with 0 < shortest ≤ longest ≤ 3600"),
         ));
     }
-    let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
-    if let Some(c) = &raw.command
-        && c.get_ref().first().is_none_or(|program| program.is_empty())
-    {
-        return Err(source.error(
-            Some(c.span()),
-            &key("command"),
-            ErrorKind::OutOfRange,
-            "the command needs a program".into(),
-        ));
-    }
+    let command = command(source, &key("command"), &raw.command)?;
     let learner = Learner {
         command,
         algorithm: opt(&raw.algorithm, AlgorithmKind::Ddpg),

@@ -148,3 +148,19 @@ pub(super) fn below(source: &Source, key: &str, min: &[f64; 3], max: &S<[f64; 3]
 pub(super) fn opt<T: Copy>(v: &Option<S<T>>, default: T) -> T {
     v.as_ref().map_or(default, |s| *s.get_ref())
 }
+
+/// A replacement program's command line, `["program", "arg", …]`: empty when absent, refused
+/// when it names no program.
+pub(super) fn command(
+    source: &Source,
+    key: &str,
+    value: &Option<S<Vec<String>>>,
+) -> Result<Vec<String>, ScenarioError> {
+    match value {
+        Some(c) if c.get_ref().first().is_none_or(|program| program.is_empty()) => {
+            Err(source.error(Some(c.span()), key, ErrorKind::OutOfRange, "the command needs a program".into()))
+        }
+        Some(c) => Ok(c.get_ref().clone()),
+        None => Ok(Vec::new()),
+    }
+}

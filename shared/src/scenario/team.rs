@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::arena::{Arena, SPAWN_INSET};
 use super::error::{ErrorKind, ScenarioError};
-use super::source::{S, Source, below, finite3, in_range, opt, positive};
+use super::source::{S, Source, below, command, finite3, in_range, opt, positive};
 use crate::limits::MAX_UAVS_PER_ARENA;
 
 /// Which side a team plays.
@@ -112,17 +112,7 @@ pub(super) struct RawTeam {
 
 pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: RawTeam) -> Result<Team, ScenarioError> {
     let key = |k: &str| format!("team[{index}].{k}");
-    let command = raw.command.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default();
-    if let Some(c) = &raw.command
-        && c.get_ref().first().is_none_or(|program| program.is_empty())
-    {
-        return Err(source.error(
-            Some(c.span()),
-            &key("command"),
-            ErrorKind::OutOfRange,
-            "the command needs a program".into(),
-        ));
-    }
+    let command = command(source, &key("command"), &raw.command)?;
     let count = raw.count.as_ref().map_or(Ok(1), |v| in_range(source, &key("count"), v, 1..=MAX_UAVS_PER_ARENA))?;
     let max_speed = raw.max_speed.as_ref().map_or(Ok(0.5), |v| in_range(source, &key("max_speed"), v, 0.0..=10.0))?;
     let inset = |b: [f64; 3], sign: f64| b.map(|c| c + sign * SPAWN_INSET);
