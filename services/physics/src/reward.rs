@@ -9,7 +9,9 @@
 //! Where the episode sets an evader target (self-play), the evader also gets
 //! target_gain·(d^T_{t−1} − d^T_t) for closing on it, and +target_reward on reaching it (−it to
 //! every pursuer).
-//! On top, for both cases: +capture_reward to every pursuer on a capture (−it to the evader), and
+//! On top, for both cases: hold_gain·(h_t − h_{t−1}) to every pursuer, h the capture hold's
+//! progress (0 to 1; 0 at an episode's end by anything but a capture), −it to the evader; and
+//! +capture_reward to every pursuer on a capture (−it to the evader), and
 //! −crash_penalty to each UAV that touched something in the episode when a collision ends it (a
 //! pursuer is not charged for the evader's crash into a wall, nor the other way round).
 
@@ -29,6 +31,8 @@ pub struct Rewards {
     /// The evader's target centre, and the evader's last distance to it in each arena.
     target: Option<DVec3>,
     last_target_distance: Vec<f64>,
+    /// The capture hold's progress after each arena's last tick.
+    last_hold: Vec<f64>,
     /// Per arena: the episode's return so far, pursuers' mean and evader's.
     returns: Vec<[f64; 2]>,
     positions: Vec<DVec3>,
@@ -45,6 +49,7 @@ impl Rewards {
             last_distance: vec![0.0; arenas],
             target: s.episode.evader_target.map(|t| DVec3::from_array(t.center)),
             last_target_distance: vec![0.0; arenas],
+            last_hold: vec![0.0; arenas],
             returns: vec![[0.0; 2]; arenas],
             positions: vec![DVec3::ZERO; roles.len()],
         }
@@ -67,6 +72,7 @@ impl Rewards {
         if let Some(target) = self.target {
             self.last_target_distance[index] = self.positions[self.evader].distance(target);
         }
+        self.last_hold[index] = 0.0;
         self.returns[index] = [0.0; 2];
     }
 
@@ -76,14 +82,14 @@ impl Rewards {
     }
 
     /// Each UAV's reward for the tick just stepped into `out` (one per UAV of the arena), given
-    /// how the episode ended with it, if it did.
-    pub fn step(&mut self, index: usize, arena: &Arena, outcome: Option<Outcome>, out: &mut [f32]) {
+    /// how the episode ended with it, if it did, and the capture hold's progress after it.
+    pub fn step(&mut self, index: usize, arena: &Arena, outcome: Option<Outcome>, hold: f32, out: &mut [f32]) {
         self.load(arena);
-        self.step_at(index, outcome, arena.collisions().1.any, out);
+        self.step_at(index, outcome, hold, arena.collisions().1.any, out);
     }
 
     /// `touched`: bit i set when UAV i touched something in the episode.
-    fn step_at(&mut self, index: usize, outcome: Option<Outcome>, touched: u64, out: &mut [f32]) {
+    fn step_at(&mut self, index: usize, outcome: Option<Outcome>, hold: f32, touched: u64, out: &mut [f32]) {
         let p = &self.params;
         let evader = self.positions[self.evader];
         let mut pursuer_sum = 0.0;
@@ -123,11 +129,20 @@ impl Rewards {
             self.last_target_distance[index] = d;
         }
         out[self.evader] = (evader_own - pursuer_mean) as f32;
-        let pursuer_bonus = match outcome {
-            Some(Outcome::Capture) => p.capture_reward,
-            Some(Outcome::Reached) => -p.target_reward,
-            _ => 0.0,
+        // The hold's potential is 0 once the episode ends without a capture (an end, not a
+        // truncation, but for the timeout, whose last state the learner bootstraps from).
+        let hold = match outcome {
+            None | Some(Outcome::Capture) | Some(Outcome::Timeout) => f64::from(hold),
+            Some(_) => 0.0,
         };
+        let hold_shaping = p.hold_gain * (hold - self.last_hold[index]);
+        self.last_hold[index] = hold;
+        let pursuer_bonus = hold_shaping
+            + match outcome {
+                Some(Outcome::Capture) => p.capture_reward,
+                Some(Outcome::Reached) => -p.target_reward,
+                _ => 0.0,
+            };
         let crash =
             |i: usize| if outcome == Some(Outcome::Crash) && touched & (1 << i) != 0 { -p.crash_penalty } else { 0.0 };
         let mut pursuer_crashes = 0.0;
@@ -161,14 +176,43 @@ mod tests {
         r.start_at(0);
         r.positions[0] = DVec3::new(0.1, 0.0, 0.0);
         let mut out = [0.0; 2];
-        r.step_at(0, None, 0, &mut out);
+        r.step_at(0, None, 0.0, 0, &mut out);
         // k·(2.0 − 1.9) = 1.0; 1.9 m is neither beyond D_f (3 m) nor within D_n (0.2 m).
         assert!((out[0] - 1.0).abs() < 1e-5 && out[1] == -out[0], "{out:?}");
         r.positions[0] = DVec3::new(1.85, 0.0, 0.0);
-        r.step_at(0, Some(Outcome::Capture), 0, &mut out);
+        r.step_at(0, Some(Outcome::Capture), 1.0, 0, &mut out);
         // 10·(1.9 − 0.15) + R_f 0.1 + capture 10.
         assert!((out[0] - (17.5 + 0.1 + 10.0)).abs() < 1e-4, "{out:?}");
         assert!((r.returns(0)[0] - (1.0 + 27.6)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_hold_that_breaks_pays_nothing_and_a_completed_hold_keeps_its_gain() {
+        let text = "[reward]\nhold_gain = 50.0\ndistance_gain = 0.0\nnear_reward = 0.0\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n";
+        let mut r = Rewards::new(&Scenario::parse(text, Path::new("r.toml")).unwrap());
+        r.positions = vec![DVec3::ZERO, DVec3::new(0.1, 0.0, 0.0)];
+        r.start_at(0);
+        let mut out = [0.0; 2];
+        let mut paid = 0.0;
+        for hold in [0.25, 0.5, 0.75, 0.0] {
+            r.step_at(0, None, hold, 0, &mut out);
+            paid += out[0];
+            assert_eq!(out[1], -out[0]);
+        }
+        assert!(paid.abs() < 1e-5, "a broken hold charges back what it paid: {paid}");
+        for hold in [0.5, 0.75] {
+            r.step_at(0, None, hold, 0, &mut out);
+        }
+        // A crash during a hold ends its potential too.
+        r.step_at(0, Some(Outcome::Crash), 0.75, 0, &mut out);
+        assert!((out[0] + 37.5).abs() < 1e-4, "{out:?}");
+        r.start_at(0);
+        paid = 0.0;
+        for (hold, outcome) in [(0.5, None), (1.0, Some(Outcome::Capture))] {
+            r.step_at(0, outcome, hold, 0, &mut out);
+            paid += out[0];
+        }
+        assert!((paid - (50.0 + 10.0)).abs() < 1e-4, "the hold's gain and the capture reward: {paid}");
     }
 
     #[test]
@@ -178,16 +222,16 @@ mod tests {
         r.positions = vec![DVec3::new(-0.5, 0.0, 0.0), DVec3::new(0.5, 0.0, 0.0), DVec3::new(0.0, 0.75f64.sqrt(), 0.0)];
         r.start_at(0);
         let mut out = [0.0; 3];
-        r.step_at(0, None, 0, &mut out);
+        r.step_at(0, None, 0.0, 0, &mut out);
         let expected = -0.01 * 1.0 + 0.1 / (1.0 + 0.1) + 0.1 / (0.75f64.sqrt() + 0.1);
         assert!((f64::from(out[0]) - expected).abs() < 1e-5 && out[0] == out[1], "{out:?} vs {expected}");
         assert_eq!(out[2], -out[0]);
         // Closer than x_1: the repulsion penalty instead.
         r.positions[1] = DVec3::new(-0.4, 0.0, 0.0);
-        r.step_at(0, Some(Outcome::Crash), 0b011, &mut out);
+        r.step_at(0, Some(Outcome::Crash), 0.0, 0b011, &mut out);
         assert!(out[0] < -10.5 && out[1] < -10.5, "the crash costs the pursuers that touched: {out:?}");
         assert!(out[2] > -1.0, "and not the evader, which touched nothing: {out:?}");
-        r.step_at(0, Some(Outcome::Crash), 0b100, &mut out);
+        r.step_at(0, Some(Outcome::Crash), 0.0, 0b100, &mut out);
         assert!(out[0] > -1.0 && out[1] > -1.0 && out[2] < -9.0, "the evader's crash is its own: {out:?}");
     }
 
@@ -199,11 +243,11 @@ mod tests {
         r.start_at(0);
         r.positions[1] = DVec3::new(0.1, 0.0, 1.0);
         let mut out = [0.0; 2];
-        r.step_at(0, None, 0, &mut out);
+        r.step_at(0, None, 0.0, 0, &mut out);
         // The pursuer lost 0.1 m (−1.0 at k = 10); the evader gets that plus 10·0.1 for the target.
         assert!((out[0] + 1.0).abs() < 1e-5 && (out[1] - 2.0).abs() < 1e-5, "{out:?}");
         r.positions[1] = DVec3::new(1.8, 0.0, 1.0);
-        r.step_at(0, Some(Outcome::Reached), 0, &mut out);
+        r.step_at(0, Some(Outcome::Reached), 0.0, 0, &mut out);
         assert!((out[1] - (17.0 + 17.0 + 10.0)).abs() < 1e-4 && (out[0] - (-17.0 - 10.0)).abs() < 1e-4, "{out:?}");
     }
 }

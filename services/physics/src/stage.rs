@@ -162,7 +162,8 @@ impl<S: Service> Physics<S> {
                 r.record(self.tick, first + a, episode, self.arenas.arena(a))?;
             }
             let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
-            self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
+            let hold = self.judges[a].hold_progress(&self.rules);
+            self.rewards.step(a, self.arenas.arena(a), outcome, hold, &mut self.uav_rewards[a * n..(a + 1) * n]);
             self.ended[a] = outcome.map_or(0, |o| o as u32);
             let Some(outcome) = outcome else { continue };
             if self.done() {

@@ -43,7 +43,7 @@ use self::episode::{RawEpisode, check_target, validate_episode};
 use self::learner::{RawLearner, validate_learner};
 use self::physics::{RawPhysics, validate_physics};
 use self::restart::{RawRestart, validate_restart};
-use self::reward::{RawReward, validate_reward};
+use self::reward::{RawReward, check_capture_pays, validate_reward};
 use self::run::{RawRun, validate_run};
 use self::scale::{RawScale, validate_scale};
 use self::self_play::{RawSelfPlay, validate_self_play};
@@ -277,7 +277,17 @@ impl RawScenario {
                 ));
             }
         }
+        // The near reward's line where the file sets it, else its table's.
+        let reward_span =
+            self.reward.as_ref().map(|r| r.get_ref().near_reward.as_ref().map_or_else(|| r.span(), |n| n.span()));
         let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
+        // Not in self-play yet: there the near stream is also what keeps a pursuer chasing an
+        // evader that flies away from crashing to end a losing episode (the tiny self-play
+        // fixture's pursuers crash without it), and its rewards have to be reworked as a whole.
+        let pursuer_learns = teams.iter().any(|t| t.learn && t.role == Role::Pursuer);
+        if pursuer_learns && self.self_play.is_none() && learner.command.is_empty() {
+            check_capture_pays(source, reward_span, &reward, &learner)?;
+        }
         let raw_restart = self.restart.map(|r| r.into_inner()).unwrap_or_default();
         let self_play = match self.self_play {
             Some(raw) => Some(validate_self_play(source, raw, &arena, &teams, &learner)?),
@@ -474,6 +484,18 @@ mod tests {
             "controller.intercept_distance",
             ErrorKind::OutOfRange,
         );
+    }
+
+    #[test]
+    fn a_learning_pursuer_paid_more_for_hovering_near_than_for_capturing_is_refused() {
+        let learning = "[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
+        // 1.0 · 4 / (1 − 0.95) = 80 per near stream against a capture's 10.
+        let hovering = format!("[reward]\nnear_reward = 1.0\n{learning}");
+        fails(&hovering, 2, "reward.near_reward", ErrorKind::Inconsistent);
+        assert!(parse(&hovering.replace("1.0\n", "1.0\nhold_gain = 70.0\n")).is_ok());
+        // A scripted pursuer learns nothing from it, and a replacement learner has its own horizon.
+        assert!(parse(&hovering.replace("brain = \"actor\"", "brain = \"pure-pursuit\"")).is_ok());
+        assert!(parse(&format!("{hovering}[learner]\ncommand = [\"my-learner\"]\n")).is_ok());
     }
 
     #[test]

@@ -3,7 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::episode::Episode;
-use super::error::ScenarioError;
+use super::error::{ErrorKind, ScenarioError};
+use super::learner::Learner;
 use super::source::{S, Source, in_range, positive};
 
 /// `[reward]`: the paper's Eq. 3 (1v1) and Eqs. 4–7 (many-vs-one). The paper gives no values;
@@ -20,6 +21,12 @@ pub struct Reward {
     pub near_reward: f64,
     /// Added once on a capture (every pursuer), and −this for the evader.
     pub capture_reward: f64,
+    /// Potential-based shaping of the capture hold (ours): every pursuer gets this times the
+    /// change of the hold's progress (0 to 1) in a tick, so a hold that breaks (or a crash
+    /// during one) charges back what it paid and only a completed hold keeps it. Without it a
+    /// learner with a horizon shorter than the hold sees nothing of the capture but `near_reward`,
+    /// which pays as well for hovering in and out of the radius.
+    pub hold_gain: f64,
     /// Subtracted from a UAV whose collision ended the episode.
     pub crash_penalty: f64,
     /// Eq. 4: R_r inside x_1, −a·d_ij beyond.
@@ -51,6 +58,7 @@ pub(super) struct RawReward {
     pub(super) near_distance: Option<S<f64>>,
     pub(super) near_reward: Option<S<f64>>,
     pub(super) capture_reward: Option<S<f64>>,
+    pub(super) hold_gain: Option<S<f64>>,
     pub(super) crash_penalty: Option<S<f64>>,
     pub(super) repulsion_penalty: Option<S<f64>>,
     pub(super) repulsion_distance: Option<S<f64>>,
@@ -80,6 +88,7 @@ pub(super) fn validate_reward(source: &Source, raw: RawReward, episode: &Episode
         near_distance: length(&raw.near_distance, "near_distance", episode.capture_radius.max(1e-3))?,
         near_reward: number(&raw.near_reward, "near_reward", 0.1)?,
         capture_reward: number(&raw.capture_reward, "capture_reward", 10.0)?,
+        hold_gain: number(&raw.hold_gain, "hold_gain", 0.0)?,
         crash_penalty: number(&raw.crash_penalty, "crash_penalty", 10.0)?,
         repulsion_penalty: number(&raw.repulsion_penalty, "repulsion_penalty", 1.0)?,
         repulsion_distance: length(&raw.repulsion_distance, "repulsion_distance", 0.3)?,
@@ -93,4 +102,33 @@ pub(super) fn validate_reward(source: &Source, raw: RawReward, episode: &Episode
         target_gain: number(&raw.target_gain, "target_gain", 10.0)?,
         target_reward: number(&raw.target_reward, "target_reward", 10.0)?,
     })
+}
+
+/// A learning pursuer must be paid more for completing a capture than for staying near the
+/// evader: `near_reward` every tick within `near_distance` is worth up to
+/// near_reward · action_repeat / (1 − γ) over the built-in learner's horizon, and a capture ends
+/// that stream. Where it is worth more than `capture_reward + hold_gain`, the learned pursuer
+/// learns to hover in and out of the radius and not to capture.
+pub(super) fn check_capture_pays(
+    source: &Source,
+    span: Option<std::ops::Range<usize>>,
+    reward: &Reward,
+    learner: &Learner,
+) -> Result<(), ScenarioError> {
+    let near_stream = reward.near_reward * f64::from(learner.action_repeat) / (1.0 - learner.gamma).max(1e-9);
+    let capture = reward.capture_reward + reward.hold_gain;
+    if near_stream > capture {
+        return Err(source.error(
+            span,
+            "reward.near_reward",
+            ErrorKind::Inconsistent,
+            format!(
+                "staying within near_distance pays up to near_reward · [learner] action_repeat / (1 − gamma) = \
+                 {near_stream:.3}, more than a capture's capture_reward + hold_gain = {capture:.3}: a learned \
+                 pursuer would learn to hover instead of capturing; raise hold_gain or capture_reward, or lower \
+                 near_reward"
+            ),
+        ));
+    }
+    Ok(())
 }
