@@ -61,7 +61,8 @@ pub fn evader_bits(s: &Scenario) -> u64 {
 }
 
 /// The scenario of trial `trial`: its own seed, `episodes` episodes, learning (and so
-/// exploration) off, recorded (for its plots) only as the first trial of a scenario that records.
+/// exploration) off, recorded where the scenario records (every trial, so that the recordings
+/// cover the whole evaluation; the plots are of the first).
 pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
     let mut s = base.clone();
     for team in &mut s.teams {
@@ -71,7 +72,6 @@ pub fn trial_scenario(base: &Scenario, trial: u32, episodes: u32) -> Scenario {
     s.run.episodes = episodes;
     // Each pipeline plays a share of the trial's episodes (at least one).
     s.scale.pipelines = s.scale.pipelines.min(episodes.max(1));
-    s.run.record = base.run.record && trial == 0;
     s
 }
 

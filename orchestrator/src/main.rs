@@ -90,7 +90,7 @@ enum Command {
     /// Where the episodes' time goes: for each outcome, when the nearest pursuer first came
     /// within each distance of the evader and how low the evader flew, and for the captures how
     /// long they took from there and where the evader was caught. Reads the recordings of one or
-    /// more run directories (of an eval, its trial-1/), pooled; prints a Markdown table.
+    /// more run directories (of an eval, its trial-N/ directories), pooled; prints a Markdown table.
     Approach {
         #[arg(required = true)]
         run_dirs: Vec<PathBuf>,
