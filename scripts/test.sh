@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of the workspace, in the release profile: the end-to-end tests run the orchestrator,
 # which starts physics, policy and controller from beside itself, so every binary is built first,
-# and the Zenoh link of runs split across hosts (tests/tests/cross_host.rs; its first build takes
+# and the Zenoh link of runs split across hosts (tests/tests/pipeline/cross_host.rs; its first build takes
 # minutes). One profile for the tests, `orchestrator up`, the benchmarks and the result scripts,
 # so that the heavy dependencies build once.
 #   ./scripts/test.sh [cargo test arguments]   every test
