@@ -119,6 +119,31 @@ pub enum HostPart {
     Rollout,
 }
 
+/// Why a host cannot take the part it was given.
+#[derive(Debug, thiserror::Error)]
+pub enum HostingError {
+    #[error("--listen, --connect and --pipelines split a run across hosts: give --role learner or --role rollout too")]
+    SplitWithoutRole,
+    #[error("a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)")]
+    NoEndpoint,
+    #[error("{flag} {source}")]
+    Endpoint { flag: &'static str, source: boidspe_shared::endpoint::EndpointError },
+    #[error("scenario `{0}` has no learning team: only a learner's run is split across hosts")]
+    NothingLearns(String),
+    #[error("scenario `{0}` plays self-play, whose phase switches restart every stage: not supported across hosts")]
+    SelfPlay(String),
+    #[error(
+        "scenario `{scenario}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart"
+    )]
+    Restarts { scenario: String, slot: ProcessSlot },
+    #[error("--pipelines names a rollout host's pipelines: give it with --role rollout")]
+    PipelinesOnLearner,
+    #[error("--pipelines {pipeline}: scenario `{scenario}` has pipelines 0..{count} (`[scale] pipelines`)")]
+    NoSuchPipeline { pipeline: u32, scenario: String, count: u32 },
+    #[error("--pipelines names a pipeline twice")]
+    PipelineTwice,
+}
+
 impl Hosting {
     /// What `role` holds of `scenario`, with the link's `endpoints` and, on a rollout host, the
     /// pipelines it plays (all if none are given). Refuses what a split run cannot do, saying why.
@@ -127,63 +152,47 @@ impl Hosting {
         role: HostPart,
         endpoints: Endpoints,
         pipelines: Vec<u32>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, HostingError> {
         let split = endpoints != Endpoints::default() || !pipelines.is_empty();
         if role == HostPart::All {
             return match split {
-                true => Err("--listen, --connect and --pipelines split a run across hosts: give --role learner or --role rollout too".into()),
+                true => Err(HostingError::SplitWithoutRole),
                 false => Ok(Self::whole(s)),
             };
         }
         if endpoints == Endpoints::default() {
-            return Err(
-                "a run split across hosts needs --listen or --connect (Zenoh endpoints, e.g. tcp/0.0.0.0:7447)".into(),
-            );
+            return Err(HostingError::NoEndpoint);
         }
         for (flag, endpoint) in
             endpoints.listen.iter().map(|e| ("--listen", e)).chain(endpoints.connect.iter().map(|e| ("--connect", e)))
         {
-            boidspe_shared::endpoint::check(endpoint).map_err(|e| format!("{flag} {e}"))?;
+            boidspe_shared::endpoint::check(endpoint).map_err(|source| HostingError::Endpoint { flag, source })?;
         }
         if !s.learns() {
-            return Err(format!(
-                "scenario `{}` has no learning team: only a learner's run is split across hosts",
-                s.name
-            ));
+            return Err(HostingError::NothingLearns(s.name.clone()));
         }
         if s.self_play.is_some() {
-            return Err(format!(
-                "scenario `{}` plays self-play, whose phase switches restart every stage: not supported across hosts",
-                s.name
-            ));
+            return Err(HostingError::SelfPlay(s.name.clone()));
         }
         let restarting = [ProcessSlot::Physics, ProcessSlot::Controller, ProcessSlot::Policy(0), ProcessSlot::Learner]
             .into_iter()
             .find(|slot| slot.restart_policy(&s.restart) == boidspe_shared::scenario::RestartPolicy::OnFailure);
         if let Some(slot) = restarting {
-            return Err(format!(
-                "scenario `{}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart",
-                s.name
-            ));
+            return Err(HostingError::Restarts { scenario: s.name.clone(), slot });
         }
         match role {
-            HostPart::Learner if !pipelines.is_empty() => {
-                Err("--pipelines names a rollout host's pipelines: give it with --role rollout".into())
-            }
+            HostPart::Learner if !pipelines.is_empty() => Err(HostingError::PipelinesOnLearner),
             HostPart::Learner => Ok(Self { learner: true, pipelines: Vec::new(), link: Some(endpoints) }),
             _ => {
                 let count = s.scale.pipelines;
-                if let Some(p) = pipelines.iter().find(|&&p| p >= count) {
-                    return Err(format!(
-                        "--pipelines {p}: scenario `{}` has pipelines 0..{count} (`[scale] pipelines`)",
-                        s.name
-                    ));
+                if let Some(&pipeline) = pipelines.iter().find(|&&p| p >= count) {
+                    return Err(HostingError::NoSuchPipeline { pipeline, scenario: s.name.clone(), count });
                 }
                 let mut sorted = pipelines.clone();
                 sorted.sort_unstable();
                 sorted.dedup();
                 if sorted.len() != pipelines.len() {
-                    return Err("--pipelines names a pipeline twice".into());
+                    return Err(HostingError::PipelineTwice);
                 }
                 let pipelines = if sorted.is_empty() { (0..count).collect() } else { sorted };
                 Ok(Self { learner: false, pipelines, link: Some(endpoints) })

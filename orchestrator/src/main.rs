@@ -311,7 +311,7 @@ fn up(
         }
         None => None,
     };
-    let hosting = Hosting::for_role(&s, role, endpoints, pipelines).map_err(Failure::BadInput)?;
+    let hosting = Hosting::for_role(&s, role, endpoints, pipelines).map_err(|e| Failure::BadInput(e.to_string()))?;
     clean_stale_runs(STALE_AFTER_S);
     let run_id = new_run_id(&s.name);
     let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));

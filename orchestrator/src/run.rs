@@ -98,68 +98,86 @@ pub struct Earlier {
     pub wall_s: Vec<f64>,
 }
 
+/// Why a run directory cannot be resumed.
+#[derive(Debug, thiserror::Error)]
+pub enum EarlierError {
+    #[error(transparent)]
+    ResumePoint(#[from] boidspe_shared::resume::ResumeError),
+    #[error("cannot read {}: {source}", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("{}: not an episode table of this version (its first line differs)", .0.display())]
+    NotAnEpisodeTable(PathBuf),
+    #[error("{at}: a malformed row")]
+    MalformedRow { at: String },
+    #[error("{at}: arena {arena} of {arenas}")]
+    NoSuchArena { at: String, arena: u32, arenas: usize },
+    #[error("{at}: arena {arena} episode {episode}, expected episode {expected}")]
+    OutOfOrder { at: String, arena: u32, episode: u32, expected: u64 },
+    #[error("{} is complete: {episodes} of {budget} episodes; nothing to resume", dir.display())]
+    Complete { dir: PathBuf, episodes: usize, budget: usize },
+    #[error("{} holds {episodes} episodes, {} {walls}", table.display(), wall.display())]
+    WallTimes { table: PathBuf, episodes: usize, wall: PathBuf, walls: usize },
+    #[error("{}: its learner is `[learner] command` ({command}); only the built-in learner resumes from its checkpoint", dir.display())]
+    ReplacementLearner { dir: PathBuf, command: String },
+    #[error("{} is complete: self-play spent {steps} of {budget} steps; nothing to resume", dir.display())]
+    SelfPlayComplete { dir: PathBuf, steps: u64, budget: u64 },
+    #[error("{}: no checkpoint of the {role} learner ({} is missing)", dir.display(), replay.display())]
+    NoCheckpoint { dir: PathBuf, role: &'static str, replay: PathBuf },
+}
+
 /// Reads the state of run directory `dir` (whose resolved scenario is `scenario`) into the
 /// resume point of its next segment. Refuses a run with nothing to resume or that cannot be
 /// resumed, saying why.
-pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> {
+pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, EarlierError> {
     let arenas = scenario.total_arenas() as usize;
-    let last = ResumePoint::read(dir, arenas).map_err(|e| e.to_string())?;
+    let last = ResumePoint::read(dir, arenas)?;
+    let read = |path: PathBuf| std::fs::read_to_string(&path).map_err(|source| EarlierError::Read { path, source });
     let table = dir.join("episodes.csv");
-    let text = std::fs::read_to_string(&table).map_err(|e| format!("cannot read {}: {e}", table.display()))?;
+    let text = read(table.clone())?;
     let mut lines = text.lines();
     if lines.next() != Some(EPISODES_HEADER) {
-        return Err(format!("{}: not an episode table of this version (its first line differs)", table.display()));
+        return Err(EarlierError::NotAnEpisodeTable(table));
     }
     let mut episodes = Vec::new();
     // Each arena's next episode: the table must hold them in order.
     let mut expected = vec![0u64; arenas];
     for (i, line) in lines.enumerate() {
         let at = format!("{}:{}", table.display(), i + 2);
-        let e = parse_episode_row(line, scenario.physics.control_hz).ok_or_else(|| format!("{at}: a malformed row"))?;
-        let next = expected.get_mut(e.arena as usize).ok_or_else(|| format!("{at}: arena {} of {arenas}", e.arena))?;
+        let Some(e) = parse_episode_row(line, scenario.physics.control_hz) else {
+            return Err(EarlierError::MalformedRow { at });
+        };
+        let Some(next) = expected.get_mut(e.arena as usize) else {
+            return Err(EarlierError::NoSuchArena { at, arena: e.arena, arenas });
+        };
         if u64::from(e.episode) != *next {
-            return Err(format!("{at}: arena {} episode {}, expected episode {next}", e.arena, e.episode));
+            return Err(EarlierError::OutOfOrder { at, arena: e.arena, episode: e.episode, expected: *next });
         }
         *next += 1;
         episodes.push(e);
     }
     let budget = scenario.run.episodes as usize;
     if episodes.len() >= budget {
-        return Err(format!(
-            "{} is complete: {} of {budget} episodes; nothing to resume",
-            dir.display(),
-            episodes.len()
-        ));
+        return Err(EarlierError::Complete { dir: dir.into(), episodes: episodes.len(), budget });
     }
     let wall = dir.join(WALL_FILE);
-    let wall_text = std::fs::read_to_string(&wall).map_err(|e| format!("cannot read {}: {e}", wall.display()))?;
+    let wall_text = read(wall.clone())?;
     let wall_s: Vec<f64> = wall_text.lines().skip(1).filter_map(|l| l.split_once(',')?.1.parse().ok()).collect();
     if wall_s.len() != episodes.len() {
-        return Err(format!(
-            "{} holds {} episodes, {} {}",
-            table.display(),
-            episodes.len(),
-            wall.display(),
-            wall_s.len()
-        ));
+        return Err(EarlierError::WallTimes { table, episodes: episodes.len(), wall, walls: wall_s.len() });
     }
     if scenario.learns() {
         if !scenario.learner.command.is_empty() {
-            return Err(format!(
-                "{}: its learner is `[learner] command` ({}); only the built-in learner resumes from its checkpoint",
-                dir.display(),
-                scenario.learner.command.join(" ")
-            ));
+            return Err(EarlierError::ReplacementLearner {
+                dir: dir.into(),
+                command: scenario.learner.command.join(" "),
+            });
         }
         let mut roles: Vec<_> = match &scenario.self_play {
             Some(sp) => {
                 let m = PhaseMachine::replay(sp, &episodes);
                 if m.phase() == Phase::Done {
                     let (steps, budget) = m.steps();
-                    return Err(format!(
-                        "{} is complete: self-play spent {steps} of {budget} steps; nothing to resume",
-                        dir.display()
-                    ));
+                    return Err(EarlierError::SelfPlayComplete { dir: dir.into(), steps, budget });
                 }
                 // The sides that learned so far; one that has yet to learn starts afresh.
                 m.history().iter().filter(|r| r.episodes > 0).filter_map(|r| r.phase.learner()).collect()
@@ -171,12 +189,7 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, String> 
         for role in roles {
             let replay = replay_path(dir, role);
             if !replay.is_file() {
-                return Err(format!(
-                    "{}: no checkpoint of the {} learner ({} is missing)",
-                    dir.display(),
-                    role.name(),
-                    replay.display()
-                ));
+                return Err(EarlierError::NoCheckpoint { dir: dir.into(), role: role.name(), replay });
             }
         }
     }

@@ -95,17 +95,28 @@ pub fn write_weights_file(path: &std::path::Path, layout: &ActorLayout, weights:
     std::fs::write(path, bytes)
 }
 
+/// Why a weights file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum WeightsFileError {
+    #[error("cannot read {}: {source}", path.display())]
+    Read { path: std::path::PathBuf, source: std::io::Error },
+    #[error("{} is not a weights file: {what}", path.display())]
+    NotWeights { path: std::path::PathBuf, what: String },
+    #[error("{}: {source}", path.display())]
+    Refused { path: std::path::PathBuf, source: WeightsError },
+}
+
 /// Reads a file [`write_weights_file`] wrote: (layout hash, weights).
-pub fn read_weights_file(path: &std::path::Path) -> Result<(u64, Vec<f32>), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let bad = |what: &str| format!("{} is not a weights file: {what}", path.display());
+pub fn read_weights_file(path: &std::path::Path) -> Result<(u64, Vec<f32>), WeightsFileError> {
+    let bytes = std::fs::read(path).map_err(|source| WeightsFileError::Read { path: path.into(), source })?;
+    let bad = |what: String| WeightsFileError::NotWeights { path: path.into(), what };
     if bytes.len() < 40 || &bytes[..8] != WEIGHTS_MAGIC {
-        return Err(bad("no BPEACTR1 header"));
+        return Err(bad("no BPEACTR1 header".into()));
     }
     let hash = u64::from_le_bytes(bytes[8..16].try_into().expect("8 bytes"));
     let count = u64::from_le_bytes(bytes[32..40].try_into().expect("8 bytes")) as usize;
     if bytes.len() != 40 + 4 * count {
-        return Err(bad(&format!("{} bytes of weights for a count of {count}", bytes.len() - 40)));
+        return Err(bad(format!("{} bytes of weights for a count of {count}", bytes.len() - 40)));
     }
     Ok((hash, bytes[40..].chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect()))
 }
@@ -177,7 +188,7 @@ mod tests {
         write_weights_file(&path, &TINY, &weights).unwrap();
         assert_eq!(read_weights_file(&path).unwrap(), (TINY.hash(), weights));
         std::fs::write(&path, b"not weights").unwrap();
-        assert!(read_weights_file(&path).unwrap_err().contains("not a weights file"));
+        assert!(read_weights_file(&path).unwrap_err().to_string().contains("not a weights file"));
         std::fs::remove_file(&path).unwrap();
     }
 

@@ -10,7 +10,7 @@
 //! observation (`benches/run.sh` measures both) and it keeps burn out of this process.
 
 use boidspe_shared::action::{cap_outputs, flown_action};
-use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, read_weights_file};
+use boidspe_shared::actor::{ActorLayout, FlatActor, WeightsError, WeightsFileError, read_weights_file};
 use boidspe_shared::exploration::{Explorer, MAX_ACTION_DIM};
 use boidspe_shared::messages::{UavState, transition_row_len, truncated};
 use boidspe_shared::observation::Observer;
@@ -57,7 +57,7 @@ impl LearnedBrain {
     /// Agent `agent`'s actor in the arenas of a pipeline (global arenas `first_arena ..`) in the
     /// run segment that `resume` starts (see `boidspe_shared::resume`); loads the team's weights
     /// file when it names one.
-    pub fn new(s: &Scenario, agent: u32, first_arena: u32, resume: &ResumePoint) -> Result<Self, String> {
+    pub fn new(s: &Scenario, agent: u32, first_arena: u32, resume: &ResumePoint) -> Result<Self, WeightsFileError> {
         let team = s.uav_teams().nth(agent as usize).expect("agent index within the arena's UAVs");
         let layout = ActorLayout::of_scenario(s);
         let arenas = s.arena.count as usize;
@@ -66,7 +66,7 @@ impl LearnedBrain {
         let mut version = None;
         if let Some(path) = &team.weights {
             let (hash, weights) = read_weights_file(path)?;
-            actor.load(hash, &weights).map_err(|e| format!("{}: {e}", path.display()))?;
+            actor.load(hash, &weights).map_err(|source| WeightsFileError::Refused { path: path.clone(), source })?;
             version = Some(0);
         }
         let l = &s.learner;

@@ -48,7 +48,8 @@ where
             let resume = ResumePoint::read(&ctx.run_dir, s.total_arenas() as usize)
                 .map_err(|e| StageError::Failure(e.to_string()))?;
             Driver::Learned(Box::new(
-                LearnedBrain::new(s, agent, ctx.first_arena(), &resume).map_err(StageError::Failure)?,
+                LearnedBrain::new(s, agent, ctx.first_arena(), &resume)
+                    .map_err(|e| StageError::Failure(e.to_string()))?,
             ))
         }
     };

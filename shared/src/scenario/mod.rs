@@ -142,9 +142,9 @@ impl Scenario {
 
     /// This scenario flown as `flight` instead of its own `[physics] flight`; an error says why it
     /// cannot be.
-    pub fn flown(mut self, flight: Flight) -> Result<Self, String> {
+    pub fn flown(mut self, flight: Flight) -> Result<Self, FlightConflict> {
         match flight_conflict(flight, &self.teams) {
-            Some(message) => Err(message),
+            Some(conflict) => Err(conflict),
             None => {
                 self.physics.flight = flight;
                 Ok(self)
@@ -190,10 +190,16 @@ struct RawScenario {
 }
 
 /// Why `teams` cannot be flown as `flight`, if they cannot.
-fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<String> {
-    (flight == Flight::Kinematic && teams.iter().any(|t| t.control == CommandKind::RotorSpeed)).then(|| {
-        "kinematic flight moves each UAV at its commanded velocity; a team has control = \"rotor-speed\"".into()
-    })
+/// Why a flight cannot fly a scenario's teams.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum FlightConflict {
+    #[error("kinematic flight moves each UAV at its commanded velocity; a team has control = \"rotor-speed\"")]
+    KinematicRotorSpeed,
+}
+
+fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<FlightConflict> {
+    (flight == Flight::Kinematic && teams.iter().any(|t| t.control == CommandKind::RotorSpeed))
+        .then_some(FlightConflict::KinematicRotorSpeed)
 }
 
 impl RawScenario {
@@ -223,8 +229,8 @@ impl RawScenario {
                 format!("the teams hold {total} UAVs per arena; 1 to {MAX_UAVS_PER_ARENA} are supported"),
             ));
         }
-        if let Some(message) = flight_conflict(physics.flight, &teams) {
-            return Err(source.error(flight_span, "physics.flight", ErrorKind::Inconsistent, message));
+        if let Some(conflict) = flight_conflict(physics.flight, &teams) {
+            return Err(source.error(flight_span, "physics.flight", ErrorKind::Inconsistent, conflict.to_string()));
         }
         let count = |role| teams.iter().filter(|t| t.role == role).map(|t| t.count).sum::<u32>();
         if count(Role::Evader) != 1 || count(Role::Pursuer) == 0 {
@@ -397,7 +403,7 @@ mod tests {
             ErrorKind::Inconsistent,
         );
         let rotor_speed = parse(&format!("{MINIMAL}control = \"rotor-speed\"\n")).unwrap();
-        assert!(rotor_speed.flown(Flight::Kinematic).unwrap_err().contains("rotor-speed"));
+        assert!(rotor_speed.flown(Flight::Kinematic).unwrap_err().to_string().contains("rotor-speed"));
         fails("seed = 1\n", 0, "team", ErrorKind::MissingKey);
         fails(&format!("{MINIMAL}max_speed = -1.0\n"), 6, "team[1].max_speed", ErrorKind::OutOfRange);
         fails(

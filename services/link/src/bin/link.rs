@@ -146,7 +146,7 @@ fn fd_of(listener: &impl FileDescriptorBased) -> libc::pollfd {
 
 fn serve(ctx: &StageContext, cli: &Cli) -> anyhow::Result<Ended> {
     for endpoint in cli.listen.iter().chain(&cli.connect) {
-        boidspe_shared::endpoint::check(endpoint).map_err(anyhow::Error::msg)?;
+        boidspe_shared::endpoint::check(endpoint)?;
     }
     if cli.listen.is_empty() && cli.connect.is_empty() {
         anyhow::bail!("a link needs --listen or --connect");
