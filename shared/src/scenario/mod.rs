@@ -287,11 +287,13 @@ impl RawScenario {
         let reward_span =
             self.reward.as_ref().map(|r| r.get_ref().near_reward.as_ref().map_or_else(|| r.span(), |n| n.span()));
         let reward = validate_reward(source, self.reward.map(|r| r.into_inner()).unwrap_or_default(), &episode)?;
-        // Not in self-play yet: there the near stream is also what keeps a pursuer chasing an
-        // evader that flies away from crashing to end a losing episode (the tiny self-play
-        // fixture's pursuers crash without it), and its rewards have to be reworked as a whole.
+        // Not in self-play yet, nor where the evader flies to a target (self-play's phases): there
+        // the near stream is also what keeps a pursuer chasing an evader that flies away from
+        // crashing to end a losing episode (the tiny self-play fixture's pursuers crash without
+        // it), and those rewards have to be reworked as a whole.
         let pursuer_learns = teams.iter().any(|t| t.learn && t.role == Role::Pursuer);
-        if pursuer_learns && self.self_play.is_none() && learner.command.is_empty() {
+        let chase_only = self.self_play.is_none() && episode.evader_target.is_none();
+        if pursuer_learns && chase_only && learner.command.is_empty() {
             check_capture_pays(source, reward_span, &reward, &learner)?;
         }
         let raw_restart = self.restart.map(|r| r.into_inner()).unwrap_or_default();
@@ -502,6 +504,9 @@ mod tests {
         // A scripted pursuer learns nothing from it, and a replacement learner has its own horizon.
         assert!(parse(&hovering.replace("brain = \"actor\"", "brain = \"pure-pursuit\"")).is_ok());
         assert!(parse(&format!("{hovering}[learner]\ncommand = [\"my-learner\"]\n")).is_ok());
+        // Nor is a phase of self-play (its evader flies to a target).
+        let phase = format!("[episode]\nevader_target = {{ center = [2.0, 0.0, 1.0], radius = 0.3 }}\n{hovering}");
+        assert!(parse(&phase).is_ok());
     }
 
     #[test]
