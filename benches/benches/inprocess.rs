@@ -77,7 +77,8 @@ impl Loop {
         self.arenas.step(&self.commands);
         for a in 0..self.arenas.len() {
             let outcome = self.judges[a].observe(&self.rules, self.arenas.arena(a));
-            self.rewards.step(a, self.arenas.arena(a), outcome, &mut self.uav_rewards[a * n..(a + 1) * n]);
+            let hold = self.judges[a].hold_progress(&self.rules);
+            self.rewards.step(a, self.arenas.arena(a), outcome, hold, &mut self.uav_rewards[a * n..(a + 1) * n]);
             if outcome.is_some() {
                 self.arenas.reset(a).expect("reset");
                 self.judges[a] = Judge::default();
