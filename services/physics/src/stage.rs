@@ -184,7 +184,6 @@ impl<S: Service> Physics<S> {
             if self.done() {
                 continue;
             }
-            let hold = self.judges[a].hold_progress(&self.rules);
             self.final_states.extend((a * n..(a + 1) * n).map(|i| UavState {
                 reward: self.uav_rewards[i],
                 ended: self.ended[a],
