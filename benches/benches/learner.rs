@@ -12,22 +12,27 @@ use std::time::Instant;
 
 use boidspe_learner::algorithm::Algorithm;
 use boidspe_learner::build;
+use boidspe_learner::config::AlgorithmConfig;
 use boidspe_learner::replay::{Batch, Replay, row_len};
 use boidspe_shared::actor::{ActorLayout, FlatActor};
 use boidspe_shared::scenario::Scenario;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// A 1v1 scenario of `algorithm`, with `extra` lines in its `[learner]` table.
-fn scenario(algorithm: &str, extra: &str) -> Scenario {
+/// A 1v1 scenario of `algorithm`, with `extra` lines in its `[learner]` table, and the
+/// algorithm with its keys.
+fn scenario(algorithm: &str, extra: &str) -> (Scenario, AlgorithmConfig) {
     let text = format!(
         "[learner]\nalgorithm = \"{algorithm}\"\n{extra}\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n"
     );
-    Scenario::parse(&text, std::path::Path::new("bench.toml")).expect("a valid scenario")
+    let file = std::path::Path::new("bench.toml");
+    let s = Scenario::parse(&text, file).expect("a valid scenario");
+    let algorithm = AlgorithmConfig::of(&s.learner, &text, file).expect("a known algorithm");
+    (s, algorithm)
 }
 
 fn updates_per_s(algorithm: &str, extra: &str, updates: usize) -> f64 {
-    let s = scenario(algorithm, extra);
+    let (s, algorithm) = scenario(algorithm, extra);
     let size = s.learner.batch_size as usize;
     let layout = ActorLayout::of_scenario(&s);
     let (od, ad) = (layout.obs_dim as usize, layout.action_dim as usize);
@@ -38,7 +43,7 @@ fn updates_per_s(algorithm: &str, extra: &str, updates: usize) -> f64 {
         row.iter_mut().for_each(|v| *v = rng.random_range(-1.0..1.0));
         replay.push(&row);
     }
-    let mut algo = build(&s.learner, layout, 1);
+    let mut algo = build(&s.learner, algorithm, layout, 1);
     let mut batch = Batch::with_capacity(size, od, ad);
     let mut step = |algo: &mut Box<dyn Algorithm>| {
         replay.sample(&mut rng, size, &mut batch);
@@ -61,9 +66,9 @@ fn percentiles(mut ns: Vec<u64>) -> (f64, f64) {
 }
 
 fn inference(calls: usize) -> [(f64, f64); 2] {
-    let s = scenario("ddpg", "");
+    let (s, algorithm) = scenario("ddpg", "");
     let layout = ActorLayout::of_scenario(&s);
-    let algo = build(&s.learner, layout, 1);
+    let algo = build(&s.learner, algorithm, layout, 1);
     let mut weights = Vec::new();
     algo.export_actor(&mut weights);
     let mut flat = FlatActor::zeros(layout);

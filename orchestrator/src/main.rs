@@ -11,6 +11,7 @@ use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, wr
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
+use boidspe_orchestrator::supervisor::{LearnerCheckError, check_learner_keys};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::{Flight, Scenario};
 use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
@@ -179,8 +180,16 @@ impl Failure {
     }
 }
 
+/// The scenario at `path`, with the built-in learner's own keys checked where it will train.
 fn load(path: &std::path::Path) -> Result<Scenario, Failure> {
-    Scenario::load(path).map_err(|e| Failure::BadInput(e.to_string()))
+    let s = Scenario::load(path).map_err(|e| Failure::BadInput(e.to_string()))?;
+    if s.learns() && s.learner.command.is_empty() {
+        check_learner_keys(path).map_err(|e| match e {
+            LearnerCheckError::Refused(message) => Failure::BadInput(message),
+            e @ LearnerCheckError::NotAsked(_) => Failure::Failed(e.to_string()),
+        })?;
+    }
+    Ok(s)
 }
 
 /// After a learning run: the learning curve, the wall time to a 95% capture rate, and the

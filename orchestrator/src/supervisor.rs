@@ -51,6 +51,36 @@ pub fn stage_binaries(link: bool) -> Result<PathBuf, RunFailure> {
     Ok(dir)
 }
 
+/// Why a scenario's learner keys were not accepted.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerCheckError {
+    /// The learner refused them: its message, naming the file, the line and the key.
+    #[error("{0}")]
+    Refused(String),
+    /// The learner could not be asked.
+    #[error("cannot check the scenario's [learner] keys: {0}")]
+    NotAsked(String),
+}
+
+/// Asks the built-in learner (`learner --check`) whether it trains with `file`'s
+/// `[learner] algorithm` and `[learner.<algorithm>]` keys, which only it reads, so that a wrong
+/// one stops a run before anything starts.
+pub fn check_learner_keys(file: &Path) -> Result<(), LearnerCheckError> {
+    let learner = stage_binaries(false).map_err(|e| LearnerCheckError::NotAsked(e.to_string()))?.join("learner");
+    let out = Command::new(&learner)
+        .arg("--check")
+        .arg(file)
+        .output()
+        .map_err(|e| LearnerCheckError::NotAsked(format!("cannot run {}: {e}", learner.display())))?;
+    let said = String::from_utf8_lossy(&out.stderr);
+    let said = said.trim().strip_prefix("error: ").unwrap_or(said.trim()).to_string();
+    match out.status.code() {
+        Some(0) => Ok(()),
+        Some(2) => Err(LearnerCheckError::Refused(said)),
+        _ => Err(LearnerCheckError::NotAsked(format!("{} --check ended {}: {said}", learner.display(), out.status))),
+    }
+}
+
 /// What every stage is told about its run.
 pub struct Launch<'a> {
     pub bin_dir: &'a Path,

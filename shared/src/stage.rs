@@ -72,13 +72,7 @@ pub struct StageContext {
 
 impl StageContext {
     pub fn load(args: &StageArgs) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(&args.scenario).map_err(|e| ScenarioError {
-            file: args.scenario.clone(),
-            line: 0,
-            key: String::new(),
-            kind: crate::scenario::ErrorKind::Io,
-            message: format!("cannot read the file: {e}"),
-        })?;
+        let text = crate::scenario::read_text(&args.scenario)?;
         let ctx = Self::from_text(&args.run_id, &text, &args.scenario, &args.run_dir)?;
         if args.pipeline >= ctx.scenario.scale.pipelines {
             return Err(ScenarioError {

@@ -6,8 +6,8 @@
 use std::path::Path;
 
 use boidspe_shared::actor::ActorLayout;
-use boidspe_shared::scenario::AlgorithmKind;
 
+use crate::config::AlgorithmKind;
 use crate::replay::Batch;
 
 /// What one update reports.

@@ -8,13 +8,14 @@ use std::path::Path;
 
 use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
-use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use boidspe_shared::scenario::Learner;
 use burn::module::Module;
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
 use crate::algorithm::{Algorithm, CheckpointError, TrainStats};
 use crate::checkpoint::{load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer};
+use crate::config::AlgorithmKind;
 use crate::nets::{Actor, Critic, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, action_penalty, adam, devices, flown, mse};

@@ -8,6 +8,7 @@
 
 pub mod algorithm;
 pub mod checkpoint;
+pub mod config;
 pub mod ddpg;
 pub mod nets;
 pub mod replay;
@@ -17,15 +18,17 @@ pub mod td3;
 pub mod training;
 
 use boidspe_shared::actor::ActorLayout;
-use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use boidspe_shared::scenario::Learner;
 
 use crate::algorithm::Algorithm;
+use crate::config::AlgorithmConfig;
 
-/// The algorithm `config` names, for actors of `layout`, its random streams seeded by `seed`.
-pub fn build(config: &Learner, layout: ActorLayout, seed: u64) -> Box<dyn Algorithm> {
-    match config.algorithm {
-        AlgorithmKind::Ddpg => Box::new(ddpg::Ddpg::new(config, layout, seed)),
-        AlgorithmKind::Td3 => Box::new(td3::Td3::new(config, layout, seed)),
-        AlgorithmKind::Sac => Box::new(sac::Sac::new(config, layout, seed)),
+/// `algorithm` with the shared hyper-parameters of `config`, for actors of `layout`, its random
+/// streams seeded by `seed`.
+pub fn build(config: &Learner, algorithm: AlgorithmConfig, layout: ActorLayout, seed: u64) -> Box<dyn Algorithm> {
+    match algorithm {
+        AlgorithmConfig::Ddpg => Box::new(ddpg::Ddpg::new(config, layout, seed)),
+        AlgorithmConfig::Td3(keys) => Box::new(td3::Td3::new(config, keys, layout, seed)),
+        AlgorithmConfig::Sac => Box::new(sac::Sac::new(config, layout, seed)),
     }
 }

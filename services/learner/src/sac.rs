@@ -14,7 +14,7 @@ use std::path::Path;
 
 use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
-use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use boidspe_shared::scenario::Learner;
 use burn::module::Module;
 use burn::nn::Linear;
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -28,6 +28,7 @@ use crate::checkpoint::{
     STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer,
     stream_counters, stream_from,
 };
+use crate::config::AlgorithmKind;
 use crate::nets::{FINAL_INIT, dense, export, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};

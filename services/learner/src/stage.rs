@@ -46,6 +46,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::algorithm::{Algorithm, TrainStats};
 use crate::build;
+use crate::config::AlgorithmConfig;
 use crate::replay::{Batch, Replay, Restored, row_len};
 
 /// `inputs.csv`'s header: one row per input per segment.
@@ -263,6 +264,7 @@ where
 {
     let s = &ctx.scenario;
     let l = &s.learner;
+    let algorithm = AlgorithmConfig::of(l, &s.to_toml(), &ctx.run_dir.join("scenario.toml"))?;
     let layout = ActorLayout::of_scenario(s);
     let (obs_dim, action_dim) = (layout.obs_dim as usize, layout.action_dim as usize);
     let row = row_len(obs_dim, action_dim);
@@ -285,7 +287,7 @@ where
                     ctx,
                     team.role,
                     &resume,
-                    build(&s.learner_of(team), layout, seed),
+                    build(&s.learner_of(team), algorithm, layout, seed),
                     rng::stream(seed, Stream::Learner, LearnerDraw::Replay as u64, 0),
                 )?;
                 roles.push(RoleLearner {

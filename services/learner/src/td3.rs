@@ -6,7 +6,7 @@ use std::path::Path;
 
 use boidspe_shared::actor::ActorLayout;
 use boidspe_shared::rng::{self, LearnerDraw, Stream};
-use boidspe_shared::scenario::{AlgorithmKind, Learner};
+use boidspe_shared::scenario::Learner;
 use burn::module::Module;
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
@@ -18,12 +18,14 @@ use crate::checkpoint::{
     STREAM_KEYS, load_counters, load_module, load_optimizer, save_counters, save_module, save_optimizer,
     stream_counters, stream_from,
 };
+use crate::config::{AlgorithmKind, Td3Keys};
 use crate::nets::{Actor, matrix, values};
 use crate::replay::Batch;
 use crate::training::{BatchTensors, TwinCritic, action_penalty, adam, devices, flown, mse};
 
 pub struct Td3 {
     config: Learner,
+    keys: Td3Keys,
     layout: ActorLayout,
     train_device: Device,
     plain_device: Device,
@@ -40,7 +42,7 @@ pub struct Td3 {
 }
 
 impl Td3 {
-    pub fn new(config: &Learner, layout: ActorLayout, seed: u64) -> Self {
+    pub fn new(config: &Learner, keys: Td3Keys, layout: ActorLayout, seed: u64) -> Self {
         let (train_device, plain_device) = devices();
         let mut init = rng::stream(seed, Stream::Learner, LearnerDraw::Init as u64, 0);
         let actor = Actor::new(&layout, &mut init, &train_device);
@@ -55,6 +57,7 @@ impl Td3 {
             noise: rng::stream(seed, Stream::Learner, LearnerDraw::TargetNoise as u64, 0),
             noise_values: Vec::new(),
             config: config.clone(),
+            keys,
             layout,
             train_device,
             plain_device,
@@ -70,8 +73,8 @@ impl Td3 {
     fn smoothed_target_action(&mut self, next_obs: Tensor<2>) -> Tensor<2> {
         let action = self.actor_target.forward(next_obs);
         let [n, d] = action.dims();
-        let clip = self.config.target_noise_clip as f32;
-        let normal = Normal::new(0.0, self.config.target_noise as f32).expect("a validated σ");
+        let clip = self.keys.target_noise_clip as f32;
+        let normal = Normal::new(0.0, self.keys.target_noise as f32).expect("a validated σ");
         self.noise_values.clear();
         self.noise_values.extend((0..n * d).map(|_| normal.sample(&mut self.noise).clamp(-clip, clip)));
         flown(action.add(matrix(&self.noise_values, n, d, &self.plain_device)).clamp(-1.0, 1.0), self.config.action)
@@ -101,7 +104,7 @@ impl Algorithm for Td3 {
         self.critics = self.critic_optimizer.step(self.config.critic_lr, self.critics.clone(), grads);
         self.updates += 1;
 
-        if !self.updates.is_multiple_of(u64::from(self.config.policy_delay)) {
+        if !self.updates.is_multiple_of(u64::from(self.keys.policy_delay)) {
             return TrainStats { critic_loss: critic_loss_value, actor_loss: None };
         }
         let action = self.actor.forward(t.obs.clone());

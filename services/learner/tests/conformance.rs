@@ -5,11 +5,12 @@
 
 use boidspe_learner::algorithm::Algorithm;
 use boidspe_learner::build;
+use boidspe_learner::config::{AlgorithmConfig, AlgorithmKind};
 use boidspe_learner::replay::{Batch, Replay, row_len};
 use boidspe_shared::action::cap_outputs;
 use boidspe_shared::actor::{ActorLayout, FlatActor};
 use boidspe_shared::exploration::Explorer;
-use boidspe_shared::scenario::{AlgorithmKind, Learner, Scenario};
+use boidspe_shared::scenario::{Learner, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -17,11 +18,7 @@ const LAYOUT: ActorLayout = ActorLayout { obs_dim: 3, hidden: [32, 32], action_d
 
 /// The defaults of `kind`.
 fn defaults(kind: AlgorithmKind) -> Learner {
-    let name = match kind {
-        AlgorithmKind::Ddpg => "ddpg",
-        AlgorithmKind::Td3 => "td3",
-        AlgorithmKind::Sac => "sac",
-    };
+    let name = kind.name();
     let text =
         format!("[learner]\nalgorithm = \"{name}\"\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n");
     Scenario::parse(&text, std::path::Path::new("conformance.toml")).unwrap().learner
@@ -84,7 +81,7 @@ fn action_error(algo: &dyn Algorithm) -> f32 {
 }
 
 fn each_kind(check: impl Fn(AlgorithmKind)) {
-    for kind in [AlgorithmKind::Ddpg, AlgorithmKind::Td3, AlgorithmKind::Sac] {
+    for kind in AlgorithmKind::ALL {
         check(kind);
     }
 }
@@ -92,7 +89,7 @@ fn each_kind(check: impl Fn(AlgorithmKind)) {
 #[test]
 fn it_learns_the_toy_task() {
     each_kind(|kind| {
-        let mut algo = build(&config(kind), LAYOUT, 1);
+        let mut algo = build(&config(kind), AlgorithmConfig::defaults(kind), LAYOUT, 1);
         let replay = toy_replay(2, 4096);
         let before = action_error(algo.as_ref());
         train(algo.as_mut(), &replay, &mut ChaCha8Rng::seed_from_u64(3), 2000);
@@ -106,7 +103,7 @@ fn one_seed_gives_one_network() {
     each_kind(|kind| {
         let replay = toy_replay(2, 512);
         let run = |seed: u64| {
-            let mut algo = build(&config(kind), LAYOUT, seed);
+            let mut algo = build(&config(kind), AlgorithmConfig::defaults(kind), LAYOUT, seed);
             train(algo.as_mut(), &replay, &mut ChaCha8Rng::seed_from_u64(3), 30);
             weights(algo.as_ref())
         };
@@ -122,11 +119,11 @@ fn save_then_load_resumes_training_exactly() {
         let replay = toy_replay(2, 512);
         let dir = std::env::temp_dir().join(format!("boidspe-conformance-{kind:?}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let mut original = build(&config(kind), LAYOUT, 7);
+        let mut original = build(&config(kind), AlgorithmConfig::defaults(kind), LAYOUT, 7);
         let mut sampling = ChaCha8Rng::seed_from_u64(3);
         train(original.as_mut(), &replay, &mut sampling, 25);
         original.save(&dir).unwrap();
-        let mut restored = build(&config(kind), LAYOUT, 99);
+        let mut restored = build(&config(kind), AlgorithmConfig::defaults(kind), LAYOUT, 99);
         restored.load(&dir).unwrap();
         assert_eq!(restored.updates(), 25);
         assert!(weights(restored.as_ref()) == weights(original.as_ref()), "{kind:?}: the saved weights come back");
@@ -136,7 +133,7 @@ fn save_then_load_resumes_training_exactly() {
         assert!(weights(restored.as_ref()) == weights(original.as_ref()), "{kind:?}: training goes on identically");
         let other = ActorLayout { hidden: [16, 16], ..LAYOUT };
         assert!(
-            build(&config(kind), other, 7).load(&dir).is_err(),
+            build(&config(kind), AlgorithmConfig::defaults(kind), other, 7).load(&dir).is_err(),
             "{kind:?}: a checkpoint of another layout is refused"
         );
         std::fs::remove_dir_all(&dir).unwrap();
@@ -146,7 +143,7 @@ fn save_then_load_resumes_training_exactly() {
 #[test]
 fn exported_weights_drive_the_flat_forward_pass_alike() {
     each_kind(|kind| {
-        let mut algo = build(&config(kind), LAYOUT, 5);
+        let mut algo = build(&config(kind), AlgorithmConfig::defaults(kind), LAYOUT, 5);
         train(algo.as_mut(), &toy_replay(2, 512), &mut ChaCha8Rng::seed_from_u64(3), 10);
         let w = weights(algo.as_ref());
         assert_eq!(w.len(), LAYOUT.param_count());
@@ -167,7 +164,7 @@ fn an_action_penalty_keeps_the_actions_small() {
     each_kind(|kind| {
         let mut config = config(kind);
         config.action_penalty = 100.0;
-        let mut algo = build(&config, LAYOUT, 1);
+        let mut algo = build(&config, AlgorithmConfig::defaults(kind), LAYOUT, 1);
         train(algo.as_mut(), &toy_replay(2, 512), &mut ChaCha8Rng::seed_from_u64(3), 300);
         let probes: Vec<f32> = (0..30).flat_map(|i| [i as f32 / 15.0 - 1.0, 0.5, -0.5]).collect();
         let largest = algo.act(&probes, 30).iter().fold(0.0f32, |m, a| m.max(a.abs()));
@@ -319,7 +316,7 @@ fn it_learns_the_chase_within_its_budget() {
     each_kind(|kind| {
         let config = defaults(kind);
         let layout = ActorLayout { obs_dim: chase::OBS as u32, hidden: [64, 64], action_dim: config.action.dim() };
-        let mut algo = build(&config, layout, 11);
+        let mut algo = build(&config, AlgorithmConfig::defaults(kind), layout, 11);
         let rate = chase_reach_rate(algo.as_mut(), &config, 12, 6000);
         assert!(rate >= 0.9, "{kind:?}: reached the target in {rate} of the episodes");
     });

@@ -1,25 +1,13 @@
-//! The test that `scenarios/README.md` documents exactly the keys the parser accepts: each raw
-//! section's field names, as serde's derive hands them to the deserializer, against the keys in
-//! the first column of that section's tables in the README.
+//! What `scenarios/README.md` documents against what a parser accepts: each raw section's field
+//! names, as serde's derive hands them to the deserializer, against the keys in the first column
+//! of that section's tables in the README. This crate's test checks its sections; the learner
+//! crate's, its `[learner.<algorithm>]` tables.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
 use serde::Deserialize;
 use serde::de::Visitor;
-
-use super::RawScenario;
-use super::arena::{RawArena, RawObstacle};
-use super::controller::RawController;
-use super::episode::RawEpisode;
-use super::learner::RawLearner;
-use super::physics::RawPhysics;
-use super::restart::RawRestart;
-use super::reward::RawReward;
-use super::run::RawRun;
-use super::scale::RawScale;
-use super::self_play::RawSelfPlay;
-use super::team::RawTeam;
 
 /// The end of a look at a struct's fields: a deserialiser error that carries nothing.
 #[derive(Debug)]
@@ -66,7 +54,7 @@ impl<'de> serde::Deserializer<'de> for FieldNames<'_> {
 }
 
 /// The keys a raw section accepts.
-fn keys_of<T: for<'de> Deserialize<'de>>() -> BTreeSet<String> {
+pub fn keys_of<T: for<'de> Deserialize<'de>>() -> BTreeSet<String> {
     let mut fields: &'static [&'static str] = &[];
     let _ = T::deserialize(FieldNames(&mut fields));
     assert!(!fields.is_empty(), "{} names no fields", std::any::type_name::<T>());
@@ -76,7 +64,7 @@ fn keys_of<T: for<'de> Deserialize<'de>>() -> BTreeSet<String> {
 /// The keys `readme` documents per section: the backticked names in the first column of each
 /// table under a `## ` heading (`top` for "Top level", else the heading's `[name]` or
 /// `[[name]]`), and those of the `[[arena.obstacles]]` examples, as `arena.obstacles`.
-fn documented(readme: &str) -> BTreeMap<String, BTreeSet<String>> {
+pub fn documented(readme: &str) -> BTreeMap<String, BTreeSet<String>> {
     let mut sections: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     let mut section = String::new();
     let mut in_obstacle = false;
@@ -107,45 +95,64 @@ fn documented(readme: &str) -> BTreeMap<String, BTreeSet<String>> {
     sections
 }
 
-#[test]
-fn the_scenario_readme_documents_exactly_the_keys_the_parser_accepts() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/README.md")).unwrap();
-    let docs = documented(&readme);
-    let sections: BTreeSet<String> =
-        docs.keys().filter(|s| !["top", "arena.obstacles"].contains(&s.as_str())).cloned().collect();
-    let top: BTreeSet<String> = docs["top"].union(&sections).cloned().collect();
-    let accepted = [
-        ("top", keys_of::<RawScenario>()),
-        ("physics", keys_of::<RawPhysics>()),
-        ("arena", keys_of::<RawArena>()),
-        ("arena.obstacles", keys_of::<RawObstacle>()),
-        ("episode", keys_of::<RawEpisode>()),
-        ("run", keys_of::<RawRun>()),
-        ("scale", keys_of::<RawScale>()),
-        ("restart", keys_of::<RawRestart>()),
-        ("controller", keys_of::<RawController>()),
-        ("team", keys_of::<RawTeam>()),
-        ("learner", keys_of::<RawLearner>()),
-        ("reward", keys_of::<RawReward>()),
-        ("self_play", keys_of::<RawSelfPlay>()),
-    ];
-    for (section, keys) in accepted {
-        let written = if section == "top" { top.clone() } else { docs.get(section).cloned().unwrap_or_default() };
-        let undocumented: Vec<_> = keys.difference(&written).collect();
-        let unknown: Vec<_> = written.difference(&keys).collect();
-        assert!(
-            undocumented.is_empty() && unknown.is_empty(),
-            "[{section}]: accepted but not documented {undocumented:?}; documented but not accepted {unknown:?}"
-        );
-    }
-}
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeSet;
 
-#[test]
-fn the_readme_reader_finds_keys_in_tables_and_obstacle_examples_only() {
-    let text = "## Top level\n| key | default |\n|---|---|\n| `a`, `b` | 1 |\n| not a key | 2 |\n\
-                ## `[arena]`\n| `count` | 1 |\n```toml\n[[arena.obstacles]]\nshape = \"box\"\n```\n| `x` and more | 3 |\n";
-    let docs = documented(text);
-    assert_eq!(docs["top"], BTreeSet::from(["a".to_string(), "b".to_string()]));
-    assert_eq!(docs["arena"], BTreeSet::from(["count".to_string(), "obstacles".to_string()]));
-    assert_eq!(docs["arena.obstacles"], BTreeSet::from(["shape".to_string()]));
+    use super::super::RawScenario;
+    use super::super::arena::{RawArena, RawObstacle};
+    use super::super::controller::RawController;
+    use super::super::episode::RawEpisode;
+    use super::super::learner::RawLearner;
+    use super::super::physics::RawPhysics;
+    use super::super::restart::RawRestart;
+    use super::super::reward::RawReward;
+    use super::super::run::RawRun;
+    use super::super::scale::RawScale;
+    use super::super::self_play::RawSelfPlay;
+    use super::super::team::RawTeam;
+    use super::{documented, keys_of};
+
+    #[test]
+    fn the_scenario_readme_documents_exactly_the_keys_the_parser_accepts() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/README.md")).unwrap();
+        let docs = documented(&readme);
+        let sections: BTreeSet<String> =
+            docs.keys().filter(|s| !s.contains('.') && s.as_str() != "top").cloned().collect();
+        let top: BTreeSet<String> = docs["top"].union(&sections).cloned().collect();
+        let accepted = [
+            ("top", keys_of::<RawScenario>()),
+            ("physics", keys_of::<RawPhysics>()),
+            ("arena", keys_of::<RawArena>()),
+            ("arena.obstacles", keys_of::<RawObstacle>()),
+            ("episode", keys_of::<RawEpisode>()),
+            ("run", keys_of::<RawRun>()),
+            ("scale", keys_of::<RawScale>()),
+            ("restart", keys_of::<RawRestart>()),
+            ("controller", keys_of::<RawController>()),
+            ("team", keys_of::<RawTeam>()),
+            ("learner", keys_of::<RawLearner>()),
+            ("reward", keys_of::<RawReward>()),
+            ("self_play", keys_of::<RawSelfPlay>()),
+        ];
+        for (section, keys) in accepted {
+            let written = if section == "top" { top.clone() } else { docs.get(section).cloned().unwrap_or_default() };
+            let undocumented: Vec<_> = keys.difference(&written).collect();
+            let unknown: Vec<_> = written.difference(&keys).collect();
+            assert!(
+                undocumented.is_empty() && unknown.is_empty(),
+                "[{section}]: accepted but not documented {undocumented:?}; documented but not accepted {unknown:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_readme_reader_finds_keys_in_tables_and_obstacle_examples_only() {
+        let text = "## Top level\n| key | default |\n|---|---|\n| `a`, `b` | 1 |\n| not a key | 2 |\n\
+                    ## `[arena]`\n| `count` | 1 |\n```toml\n[[arena.obstacles]]\nshape = \"box\"\n```\n| `x` and more | 3 |\n";
+        let docs = documented(text);
+        assert_eq!(docs["top"], BTreeSet::from(["a".to_string(), "b".to_string()]));
+        assert_eq!(docs["arena"], BTreeSet::from(["count".to_string(), "obstacles".to_string()]));
+        assert_eq!(docs["arena.obstacles"], BTreeSet::from(["shape".to_string()]));
+    }
 }

@@ -1,21 +1,12 @@
 //! `[learner]`: the algorithm, its networks, exploration and updates.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::error::{ErrorKind, ScenarioError};
 use super::source::{S, Source, command, in_range, opt};
 use crate::limits::TRANSITION_DEPTH;
-
-/// The learning algorithm behind the learner's `Algorithm` trait.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AlgorithmKind {
-    Ddpg,
-    Td3,
-    /// Soft Actor-Critic (Haarnoja et al. 2018): twin critics, a squashed Gaussian actor and an
-    /// entropy temperature tuned toward −action_dim; the policies run its mean.
-    Sac,
-}
 
 /// How the learner meets the loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -69,7 +60,9 @@ pub struct Learner {
     /// empty: the workspace's `learner` binary.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub command: Vec<String>,
-    pub algorithm: AlgorithmKind,
+    /// The built-in learner's algorithm, by the name it goes by there (`ddpg`, `td3`, `sac`):
+    /// the learner crate checks it, and its own keys in `[learner.<algorithm>]`.
+    pub algorithm: String,
     pub mode: LearnMode,
     /// Widths of the actor's and the critic's two hidden layers.
     pub hidden: [u32; 2],
@@ -107,21 +100,19 @@ pub struct Learner {
     pub ou_theta: f64,
     /// λ of the actor's loss term λ·mean ‖a‖² (0: plain DDPG/TD3).
     pub action_penalty: f64,
-    /// TD3: actor and target updates once every this many critic updates.
-    pub policy_delay: u32,
-    /// TD3: σ of the target policy's smoothing noise, and its clip.
-    pub target_noise: f64,
-    pub target_noise_clip: f64,
     /// Publications between two checkpoints of the networks and the replay buffer (and one at
     /// every stop): what a restart after a killed learner goes on from.
     pub checkpoint_every: u32,
+    /// `[learner.<name>]`: an algorithm's own keys, as written (`algorithm_keys.rs`).
+    #[serde(flatten)]
+    pub algorithm_tables: BTreeMap<String, toml::Table>,
 }
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLearner {
     pub(super) command: Option<S<Vec<String>>>,
-    pub(super) algorithm: Option<S<AlgorithmKind>>,
+    pub(super) algorithm: Option<S<String>>,
     pub(super) mode: Option<S<LearnMode>>,
     pub(super) hidden: Option<S<[u32; 2]>>,
     pub(super) replay_capacity: Option<S<u32>>,
@@ -142,13 +133,14 @@ pub(super) struct RawLearner {
     pub(super) exploration_sigma: Option<S<f64>>,
     pub(super) ou_theta: Option<S<f64>>,
     pub(super) action_penalty: Option<S<f64>>,
-    pub(super) policy_delay: Option<S<u32>>,
-    pub(super) target_noise: Option<S<f64>>,
-    pub(super) target_noise_clip: Option<S<f64>>,
     pub(super) checkpoint_every: Option<S<u32>>,
 }
 
-pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learner, ScenarioError> {
+pub(super) fn validate_learner(
+    source: &Source,
+    raw: RawLearner,
+    algorithm_tables: BTreeMap<String, toml::Table>,
+) -> Result<Learner, ScenarioError> {
     let key = |k: &str| format!("learner.{k}");
     let number = |value: &Option<S<f64>>, k: &str, default: f64, range: std::ops::RangeInclusive<f64>| {
         value.as_ref().map_or(Ok(default), |v| in_range(source, &key(k), v, range))
@@ -181,7 +173,7 @@ pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learn
     let command = command(source, &key("command"), &raw.command)?;
     let learner = Learner {
         command,
-        algorithm: opt(&raw.algorithm, AlgorithmKind::Ddpg),
+        algorithm: raw.algorithm.as_ref().map_or_else(|| "ddpg".to_string(), |a| a.get_ref().clone()),
         mode: opt(&raw.mode, LearnMode::Deterministic),
         hidden,
         replay_capacity: count(&raw.replay_capacity, "replay_capacity", 200_000, 1..=50_000_000)?,
@@ -202,10 +194,8 @@ pub(super) fn validate_learner(source: &Source, raw: RawLearner) -> Result<Learn
         exploration_sigma: number(&raw.exploration_sigma, "exploration_sigma", 0.2, 0.0..=10.0)?,
         ou_theta: number(&raw.ou_theta, "ou_theta", 0.15, 0.0..=1.0)?,
         action_penalty: number(&raw.action_penalty, "action_penalty", 0.0, 0.0..=1e6)?,
-        policy_delay: count(&raw.policy_delay, "policy_delay", 2, 1..=1_000)?,
-        target_noise: number(&raw.target_noise, "target_noise", 0.2, 0.0..=10.0)?,
-        target_noise_clip: number(&raw.target_noise_clip, "target_noise_clip", 0.5, 0.0..=10.0)?,
         checkpoint_every: count(&raw.checkpoint_every, "checkpoint_every", 100, 1..=10_000_000)?,
+        algorithm_tables,
     };
     if learner.batch_size > learner.replay_capacity {
         let span = raw.batch_size.as_ref().or(raw.replay_capacity.as_ref()).map(|s| s.span());

@@ -4,10 +4,10 @@
 //!
 //! The sections and their defaults are documented in `scenarios/README.md`.
 
+mod algorithm_keys;
 mod arena;
 mod controller;
-#[cfg(test)]
-mod documented;
+pub mod documented;
 mod episode;
 mod error;
 mod learner;
@@ -20,11 +20,12 @@ mod self_play;
 mod source;
 mod team;
 
+pub use algorithm_keys::AlgorithmKeys;
 pub use arena::{Arena, Axis, DEFAULT_BOUNDS_MAX, DEFAULT_BOUNDS_MIN, Obstacle, SPAWN_INSET};
 pub use controller::{Controller, Herding};
 pub use episode::{CollisionClass, Episode, Target};
 pub use error::{ErrorKind, ScenarioError};
-pub use learner::{ActionSpace, AlgorithmKind, Exploration, LearnMode, Learner};
+pub use learner::{ActionSpace, Exploration, LearnMode, Learner};
 pub use physics::{AttitudeRate, Boundary, Downwash, Flight, Physics, QUADROTOR_VELOCITY_LAG_S};
 pub use restart::{Restart, RestartPolicy};
 pub use reward::Reward;
@@ -33,9 +34,12 @@ pub use scale::Scale;
 pub use self_play::{GateForm, SelfPlay};
 pub use team::{Brain, CommandKind, Role, Team};
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+use self::algorithm_keys::take_algorithm_tables;
 
 use self::arena::{RawArena, validate_arena};
 use self::controller::{RawController, validate_controller};
@@ -95,14 +99,7 @@ impl Scenario {
     }
 
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.into(),
-            line: 0,
-            key: String::new(),
-            kind: ErrorKind::Io,
-            message: format!("cannot read the file: {e}"),
-        })?;
-        Self::parse(&text, path)
+        Self::parse(&read_text(path)?, path)
     }
 
     /// Parses `text` as the contents of `file` (the name only labels errors).
@@ -111,8 +108,11 @@ impl Scenario {
         if text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) {
             return Err(source.error(None, "", ErrorKind::Empty, "the file has no settings".into()));
         }
-        let raw: RawScenario = toml::from_str(text).map_err(|e| source.toml_error(&e))?;
-        raw.validate(&source)
+        let mut document = toml::de::DeTable::parse(text).map_err(|e| source.toml_error(&e))?;
+        let algorithm_tables = take_algorithm_tables(&source, document.get_mut())?;
+        let raw =
+            RawScenario::deserialize(toml::de::Deserializer::from(document)).map_err(|e| source.toml_error(&e))?;
+        raw.validate(&source, algorithm_tables)
     }
 
     /// UAVs per arena, all teams together.
@@ -171,6 +171,17 @@ impl Scenario {
     }
 }
 
+/// The text of the scenario file at `path`.
+pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.into(),
+        line: 0,
+        key: String::new(),
+        kind: ErrorKind::Io,
+        message: format!("cannot read the file: {e}"),
+    })
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
@@ -203,7 +214,11 @@ fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<FlightConflict> {
 }
 
 impl RawScenario {
-    fn validate(self, source: &Source) -> Result<Scenario, ScenarioError> {
+    fn validate(
+        self,
+        source: &Source,
+        algorithm_tables: BTreeMap<String, toml::Table>,
+    ) -> Result<Scenario, ScenarioError> {
         let name = self.name.map(|n| n.into_inner()).unwrap_or_else(|| {
             source.file.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
         });
@@ -263,7 +278,8 @@ impl RawScenario {
                     .into(),
             ));
         }
-        let learner = validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default())?;
+        let learner =
+            validate_learner(source, self.learner.map(|l| l.into_inner()).unwrap_or_default(), algorithm_tables)?;
         // One learner per role: its teams cannot ask for two penalties.
         for (i, team) in teams.iter().enumerate() {
             if let Some(other) = teams[..i]

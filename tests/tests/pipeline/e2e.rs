@@ -282,6 +282,10 @@ fn every_broken_scenario_exits_2_naming_its_key_and_line() {
         ("unknown-section.toml", Some(4), "curriculum"),
         ("learn-scripted-brain.toml", Some(6), "team[0].learn"),
         ("learner-batch-over-capacity.toml", Some(3), "learner.batch_size"),
+        // The learner's own keys, which the orchestrator asks the learner binary to check.
+        ("learner-unknown-algorithm.toml", Some(3), "learner.algorithm"),
+        ("learner-td3-out-of-range.toml", Some(5), "learner.td3.policy_delay"),
+        ("learner-table-of-another-algorithm.toml", Some(4), "learner.td3"),
         ("controller-all-weights-zero.toml", Some(3), "controller.policy_weight"),
         ("controller-rotor-speed-pursuer.toml", Some(2), "controller"),
         ("empty.toml", None, ""),
