@@ -139,8 +139,9 @@ done
     echo
     echo "## B and C. The paper's 1v1 linear task, alone and over the module"
     echo
-    echo "Evader ≤ 0.5 m/s in uniform linear motion, capture 0.2 m held 5 s, 20 s limit, 16 arenas, 320"
-    echo "training episodes, DDPG. The module alone and pure pursuit are evaluated with the training"
+    echo "Evader ≤ 0.5 m/s in uniform linear motion, capture 0.2 m held 5 s, 20 s limit, 16 arenas,"
+    echo "DDPG; $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear-no-module.toml) training episodes alone, $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear.toml) over the module (the rows marked \"320 episodes\""
+    echo "train the pursuer alone for as long). The module alone and pure pursuit are evaluated with the training"
     echo "scenario's seed (11), so on the same evaluation seeds as the learned actors. Alone, the"
     echo "scenario pays the capture hold's progress (\`hold_gain = 60\`); over the module, Eq. 3's"
     echo "near reward is the default 0.1 per tick. The rows marked \"before\" train with the reward both"
@@ -155,11 +156,18 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
     frozen "scenarios/$name.toml" "$dir/pursuer.weights" "$runs/$name-frozen.toml"
     learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 "$name" >> "$runs/bc.md"
 done
-# Both scenarios with the reward they had before: near_reward 1 per tick, a stream worth more than
-# a capture, and no hold_gain. The scenario check refuses it for the built-in learner, so the
-# learner binary runs as a replacement (`[learner] command`), which the check leaves alone.
+# Alone for 320 episodes, as long as over the module and as the "before" row below.
+sed "s/^episodes = .*/episodes = 320/" scenarios/train-1v1-linear-no-module.toml > "$runs/b-320.toml"
+read -r dir _ < <(train "$runs/b-320.toml" b-320)
+frozen "$runs/b-320.toml" "$dir/pursuer.weights" "$runs/b-320-frozen.toml"
+learned_row "learned: \`train-1v1-linear-no-module\`, 320 episodes" "$dir" "$(evaluate "$runs/b-320-frozen.toml" 25)" 500 b-320 >> "$runs/bc.md"
+rm -f "$out/plots/b-320-curve.png"
+# Both scenarios with the reward they had before, for 320 episodes: near_reward 1 per tick, a
+# stream worth more than a capture, and no hold_gain. The scenario check refuses it for the
+# built-in learner, so the learner binary runs as a replacement (`[learner] command`), which the
+# check leaves alone.
 for name in train-1v1-linear-no-module train-1v1-linear; do
-    sed "/^hold_gain = /d; s|^\[learner\]|[learner]\ncommand = [\"$PWD/target/release/learner\"]|" \
+    sed "/^hold_gain = /d; s/^episodes = .*/episodes = 320/; s|^\[learner\]|[learner]\ncommand = [\"$PWD/target/release/learner\"]|" \
         "scenarios/$name.toml" > "$runs/$name-near-1.toml"
     if grep -q '^\[reward\]' "$runs/$name-near-1.toml"; then
         sed -i 's/^\[reward\]/[reward]\nnear_reward = 1.0/' "$runs/$name-near-1.toml"
@@ -168,7 +176,7 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
     fi
     read -r dir _ < <(train "$runs/$name-near-1.toml" "$name-near-1")
     frozen "$runs/$name-near-1.toml" "$dir/pursuer.weights" "$runs/$name-near-1-frozen.toml"
-    learned_row "learned: \`$name\`, near_reward = 1, hold_gain = 0 (before)" "$dir" \
+    learned_row "learned: \`$name\`, near_reward = 1, hold_gain = 0, 320 episodes (before)" "$dir" \
         "$(evaluate "$runs/$name-near-1-frozen.toml" 25)" 500 "$name-near-1" >> "$runs/bc.md"
     rm -f "$out/plots/$name-near-1-curve.png"
 done
@@ -179,6 +187,14 @@ read -r dir _ < <(train "$runs/c-unit-0.02.toml" c-unit-0.02)
 frozen "$runs/c-unit-0.02.toml" "$dir/pursuer.weights" "$runs/c-unit-0.02-frozen.toml"
 learned_row "learned: \`train-1v1-linear\`, relative_unit_m = 0.02" "$dir" "$(evaluate "$runs/c-unit-0.02-frozen.toml" 25)" 500 c-unit-0.02 >> "$runs/bc.md"
 rm -f "$out/plots/c-unit-0.02-curve.png"
+# Over the module with a quarter of the exploration noise: the training capture rate (exploration
+# on) against what the noise costs the module's holds.
+sed "s/^action_penalty = 1.0/action_penalty = 1.0\nexploration_sigma = 0.05/" scenarios/train-1v1-linear.toml > "$runs/c-sigma-0.05.toml"
+grep -q '^exploration_sigma = 0.05' "$runs/c-sigma-0.05.toml"
+read -r dir _ < <(train "$runs/c-sigma-0.05.toml" c-sigma-0.05)
+frozen "$runs/c-sigma-0.05.toml" "$dir/pursuer.weights" "$runs/c-sigma-0.05-frozen.toml"
+learned_row "learned: \`train-1v1-linear\`, exploration_sigma = 0.05" "$dir" "$(evaluate "$runs/c-sigma-0.05-frozen.toml" 25)" 500 c-sigma-0.05 >> "$runs/bc.md"
+rm -f "$out/plots/c-sigma-0.05-curve.png"
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
 sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"
