@@ -13,6 +13,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --workspace --bins
+# numpy for scripts/capture-bound.py and the Python learner, in .venv.
+./scripts/setup.sh > /dev/null
 orch=./target/release/orchestrator
 out=docs/results
 runs=$(mktemp -d)
@@ -209,7 +211,6 @@ echo "| bound: straight at full speed from the first tick (\`scripts/capture-bou
 } >> "$runs/bc.md"
 
 # --- The Python learner -----------------------------------------------------------------------
-./scripts/setup.sh > /dev/null
 python_scenario=examples/python-learner/train-1v1.toml
 scripted "$python_scenario" pure-pursuit "$runs/python-setting-pure-pursuit.toml"
 read -r dir wall < <(train "$python_scenario" python-learner)
