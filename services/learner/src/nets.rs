@@ -75,7 +75,7 @@ impl Actor {
 
     /// Moves this target toward `online`. `online` is read through [`Module::valid`]: read on the
     /// autodiff device, every target would hang on to the last training graph and updates slow
-    /// down without bound (seen in burn 0.22: 24 ms → 333 ms within 500 steps).
+    /// down without bound (seen in burn 0.22: each update slower than the one before).
     pub fn soft_update(&self, online: &Actor, tau: f32) -> Self {
         let online = online.valid();
         Self {
