@@ -52,10 +52,10 @@ impl Default for Td3Keys {
     }
 }
 
-/// `[learner.td3]` as written (`pub` for the README's key check).
+/// `[learner.td3]` as written.
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
-pub struct RawTd3Keys {
+struct RawTd3Keys {
     policy_delay: Option<Spanned<u32>>,
     target_noise: Option<Spanned<f64>>,
     target_noise_clip: Option<Spanned<f64>>,
@@ -98,14 +98,6 @@ impl AlgorithmConfig {
             AlgorithmKind::Ddpg => Self::Ddpg,
             AlgorithmKind::Td3 => Self::Td3(Td3Keys::default()),
             AlgorithmKind::Sac => Self::Sac,
-        }
-    }
-
-    pub fn kind(self) -> AlgorithmKind {
-        match self {
-            Self::Ddpg => AlgorithmKind::Ddpg,
-            Self::Td3(_) => AlgorithmKind::Td3,
-            Self::Sac => AlgorithmKind::Sac,
         }
     }
 

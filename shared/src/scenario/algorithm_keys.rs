@@ -11,7 +11,7 @@ use std::path::Path;
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 use toml::Spanned;
-use toml::de::{DeTable, DeValue, Deserializer};
+use toml::de::{DeTable, DeValue, Deserializer, ValueDeserializer};
 
 use super::error::{ErrorKind, ScenarioError};
 use super::source::{Source, in_range};
@@ -25,18 +25,16 @@ pub(super) fn take_algorithm_tables(
 ) -> Result<BTreeMap<String, toml::Table>, ScenarioError> {
     let Some(learner) = document.get_mut("learner") else { return Ok(BTreeMap::new()) };
     let DeValue::Table(learner) = learner.get_mut() else { return Ok(BTreeMap::new()) };
-    let names: Vec<String> =
-        learner.iter().filter(|(_, v)| v.get_ref().is_table()).map(|(k, _)| k.get_ref().to_string()).collect();
-    let mut tables = BTreeMap::new();
-    for name in names {
-        let value = learner.remove(name.as_str()).expect("a key just listed");
-        let value_span = value.span();
-        let DeValue::Table(table) = value.into_inner() else { unreachable!("listed as a table") };
-        let table = toml::Table::deserialize(Deserializer::from(Spanned::new(value_span.clone(), table)))
-            .map_err(|e| source.toml_error(&e))?;
-        tables.insert(name, table);
-    }
-    Ok(tables)
+    let (tables, keys): (Vec<_>, Vec<_>) =
+        std::mem::take(learner).into_iter().partition(|(_, v)| v.get_ref().is_table());
+    *learner = keys.into_iter().collect();
+    tables
+        .into_iter()
+        .map(|(name, value)| {
+            let table = toml::Table::deserialize(ValueDeserializer::from(value)).map_err(|e| source.toml_error(&e))?;
+            Ok((name.into_inner().into_owned(), table))
+        })
+        .collect()
 }
 
 /// The keys of `[learner.<name>]` of a scenario's text, for the crate that implements the
