@@ -153,16 +153,20 @@ done
     echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
     echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
 } > "$runs/bc.md"
+# bc_arm SCENARIO NAME LABEL: trains SCENARIO (as NAME for train) and adds its row, evaluated
+# 25 x 20 with its weights frozen, to the table of B and C.
+bc_arm() {
+    local dir
+    read -r dir _ < <(train "$1" "$2")
+    frozen "$1" "$dir/pursuer.weights" "$runs/$2-frozen.toml"
+    learned_row "$3" "$dir" "$(evaluate "$runs/$2-frozen.toml" 25)" 500 "$2" >> "$runs/bc.md"
+}
 for name in train-1v1-linear-no-module train-1v1-linear; do
-    read -r dir _ < <(train "scenarios/$name.toml" "$name")
-    frozen "scenarios/$name.toml" "$dir/pursuer.weights" "$runs/$name-frozen.toml"
-    learned_row "learned: \`$name\`" "$dir" "$(evaluate "$runs/$name-frozen.toml" 25)" 500 "$name" >> "$runs/bc.md"
+    bc_arm "scenarios/$name.toml" "$name" "learned: \`$name\`"
 done
 # Alone for 320 episodes, as long as over the module and as the "before" row below.
 sed "s/^episodes = .*/episodes = 320/" scenarios/train-1v1-linear-no-module.toml > "$runs/b-320.toml"
-read -r dir _ < <(train "$runs/b-320.toml" b-320)
-frozen "$runs/b-320.toml" "$dir/pursuer.weights" "$runs/b-320-frozen.toml"
-learned_row "learned: \`train-1v1-linear-no-module\`, 320 episodes" "$dir" "$(evaluate "$runs/b-320-frozen.toml" 25)" 500 b-320 >> "$runs/bc.md"
+bc_arm "$runs/b-320.toml" b-320 "learned: \`train-1v1-linear-no-module\`, 320 episodes"
 rm -f "$out/plots/b-320-curve.png"
 # Both scenarios with the reward they had before, for 320 episodes: near_reward 1 per tick, a
 # stream worth more than a capture, and no hold_gain. The scenario check refuses it for the
@@ -176,26 +180,19 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
     else
         printf '\n[reward]\nnear_reward = 1.0\n' >> "$runs/$name-near-1.toml"
     fi
-    read -r dir _ < <(train "$runs/$name-near-1.toml" "$name-near-1")
-    frozen "$runs/$name-near-1.toml" "$dir/pursuer.weights" "$runs/$name-near-1-frozen.toml"
-    learned_row "learned: \`$name\`, near_reward = 1, hold_gain = 0, 320 episodes (before)" "$dir" \
-        "$(evaluate "$runs/$name-near-1-frozen.toml" 25)" 500 "$name-near-1" >> "$runs/bc.md"
+    bc_arm "$runs/$name-near-1.toml" "$name-near-1" "learned: \`$name\`, near_reward = 1, hold_gain = 0, 320 episodes (before)"
     rm -f "$out/plots/$name-near-1-curve.png"
 done
 # Over the module with the unit of the pursuers that learn alone (the scenario keeps the metre).
 sed "s/^algorithm = \"ddpg\"/algorithm = \"ddpg\"\nrelative_unit_m = 0.02/" scenarios/train-1v1-linear.toml > "$runs/c-unit-0.02.toml"
 grep -q '^relative_unit_m = 0.02' "$runs/c-unit-0.02.toml"
-read -r dir _ < <(train "$runs/c-unit-0.02.toml" c-unit-0.02)
-frozen "$runs/c-unit-0.02.toml" "$dir/pursuer.weights" "$runs/c-unit-0.02-frozen.toml"
-learned_row "learned: \`train-1v1-linear\`, relative_unit_m = 0.02" "$dir" "$(evaluate "$runs/c-unit-0.02-frozen.toml" 25)" 500 c-unit-0.02 >> "$runs/bc.md"
+bc_arm "$runs/c-unit-0.02.toml" c-unit-0.02 "learned: \`train-1v1-linear\`, relative_unit_m = 0.02"
 rm -f "$out/plots/c-unit-0.02-curve.png"
 # Over the module with a quarter of the exploration noise: the training capture rate (exploration
 # on) against what the noise costs the module's holds.
 sed "s/^action_penalty = 1.0/action_penalty = 1.0\nexploration_sigma = 0.05/" scenarios/train-1v1-linear.toml > "$runs/c-sigma-0.05.toml"
 grep -q '^exploration_sigma = 0.05' "$runs/c-sigma-0.05.toml"
-read -r dir _ < <(train "$runs/c-sigma-0.05.toml" c-sigma-0.05)
-frozen "$runs/c-sigma-0.05.toml" "$dir/pursuer.weights" "$runs/c-sigma-0.05-frozen.toml"
-learned_row "learned: \`train-1v1-linear\`, exploration_sigma = 0.05" "$dir" "$(evaluate "$runs/c-sigma-0.05-frozen.toml" 25)" 500 c-sigma-0.05 >> "$runs/bc.md"
+bc_arm "$runs/c-sigma-0.05.toml" c-sigma-0.05 "learned: \`train-1v1-linear\`, exploration_sigma = 0.05"
 rm -f "$out/plots/c-sigma-0.05-curve.png"
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
