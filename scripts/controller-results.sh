@@ -4,7 +4,9 @@
 # docs/results/controller.md, with one trajectory plot per scenario (the first captured episode
 # of trial 1, else its first episode) in docs/results/plots/. Each scenario is also flown
 # kinematically (`--flight kinematic`: every UAV at its commanded velocity), which separates what
-# a strategy does from what the airframes let it do; its captures are the summary's last column.
+# a strategy does from what the airframes let it do; its captures are the summary's third column.
+# Each scenario with the module on is also flown with `[controller] face_brake_s` at 0 and at 0.6
+# (overriding what it sets), the summary's last column.
 # Each scenario's section ends with `orchestrator approach` of its trial 1: when the pursuers came
 # close, how low the evader flew, and where the captures happened.
 set -euo pipefail
@@ -16,19 +18,21 @@ trap 'rm -rf "$runs"' EXIT
 mkdir -p "$out/plots"
 scenarios=(paper-4v1-linear paper-4v1-linear-boids paper-4v1-random paper-4v1-random-boids
            4v1-fast-evader 4v1-fast-evader-boids 4v1-fast-evader-corner 4v1-fast-evader-cap paper-1v1-linear
-           paper-1v1-random)
+           paper-1v1-linear-boids paper-1v1-random)
 {
     echo "# Controller evaluation"
     echo
     echo "Written by \`scripts/controller-results.sh\` at commit $(git rev-parse --short HEAD) on"
     echo "$(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')). Every table is"
     echo "\`orchestrator eval scenarios/<name>.toml\` (5 trials × 20 episodes, seeds derived from the"
-    echo "scenario's); the runs are deterministic, so the same commit gives the same tables. The last"
-    echo "column is the same evaluation with \`--flight kinematic\`: every UAV at its commanded velocity,"
-    echo "no rotors or aerodynamics (tables of those runs are not kept here)."
+    echo "scenario's); the runs are deterministic, so the same commit gives the same tables. The column"
+    echo "\"flown kinematically\" is the same evaluation with \`--flight kinematic\`: every UAV at its commanded velocity,"
+    echo "no rotors or aerodynamics (tables of those runs are not kept here). The last column flies the"
+    echo "scenarios that use the module with \`[controller] face_brake_s\` (the pursuers' speed toward"
+    echo "each face cut short of it) off and at 0.6 s, whatever the scenario sets."
     echo
-    echo "| scenario | captures of 100 | flown kinematically |"
-    echo "|---|---:|---:|"
+    echo "| scenario | captures of 100 | flown kinematically | face_brake_s 0 / 0.6 |"
+    echo "|---|---:|---:|---:|"
 } > "$out/controller.md.head"
 : > "$out/controller.md.body"
 for name in "${scenarios[@]}"; do
@@ -38,7 +42,15 @@ for name in "${scenarios[@]}"; do
     kinematic_log=$(./target/release/orchestrator eval "scenarios/$name.toml" --flight kinematic --runs-dir "$runs")
     kinematic_dir=$(echo "$kinematic_log" | sed -n 's/^run: //p' | tail -1)
     kinematic=$(awk -F, 'NR > 1 { s += $3 } END { print s }' "$kinematic_dir/eval.csv")
-    echo "| \`$name\` | $captures | $kinematic |" >> "$out/controller.md.head"
+    braked=–
+    if grep -q '^apollonius_weight = [1-9]' "scenarios/$name.toml"; then
+        braked=$(for brake in 0.0 0.6; do
+            sed "/^face_brake_s = /d; s/^\[controller\]/[controller]\nface_brake_s = $brake/" "scenarios/$name.toml" > "$runs/$name-brake.toml"
+            brake_dir=$(./target/release/orchestrator eval "$runs/$name-brake.toml" --runs-dir "$runs" | sed -n 's/^run: //p' | tail -1)
+            awk -F, 'NR > 1 { s += $3 } END { print s }' "$brake_dir/eval.csv"
+        done | paste -sd/ | sed 's|/| / |')
+    fi
+    echo "| \`$name\` | $captures | $kinematic | $braked |" >> "$out/controller.md.head"
     episode=$(awk -F, 'NR > 1 && $3 == "capture" { print $2; exit }' "$dir/trial-1/episodes.csv")
     episode=${episode:-0}
     cp "$dir/trial-1/plots/arena0-episode$episode.png" "$out/plots/$name.png"

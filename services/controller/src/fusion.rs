@@ -4,7 +4,7 @@
 //! command, and every command when the module is off, passes through.
 
 use crate::boids::{self, Boid, BoidsParams};
-use crate::encircle::Encirclement;
+use crate::encircle::{Encirclement, TARGET_INSET};
 use boidspe_shared::action::{action_velocity, velocity_action};
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Role, Scenario};
@@ -16,6 +16,10 @@ pub struct Fusion {
     policy_weight: f64,
     boids_weight: f64,
     apollonius_weight: f64,
+    /// s: `[controller] face_brake_s` (0: off), and the arena's faces it keeps the pursuers off.
+    face_brake_s: f64,
+    bounds_min: DVec3,
+    bounds_max: DVec3,
     /// One per pursuer (their maximum speeds differ by team).
     boids: Vec<BoidsParams>,
     /// One per arena: each keeps its herding corner through an episode.
@@ -64,6 +68,9 @@ impl Fusion {
             policy_weight: c.policy_weight,
             boids_weight: c.boids_weight,
             apollonius_weight: c.apollonius_weight,
+            face_brake_s: c.face_brake_s,
+            bounds_min: DVec3::from_array(s.arena.bounds_min),
+            bounds_max: DVec3::from_array(s.arena.bounds_max),
             boids,
             encirclements: vec![
                 Encirclement::new(*c, s.arena.bounds_min, s.arena.bounds_max, pursuers.len())
@@ -108,9 +115,33 @@ impl Fusion {
             if self.apollonius_weight > 0.0 {
                 v += self.apollonius_weight * self.steering[m];
             }
+            if self.face_brake_s > 0.0 {
+                let speed = self.pursuer_speeds[m];
+                v = brake_toward_faces(
+                    speed * v,
+                    self.flock[m].position,
+                    self.bounds_min,
+                    self.bounds_max,
+                    self.face_brake_s,
+                ) / speed;
+            }
             commands[uav] = velocity_action(v);
         }
     }
+}
+
+/// Velocity `v` (m/s) of a UAV at `at` with each component toward a face cut to the UAV's
+/// distance from it, beyond [`TARGET_INSET`], over `brake_s`. Under the cap the distance decays
+/// exponentially with time constant `brake_s`; lagged by the airframe's velocity loop (τ, 0.135 s
+/// flown), that approach does not overshoot while `brake_s` ≥ 4τ. The evader turns back at a
+/// margin from a face, and a pursuer that holds it from the front, or that steers to a point
+/// just inside a face, would otherwise fly on into the face a lag later.
+fn brake_toward_faces(v: DVec3, at: DVec3, min: DVec3, max: DVec3, brake_s: f64) -> DVec3 {
+    DVec3::from_array(std::array::from_fn(|a| {
+        let toward_min = ((at[a] - min[a] - TARGET_INSET) / brake_s).max(0.0);
+        let toward_max = ((max[a] - at[a] - TARGET_INSET) / brake_s).max(0.0);
+        v[a].clamp(-toward_min, toward_max)
+    }))
 }
 
 #[cfg(test)]
@@ -165,5 +196,44 @@ mod tests {
         let mut commands = [[f32::NAN; 4], [0.0; 4], [0.0; 4]];
         f.apply(0, &states, &mut commands);
         assert!(commands.iter().flatten().all(|c| c.is_finite()), "{commands:?}");
+    }
+
+    #[test]
+    fn the_face_brake_cuts_only_the_velocity_toward_a_near_face() {
+        let (min, max) = (DVec3::splat(-3.0), DVec3::splat(3.0));
+        // 0.45 m from the +y wall: 0.3 m beyond the clearance, at most 0.5 m/s toward it.
+        let at = DVec3::new(0.0, 2.55, 1.5);
+        let v = brake_toward_faces(DVec3::new(0.4, 0.8, -0.2), at, min, max, 0.6);
+        assert!((v - DVec3::new(0.4, 0.5, -0.2)).length() < 1e-12, "{v}");
+        // Away from the face, and anywhere far from every face, nothing changes.
+        assert_eq!(brake_toward_faces(DVec3::new(0.0, -0.8, 0.0), at, min, max, 0.6), DVec3::new(0.0, -0.8, 0.0));
+        // Inside the clearance it may not close in at all.
+        let v = brake_toward_faces(DVec3::new(0.0, 0.8, 0.0), DVec3::new(0.0, 2.9, 1.5), min, max, 0.6);
+        assert_eq!(v, DVec3::ZERO);
+    }
+
+    /// The bug: a linear evader turns back 0.3 m from a wall while the pursuer that holds it from
+    /// the front, 0.14 m nearer the wall, copies its velocity and flies into the wall a lag later
+    /// (the module alone crashed this way in 47 of 500 episodes of `train-1v1-linear`).
+    #[test]
+    fn a_pursuer_holding_the_evader_from_the_front_is_not_steered_into_the_wall() {
+        let linear_1v1 = |brake: &str| {
+            let text = format!(
+                "[controller]\npolicy_weight = 0.0\napollonius_weight = 1.0\n{brake}\n[[team]]\nrole = \"pursuer\"\nbrain = \"hover\"\n[[team]]\nrole = \"evader\"\nbrain = \"linear\"\n"
+            );
+            Scenario::parse(&text, Path::new("t.toml")).unwrap()
+        };
+        let moving = |y: f32, vy: f32| UavState { linvel: [0.0, vy, 0.0], ..at(0.1, y, 2.6) };
+        let wallward = |brake: &str| {
+            let mut f = Fusion::new(&linear_1v1(brake)).unwrap();
+            let mut commands = [[0.0; 4]; 2];
+            // Two ticks, the second after the evader started to turn: its velocity fell.
+            f.apply(0, &[moving(2.84, 0.46), moving(2.70, 0.43)], &mut commands);
+            f.apply(0, &[moving(2.88, 0.46), moving(2.74, 0.42)], &mut commands);
+            0.5 * action_velocity(commands[0]).y
+        };
+        assert!(wallward("") > 0.3, "without the brake the pursuer heads on for the wall: {}", wallward(""));
+        // 3 m − 2.88 m leaves none beyond the clearance: it may not fly any nearer.
+        assert!(wallward("face_brake_s = 0.6") <= 1e-6, "{}", wallward("face_brake_s = 0.6"));
     }
 }

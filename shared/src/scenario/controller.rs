@@ -93,6 +93,10 @@ pub struct Controller {
     /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`](super::Scenario::evader_lag_s)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evader_lag_s: Option<f64>,
+    /// s: a pursuer flies toward a face no faster than its distance to it (beyond an airframe's
+    /// clearance) over this time, so that it stops short of the face whatever it is steered to;
+    /// 0: no limit.
+    pub face_brake_s: f64,
 }
 
 impl Controller {
@@ -125,6 +129,7 @@ pub(super) struct RawController {
     pub(super) strike_distance: Option<S<f64>>,
     pub(super) intercept_distance: Option<S<f64>>,
     pub(super) evader_lag_s: Option<S<f64>>,
+    face_brake_s: Option<S<f64>>,
 }
 
 pub(super) fn validate_controller(
@@ -167,6 +172,7 @@ pub(super) fn validate_controller(
             .as_ref()
             .map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0))
             .transpose()?,
+        face_brake_s: number(&raw.face_brake_s, "face_brake_s", 0.0, 0.0..=10.0)?,
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());

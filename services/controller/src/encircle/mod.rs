@@ -66,7 +66,7 @@ pub use cap::CAP_HALF_ANGLE;
 pub const ESCAPE_DIRECTIONS: usize = 256;
 
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
-const TARGET_INSET: f64 = 0.15;
+pub(crate) const TARGET_INSET: f64 = 0.15;
 
 /// What the plan of one tick found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -325,6 +325,7 @@ mod fixtures {
         strike_distance: 0.15,
         intercept_distance: 0.3,
         evader_lag_s: None,
+        face_brake_s: 0.0,
     };
 
     /// A box so large that its faces block nothing near the origin.
