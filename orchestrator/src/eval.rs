@@ -104,8 +104,9 @@ pub fn matchup(s: &Scenario) -> String {
             (true, Herding::Floor) => "; herding to the floor",
             (true, Herding::Cap) => "; herding to the nearest corner from the far side",
         };
+        let brake = if c.face_brake_s > 0.0 { format!("; face brake {} s", c.face_brake_s) } else { String::new() };
         format!(
-            ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {}{herding})",
+            ", pursuers through the controller's module (weights: policy {}, Boids {}, Apollonius {}{herding}{brake})",
             c.policy_weight, c.boids_weight, c.apollonius_weight
         )
     } else {
@@ -271,7 +272,7 @@ mod tests {
     }
 
     #[test]
-    fn the_matchup_names_the_module_weights_and_the_herding_layout() {
+    fn the_matchup_names_the_module_weights_the_herding_layout_and_the_face_brake() {
         let teams = "[[team]]\nrole = \"pursuer\"\ncount = 4\nbrain = \"hover\"\n[[team]]\nrole = \"evader\"\nbrain = \"potential-field\"\n";
         let parse = |controller: &str| {
             Scenario::parse(&format!("[controller]\n{controller}\n{teams}"), Path::new("m.toml")).unwrap()
@@ -280,6 +281,8 @@ mod tests {
         assert!(floor.ends_with("(weights: policy 0, Boids 0, Apollonius 1; herding to the floor)"), "{floor}");
         let corner = matchup(&parse("apollonius_weight = 1.0"));
         assert!(corner.ends_with("Apollonius 1; herding to a ceiling corner)"), "{corner}");
+        let braked = matchup(&parse("apollonius_weight = 1.0\nface_brake_s = 0.6"));
+        assert!(braked.ends_with("herding to a ceiling corner; face brake 0.6 s)"), "{braked}");
         let boids_only = matchup(&parse("boids_weight = 1.0\nherding = \"floor\""));
         assert!(boids_only.ends_with("(weights: policy 1, Boids 1, Apollonius 0)"), "{boids_only}");
         assert_eq!(matchup(&parse("")), "4 × hover (0.5 m/s) vs 1 × potential field (0.5 m/s)");

@@ -1,7 +1,8 @@
 //! The bio-inspired low-level module: each pursuer's command is the weighted sum of its
 //! high-level action (as a velocity), the Boids force among the pursuers and the Apollonius
-//! encirclement steering (`[controller]` in the scenario), limited to full speed. The evader's
-//! command, and every command when the module is off, passes through.
+//! encirclement steering (`[controller]` in the scenario), limited to full speed and, with the
+//! face brake on, in its speed toward each face. The evader's command, and every command when
+//! the module and the brake are off, passes through.
 
 use crate::boids::{self, Boid, BoidsParams};
 use crate::encircle::{Encirclement, TARGET_INSET};
@@ -43,7 +44,8 @@ fn boid(state: &UavState) -> Boid {
 }
 
 impl Fusion {
-    /// The module for scenario `s`, or `None` when it is off (pure policy: commands pass through).
+    /// The module for scenario `s`, or `None` when it and the face brake are off (pure policy:
+    /// commands pass through).
     pub fn new(s: &Scenario) -> Option<Self> {
         let c = &s.controller;
         if !c.uses_states() {
@@ -163,6 +165,17 @@ mod tests {
     #[test]
     fn pure_policy_needs_no_module() {
         assert!(Fusion::new(&scenario("policy_weight = 1.0")).is_none());
+    }
+
+    #[test]
+    fn the_face_brake_alone_brakes_the_policys_command() {
+        let mut f = Fusion::new(&scenario("face_brake_s = 0.6")).unwrap();
+        let states = [at(0.0, 2.9, 1.0), at(0.0, 0.0, 1.0), at(2.0, 0.0, 1.0)];
+        let mut commands = [[0.0, 1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]];
+        f.apply(0, &states, &mut commands);
+        // The pursuer 0.1 m from the +y wall stops; the one in the middle and the evader fly on.
+        assert_eq!(action_velocity(commands[0]), DVec3::ZERO);
+        assert_eq!(commands[1..], [[0.0, 1.0, 0.0, 1.0]; 2]);
     }
 
     #[test]

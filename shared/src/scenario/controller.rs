@@ -94,15 +94,15 @@ pub struct Controller {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evader_lag_s: Option<f64>,
     /// s: a pursuer flies toward a face no faster than its distance to it (beyond an airframe's
-    /// clearance) over this time, so that it stops short of the face whatever it is steered to;
-    /// 0: no limit.
+    /// clearance) over this time, so that it stops short of the face whatever it is steered to,
+    /// by the module or by its policy alone; 0: no limit.
     pub face_brake_s: f64,
 }
 
 impl Controller {
-    /// Whether the controller needs the frame (the bio-inspired module is on).
+    /// Whether the controller needs the frame (the bio-inspired module or the face brake is on).
     pub fn uses_states(&self) -> bool {
-        self.boids_weight > 0.0 || self.apollonius_weight > 0.0
+        self.boids_weight > 0.0 || self.apollonius_weight > 0.0 || self.face_brake_s > 0.0
     }
 }
 

@@ -274,7 +274,7 @@ impl RawScenario {
                 controller_span,
                 "controller",
                 ErrorKind::Inconsistent,
-                "the Boids and Apollonius terms steer velocity commands; a pursuer team has control = \"rotor-speed\""
+                "the Boids and Apollonius terms and the face brake steer velocity commands; a pursuer team has control = \"rotor-speed\""
                     .into(),
             ));
         }
