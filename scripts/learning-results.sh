@@ -148,7 +148,10 @@ done
     echo "scenario pays the capture hold's progress (\`hold_gain = 60\`); over the module, Eq. 3's"
     echo "near reward is the default 0.1 per tick. The rows marked \"before\" train with the reward both"
     echo "had until then, 1 per tick near the evader and no \`hold_gain\`: a stream worth more than the"
-    echo "capture (\`docs/learning.md\`)."
+    echo "capture (\`docs/learning.md\`). Over the module the pursuer flies under the controller's face"
+    echo "brake (\`[controller] face_brake_s = 0.6\`, \`docs/controller.md\`), and so does the pursuer"
+    echo "alone, a velocity cap near a face that does no pursuit; the rows marked \`face_brake_s = 0\`"
+    echo "fly without it."
     echo
     echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
     echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
@@ -164,6 +167,11 @@ bc_arm() {
 for name in train-1v1-linear-no-module train-1v1-linear; do
     bc_arm "scenarios/$name.toml" "$name" "learned: \`$name\`"
 done
+# Alone without the face brake.
+sed 's/^face_brake_s = .*/face_brake_s = 0.0/' scenarios/train-1v1-linear-no-module.toml > "$runs/b-unbraked.toml"
+grep -q '^face_brake_s = 0.0' "$runs/b-unbraked.toml"
+bc_arm "$runs/b-unbraked.toml" b-unbraked "learned: \`train-1v1-linear-no-module\`, face_brake_s = 0"
+rm -f "$out/plots/b-unbraked-curve.png"
 # Alone for 320 episodes, as long as over the module and as the "before" row below.
 sed "s/^episodes = .*/episodes = 320/" scenarios/train-1v1-linear-no-module.toml > "$runs/b-320.toml"
 bc_arm "$runs/b-320.toml" b-320 "learned: \`train-1v1-linear-no-module\`, 320 episodes"
@@ -188,16 +196,25 @@ sed "s/^algorithm = \"ddpg\"/algorithm = \"ddpg\"\nrelative_unit_m = 0.02/" scen
 grep -q '^relative_unit_m = 0.02' "$runs/c-unit-0.02.toml"
 bc_arm "$runs/c-unit-0.02.toml" c-unit-0.02 "learned: \`train-1v1-linear\`, relative_unit_m = 0.02"
 rm -f "$out/plots/c-unit-0.02-curve.png"
-# Over the module with a quarter of the exploration noise: the training capture rate (exploration
-# on) against what the noise costs the module's holds.
-sed "s/^action_penalty = 1.0/action_penalty = 1.0\nexploration_sigma = 0.05/" scenarios/train-1v1-linear.toml > "$runs/c-sigma-0.05.toml"
-grep -q '^exploration_sigma = 0.05' "$runs/c-sigma-0.05.toml"
-bc_arm "$runs/c-sigma-0.05.toml" c-sigma-0.05 "learned: \`train-1v1-linear\`, exploration_sigma = 0.05"
-rm -f "$out/plots/c-sigma-0.05-curve.png"
+# Over the module without the face brake.
+sed 's/^face_brake_s = .*/face_brake_s = 0.0/' scenarios/train-1v1-linear.toml > "$runs/c-unbraked.toml"
+grep -q '^face_brake_s = 0.0' "$runs/c-unbraked.toml"
+bc_arm "$runs/c-unbraked.toml" c-unbraked "learned: \`train-1v1-linear\`, face_brake_s = 0"
+rm -f "$out/plots/c-unbraked-curve.png"
+# Over the module with the default exploration noise, four times the scenario's: the training
+# capture rate (exploration on) against what the noise costs the module's holds.
+sed "s/^exploration_sigma = .*/exploration_sigma = 0.2/" scenarios/train-1v1-linear.toml > "$runs/c-sigma-0.2.toml"
+grep -q '^exploration_sigma = 0.2' "$runs/c-sigma-0.2.toml"
+bc_arm "$runs/c-sigma-0.2.toml" c-sigma-0.2 "learned: \`train-1v1-linear\`, exploration_sigma = 0.2 (the default)"
+rm -f "$out/plots/c-sigma-0.2-curve.png"
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
 sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"
 echo "| scripted: the module alone | $(evaluate "$runs/module-alone.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
+# The module alone without the face brake the scenario sets (scenarios/README.md, face_brake_s).
+sed 's/^face_brake_s = .*/face_brake_s = 0.0/' "$runs/module-alone.toml" > "$runs/module-alone-unbraked.toml"
+grep -q '^face_brake_s = 0.0' "$runs/module-alone-unbraked.toml"
+echo "| scripted: the module alone, \`face_brake_s = 0\` | $(evaluate "$runs/module-alone-unbraked.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 scripted scenarios/train-1v1-linear-no-module.toml pure-pursuit "$runs/pure-pursuit.toml"
 echo "| scripted: pure pursuit | $(evaluate "$runs/pure-pursuit.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 echo "| bound: straight at full speed from the first tick (\`scripts/capture-bound.py\`) | $(bound scenarios/train-1v1-linear-no-module.toml 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
