@@ -167,6 +167,11 @@ bc_arm() {
 for name in train-1v1-linear-no-module train-1v1-linear; do
     bc_arm "scenarios/$name.toml" "$name" "learned: \`$name\`"
 done
+# Alone with TD3 in DDPG's place.
+sed 's/^algorithm = "ddpg"/algorithm = "td3"/' scenarios/train-1v1-linear-no-module.toml > "$runs/b-td3.toml"
+grep -q '^algorithm = "td3"' "$runs/b-td3.toml"
+bc_arm "$runs/b-td3.toml" b-td3 "learned: \`train-1v1-linear-no-module\`, TD3"
+rm -f "$out/plots/b-td3-curve.png"
 # Alone without the face brake.
 sed 's/^face_brake_s = .*/face_brake_s = 0.0/' scenarios/train-1v1-linear-no-module.toml > "$runs/b-unbraked.toml"
 grep -q '^face_brake_s = 0.0' "$runs/b-unbraked.toml"
