@@ -164,23 +164,32 @@ bc_arm() {
     frozen "$1" "$dir/pursuer.weights" "$runs/$2-frozen.toml"
     learned_row "$3" "$dir" "$(evaluate "$runs/$2-frozen.toml" 25)" 500 "$2" >> "$runs/bc.md"
 }
+# variant SCENARIO NAME SED: SCENARIO edited by the sed script SED into $runs/NAME.toml; an edit
+# that changes nothing (the scenario no longer has the line) stops the script.
+variant() {
+    sed "$3" "$1" > "$runs/$2.toml"
+    if cmp -s "$1" "$runs/$2.toml"; then
+        echo "variant $2: '$3' changes nothing in $1" >&2
+        exit 1
+    fi
+}
+# variant_arm SCENARIO NAME LABEL SED: bc_arm of the variant NAME of SCENARIO (its learning curve
+# is not kept).
+variant_arm() {
+    variant "$1" "$2" "$4"
+    bc_arm "$runs/$2.toml" "$2" "$3"
+    rm -f "$out/plots/$2-curve.png"
+}
 for name in train-1v1-linear-no-module train-1v1-linear; do
     bc_arm "scenarios/$name.toml" "$name" "learned: \`$name\`"
 done
-# Alone with TD3 in DDPG's place.
-sed 's/^algorithm = "ddpg"/algorithm = "td3"/' scenarios/train-1v1-linear-no-module.toml > "$runs/b-td3.toml"
-grep -q '^algorithm = "td3"' "$runs/b-td3.toml"
-bc_arm "$runs/b-td3.toml" b-td3 "learned: \`train-1v1-linear-no-module\`, TD3"
-rm -f "$out/plots/b-td3-curve.png"
-# Alone without the face brake.
-sed 's/^face_brake_s = .*/face_brake_s = 0.0/' scenarios/train-1v1-linear-no-module.toml > "$runs/b-unbraked.toml"
-grep -q '^face_brake_s = 0.0' "$runs/b-unbraked.toml"
-bc_arm "$runs/b-unbraked.toml" b-unbraked "learned: \`train-1v1-linear-no-module\`, face_brake_s = 0"
-rm -f "$out/plots/b-unbraked-curve.png"
+variant_arm scenarios/train-1v1-linear-no-module.toml b-td3 "learned: \`train-1v1-linear-no-module\`, TD3" \
+    's/^algorithm = "ddpg"/algorithm = "td3"/'
+variant_arm scenarios/train-1v1-linear-no-module.toml b-unbraked \
+    "learned: \`train-1v1-linear-no-module\`, face_brake_s = 0" 's/^face_brake_s = .*/face_brake_s = 0.0/'
 # Alone for 320 episodes, as long as over the module and as the "before" row below.
-sed "s/^episodes = .*/episodes = 320/" scenarios/train-1v1-linear-no-module.toml > "$runs/b-320.toml"
-bc_arm "$runs/b-320.toml" b-320 "learned: \`train-1v1-linear-no-module\`, 320 episodes"
-rm -f "$out/plots/b-320-curve.png"
+variant_arm scenarios/train-1v1-linear-no-module.toml b-320 \
+    "learned: \`train-1v1-linear-no-module\`, 320 episodes" 's/^episodes = .*/episodes = 320/'
 # Both scenarios with the reward they had before, for 320 episodes: near_reward 1 per tick, a
 # stream worth more than a capture, and no hold_gain. The scenario check refuses it for the
 # built-in learner, so the learner binary runs as a replacement (`[learner] command`), which the
@@ -196,29 +205,21 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
     bc_arm "$runs/$name-near-1.toml" "$name-near-1" "learned: \`$name\`, near_reward = 1, hold_gain = 0, 320 episodes (before)"
     rm -f "$out/plots/$name-near-1-curve.png"
 done
-# Over the module with the unit of the pursuers that learn alone (the scenario keeps the metre).
-sed "s/^algorithm = \"ddpg\"/algorithm = \"ddpg\"\nrelative_unit_m = 0.02/" scenarios/train-1v1-linear.toml > "$runs/c-unit-0.02.toml"
-grep -q '^relative_unit_m = 0.02' "$runs/c-unit-0.02.toml"
-bc_arm "$runs/c-unit-0.02.toml" c-unit-0.02 "learned: \`train-1v1-linear\`, relative_unit_m = 0.02"
-rm -f "$out/plots/c-unit-0.02-curve.png"
-# Over the module without the face brake.
-sed 's/^face_brake_s = .*/face_brake_s = 0.0/' scenarios/train-1v1-linear.toml > "$runs/c-unbraked.toml"
-grep -q '^face_brake_s = 0.0' "$runs/c-unbraked.toml"
-bc_arm "$runs/c-unbraked.toml" c-unbraked "learned: \`train-1v1-linear\`, face_brake_s = 0"
-rm -f "$out/plots/c-unbraked-curve.png"
-# Over the module with the default exploration noise, four times the scenario's: the training
-# capture rate (exploration on) against what the noise costs the module's holds.
-sed "s/^exploration_sigma = .*/exploration_sigma = 0.2/" scenarios/train-1v1-linear.toml > "$runs/c-sigma-0.2.toml"
-grep -q '^exploration_sigma = 0.2' "$runs/c-sigma-0.2.toml"
-bc_arm "$runs/c-sigma-0.2.toml" c-sigma-0.2 "learned: \`train-1v1-linear\`, exploration_sigma = 0.2 (the default)"
-rm -f "$out/plots/c-sigma-0.2-curve.png"
+# Over the module with the unit of the pursuers that learn alone (the scenario keeps the metre),
+# without the face brake, and with the default exploration noise, four times the scenario's: the
+# training capture rate (exploration on) against what the noise costs the module's holds.
+variant_arm scenarios/train-1v1-linear.toml c-unit-0.02 "learned: \`train-1v1-linear\`, relative_unit_m = 0.02" \
+    's/^algorithm = "ddpg"/algorithm = "ddpg"\nrelative_unit_m = 0.02/'
+variant_arm scenarios/train-1v1-linear.toml c-unbraked "learned: \`train-1v1-linear\`, face_brake_s = 0" \
+    's/^face_brake_s = .*/face_brake_s = 0.0/'
+variant_arm scenarios/train-1v1-linear.toml c-sigma-0.2 \
+    "learned: \`train-1v1-linear\`, exploration_sigma = 0.2 (the default)" 's/^exploration_sigma = .*/exploration_sigma = 0.2/'
 # The module alone: a hovering brain whose command has no weight (paper-1v1-linear-boids.toml).
 scripted scenarios/train-1v1-linear.toml hover "$runs/module-alone.toml"
 sed -i 's/^policy_weight = .*/policy_weight = 0.0/' "$runs/module-alone.toml"
 echo "| scripted: the module alone | $(evaluate "$runs/module-alone.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 # The module alone without the face brake the scenario sets (scenarios/README.md, face_brake_s).
-sed 's/^face_brake_s = .*/face_brake_s = 0.0/' "$runs/module-alone.toml" > "$runs/module-alone-unbraked.toml"
-grep -q '^face_brake_s = 0.0' "$runs/module-alone-unbraked.toml"
+variant "$runs/module-alone.toml" module-alone-unbraked 's/^face_brake_s = .*/face_brake_s = 0.0/'
 echo "| scripted: the module alone, \`face_brake_s = 0\` | $(evaluate "$runs/module-alone-unbraked.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
 scripted scenarios/train-1v1-linear-no-module.toml pure-pursuit "$runs/pure-pursuit.toml"
 echo "| scripted: pure pursuit | $(evaluate "$runs/pure-pursuit.toml" 25) of 500 | – | – | – | – | – | – | – |" >> "$runs/bc.md"
