@@ -13,9 +13,9 @@ use std::time::{Duration, Instant};
 
 use boidspe_shared::bus::{Bus, BusError, IDLE_REPORT, Inlet, Outlet, TopicOwner};
 use boidspe_shared::messages::{
-    ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EpisodeEnd, FRAME,
-    FrameHeader, HEALTH, Health, HealthKind, Member, ProcessSlot, TRANSITION, TransitionHeader, UavState, WEIGHTS,
-    WeightsHeader,
+    ACTION, ActionHeader, COMMAND, CONTROL, CommandHeader, Control, ControlCommand, EPISODE, EPISODE_TAKEN, EpisodeEnd,
+    EpisodeTaken, FRAME, FrameHeader, HEALTH, Health, HealthKind, Member, ProcessSlot, TRANSITION, TransitionHeader,
+    UavState, WEIGHTS, WeightsHeader,
 };
 use boidspe_shared::resume::ResumePoint;
 use boidspe_shared::stage::StageContext;
@@ -84,6 +84,8 @@ struct Topics<S: Service> {
     _actions: Vec<TopicOwner<S, [[f32; 4]], ActionHeader>>,
     _command: Vec<TopicOwner<S, [[f32; 4]], CommandHeader>>,
     _episode: Vec<TopicOwner<S, EpisodeEnd, ()>>,
+    /// With `[run] await_episodes` only.
+    _taken: Vec<TopicOwner<S, EpisodeTaken, ()>>,
     _health: Vec<TopicOwner<S, Health, ()>>,
     _control: TopicOwner<S, Control, ()>,
     _transitions: Vec<TopicOwner<S, [f32], TransitionHeader>>,
@@ -133,6 +135,10 @@ pub enum HostingError {
     #[error("scenario `{0}` plays self-play, whose phase switches restart every stage: not supported across hosts")]
     SelfPlay(String),
     #[error(
+        "scenario `{0}` sets `[run] await_episodes`: physics would wait for an orchestrator on another host; not supported across hosts"
+    )]
+    AwaitsEpisodes(String),
+    #[error(
         "scenario `{scenario}` restarts {slot} on failure (`[restart]`): a run split across hosts does not restart"
     )]
     Restarts { scenario: String, slot: ProcessSlot },
@@ -173,6 +179,9 @@ impl Hosting {
         }
         if s.self_play.is_some() {
             return Err(HostingError::SelfPlay(s.name.clone()));
+        }
+        if s.run.await_episodes {
+            return Err(HostingError::AwaitsEpisodes(s.name.clone()));
         }
         let restarting = [ProcessSlot::Physics, ProcessSlot::Controller, ProcessSlot::Policy(0), ProcessSlot::Learner]
             .into_iter()
@@ -248,6 +257,11 @@ impl<S: Service> Topics<S> {
                 .map(|&p| bus.create_slice_topic(COMMAND.in_pipeline(p)))
                 .collect::<Result<_, _>>()?,
             _episode: pipelines.iter().map(|&p| bus.create_topic(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            _taken: pipelines
+                .iter()
+                .filter(|_| s.run.await_episodes)
+                .map(|&p| bus.create_topic(EPISODE_TAKEN.in_pipeline(p)))
+                .collect::<Result<_, _>>()?,
             _health: members
                 .iter()
                 .map(|m| bus.create_topic(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline)))
@@ -283,8 +297,10 @@ pub struct Conductor<S: Service> {
     bus: Bus<S>,
     // Dropped after the ports below (fields drop in order), which keeps the services alive to the end.
     control: Outlet<S, Control>,
-    /// Each pipeline's episodes.
+    /// Each pipeline's episodes, and with `[run] await_episodes` the word to its physics that each
+    /// was taken.
     episodes: Vec<Inlet<S, EpisodeEnd>>,
+    taken: Vec<Outlet<S, EpisodeTaken>>,
     health: Vec<Inlet<S, Health>>,
     _topics: Topics<S>,
     members: Vec<Member>,
@@ -320,6 +336,11 @@ where
         Ok(Self {
             control: bus.outlet(&CONTROL)?,
             episodes: pipelines.iter().map(|&p| bus.inlet(EPISODE.in_pipeline(p))).collect::<Result<_, _>>()?,
+            taken: pipelines
+                .iter()
+                .filter(|_| s.run.await_episodes)
+                .map(|&p| bus.outlet(EPISODE_TAKEN.in_pipeline(p)))
+                .collect::<Result<_, _>>()?,
             health: members
                 .iter()
                 .map(|m| bus.inlet(HEALTH.of(m.slot.index()).in_pipeline(m.pipeline)))
@@ -409,6 +430,9 @@ where
                     tick = tick.max(end.end_tick);
                     if on_episode(&end)?.is_break() {
                         return Ok(());
+                    }
+                    if let Some(taken) = self.taken.get(pipeline) {
+                        taken.send(EpisodeTaken { end_tick: end.end_tick, arena: end.arena, reserved: 0 })?;
                     }
                     if end.last != 0 {
                         playing[pipeline] = false;

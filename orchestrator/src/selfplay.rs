@@ -17,7 +17,7 @@ use std::path::Path;
 
 use boidspe_shared::messages::{EpisodeEnd, Outcome};
 use boidspe_shared::resume::weights_path;
-use boidspe_shared::scenario::{GateForm, Role, Scenario, SelfPlay};
+use boidspe_shared::scenario::{GateForm, LearnMode, Role, Scenario, SelfPlay};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
@@ -332,6 +332,9 @@ pub fn phase_scenario(base: &Scenario, phase: Phase, dir: &Path) -> Scenario {
     let mut s = base.clone();
     s.self_play = None;
     s.episode.evader_target = Some(if phase == Phase::EvaderToGoal { sp.goal } else { sp.safe_area });
+    // The switch then takes effect at the tick the gating episode ends, so that a seed gives one
+    // run, phase by phase.
+    s.run.await_episodes = s.learner.mode == LearnMode::Deterministic;
     for team in &mut s.teams {
         team.learn = phase.learner() == Some(team.role);
         let latest = weights_path(dir, team.role);
@@ -477,6 +480,10 @@ mod tests {
         assert_eq!(escape.episode.evader_target.unwrap().center, [-2.0, -2.0, 1.5]);
         let capture = phase_scenario(&base, Phase::PursuerCapture, &dir);
         assert_eq!((capture.teams[0].learn, capture.teams[1].learn), (true, false));
+        assert!(capture.run.await_episodes, "deterministic mode: the switch falls on the gating tick");
+        let mut throughput = base.clone();
+        throughput.learner.mode = LearnMode::Throughput;
+        assert!(!phase_scenario(&throughput, Phase::PursuerCapture, &dir).run.await_episodes);
         assert_eq!(
             Scenario::parse(&capture.to_toml(), Path::new("p.toml")).unwrap(),
             capture,

@@ -154,6 +154,20 @@ pub struct EpisodeEnd {
     pub touched_faces: u64,
 }
 
+/// With `[run] await_episodes`: the orchestrator has taken one finished episode (it goes on
+/// with the run). Physics holds the frame after a tick whose episodes ended until it has one of
+/// these for each of them; a run that stops there (a self-play phase switch) gets none, only the
+/// stop.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("boidspe.EpisodeTaken.v1")]
+pub struct EpisodeTaken {
+    /// The episode's [`EpisodeEnd::end_tick`] and arena.
+    pub end_tick: u64,
+    pub arena: u32,
+    pub reserved: u32,
+}
+
 /// What a process tells the orchestrator about itself.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -404,6 +418,14 @@ pub const COMMAND: Topic = Topic { name: "boidspe/command", buffer: 2, history: 
 /// orchestrator is busy printing; the learner reads the budget's last one of each pipeline (the
 /// tick after which that pipeline's transitions end).
 pub const EPISODE: Topic = Topic { name: "boidspe/episode", buffer: 4096, history: 0, scope: Scope::Pipeline };
+/// Orchestrator → physics, with `[run] await_episodes`: each finished episode taken. As deep as a
+/// pipeline has arenas, which is the most a tick can end.
+pub const EPISODE_TAKEN: Topic = Topic {
+    name: "boidspe/episode-taken",
+    buffer: crate::limits::MAX_ARENAS as usize,
+    history: 0,
+    scope: Scope::Pipeline,
+};
 /// Each process → orchestrator: readiness, idleness and progress, one service per process
 /// (`HEALTH.of(slot.index())`).
 pub const HEALTH: Topic = Topic { name: "boidspe/health", buffer: 64, history: 0, scope: Scope::Pipeline };

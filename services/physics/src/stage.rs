@@ -8,7 +8,7 @@ use std::io::{BufWriter, Write};
 
 use boidspe_shared::bus::{Bus, SliceOutlet};
 use boidspe_shared::messages::{
-    COMMAND, CommandHeader, EPISODE, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState,
+    COMMAND, CommandHeader, EPISODE, EPISODE_TAKEN, EpisodeTaken, FRAME, FrameHeader, HealthKind, ProcessSlot, UavState,
 };
 use boidspe_shared::resume::{ResumePoint, pipeline_file};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
@@ -115,6 +115,10 @@ struct Physics<S: Service> {
     frames: SliceOutlet<S, FrameHeader, UavState>,
     episodes: boidspe_shared::bus::Outlet<S, boidspe_shared::messages::EpisodeEnd>,
     recorder: Option<Recorder>,
+    /// With `[run] await_episodes`: how many of this tick's episodes the orchestrator has yet to
+    /// take (the frame waits for them).
+    awaits: bool,
+    awaiting: u32,
     /// The tick of the last [`release_freed_heap`], and the ticks between two.
     trimmed_at: u64,
     trim_every: u64,
@@ -149,7 +153,18 @@ impl<S: Service> Physics<S> {
         self.finished_episodes >= self.budget
     }
 
-    /// Applies commands of the current tick; returns the tick completed.
+    /// Counts the orchestrator's word on this tick's episodes from `taken`; whether the frame may go.
+    fn all_taken(&mut self, taken: Option<&boidspe_shared::bus::Inlet<S, EpisodeTaken>>) -> Result<bool, StageError> {
+        let Some(taken) = taken else { return Ok(true) };
+        while let Some(t) = taken.receive()? {
+            if t.end_tick == self.tick {
+                self.awaiting = self.awaiting.saturating_sub(1);
+            }
+        }
+        Ok(self.awaiting == 0)
+    }
+
+    /// Applies commands of the current tick; the episodes it ended are sent.
     fn advance(&mut self) -> Result<(), StageError> {
         self.arenas.step(&self.commands);
         self.tick += 1;
@@ -181,6 +196,7 @@ impl<S: Service> Physics<S> {
             self.finished_episodes += 1;
             end.last = u32::from(self.done());
             self.episodes.send(end)?;
+            self.awaiting += u32::from(self.awaits);
             if self.done() {
                 continue;
             }
@@ -333,6 +349,8 @@ where
         frames: bus.slice_outlet::<FrameHeader, UavState>(&FRAME, 2 * total)?,
         episodes: bus.outlet(&EPISODE)?,
         recorder: if scenario.run.record { Some(Recorder::create(ctx, &resume)?) } else { None },
+        awaits: scenario.run.await_episodes,
+        awaiting: 0,
         trimmed_at: 0,
         trim_every: u64::from(scenario.physics.control_hz),
         tick: 0,
@@ -345,13 +363,25 @@ where
             r.record(0, first + a, physics.arenas.episode(a) - 1, physics.arenas.arena(a))?;
         }
     }
+    let taken = if scenario.run.await_episodes { Some(bus.inlet::<EpisodeTaken>(&EPISODE_TAKEN)?) } else { None };
     let links = StageLinks::new(bus, ProcessSlot::Physics, ctx.scenario.run.poll_spins)?;
     let cell = std::cell::RefCell::new(physics);
+    let inputs: Vec<&Listener<S>> =
+        std::iter::once(command_in.listener()).chain(taken.iter().map(|t| t.listener())).collect();
     let ended = links.serve(
         bus,
-        &[command_in.listener()],
+        &inputs,
         || {
             let mut physics = cell.borrow_mut();
+            if physics.awaiting > 0 {
+                if !physics.all_taken(taken.as_ref())? {
+                    return Ok(physics.tick);
+                }
+                physics.publish_frame()?;
+                if let Some(t) = &mut timer {
+                    t.stepped();
+                }
+            }
             while let Some(sample) = command_in.receive()? {
                 let tick = sample.user_header().tick;
                 tracing::trace!(tick, "commands received");
@@ -378,7 +408,7 @@ where
                 if physics.tick % u64::from(ctx.scenario.physics.control_hz) == 0 {
                     links.report(HealthKind::Progress, physics.tick)?;
                 }
-                if !physics.done() {
+                if !physics.done() && physics.all_taken(taken.as_ref())? {
                     physics.publish_frame()?;
                     tracing::trace!(tick = physics.tick, "frame published");
                     if let Some(t) = &mut timer {

@@ -321,7 +321,13 @@ impl RawScenario {
         if let Some(t) = &episode.evader_target {
             check_target(source, "episode.evader_target", raw_target_span.clone(), t, &arena)?;
         }
-        let scale = validate_scale(source, self.scale.map(|s| s.into_inner()).unwrap_or_default(), &run, &learner)?;
+        let scale = validate_scale(
+            source,
+            self.scale.map(|s| s.into_inner()).unwrap_or_default(),
+            &run,
+            &learner,
+            self_play.is_some(),
+        )?;
         Ok(Scenario {
             name,
             seed,
@@ -587,7 +593,16 @@ mod tests {
         assert_eq!(consecutive.self_play.unwrap().window, 2);
         let mut targeted = s.clone();
         targeted.episode.evader_target = Some(sp.goal);
+        targeted.run.await_episodes = true;
         assert_eq!(parse(&targeted.to_toml()).unwrap(), targeted);
+    }
+
+    #[test]
+    fn deterministic_self_play_refuses_several_pipelines() {
+        let two = format!("[scale]\npipelines = 2\n[run]\nepisodes = 10\n{SELF_PLAY}");
+        fails(&two, 2, "scale.pipelines", ErrorKind::Inconsistent);
+        let throughput = two.replace("[run]", "[learner]\nmode = \"throughput\"\n[run]");
+        assert_eq!(parse(&throughput).unwrap().scale.pipelines, 2, "throughput mode promises no one result");
     }
 
     #[test]

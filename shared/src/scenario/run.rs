@@ -20,6 +20,10 @@ pub struct Run {
     /// episodes (the paper's protocol is 5 × 20).
     pub eval_trials: u32,
     pub eval_episodes: u32,
+    /// Physics holds the next frame, at every tick where an episode ends, until the orchestrator
+    /// has taken that tick's episodes: the orchestrator can then stop the run at exactly that tick
+    /// (self-play's phase switches in deterministic mode). One round trip per finished episode.
+    pub await_episodes: bool,
 }
 
 #[derive(Deserialize, Default)]
@@ -31,6 +35,7 @@ pub(super) struct RawRun {
     pub(super) poll_spins: Option<S<u32>>,
     pub(super) eval_trials: Option<S<u32>>,
     pub(super) eval_episodes: Option<S<u32>>,
+    pub(super) await_episodes: Option<S<bool>>,
 }
 
 pub(super) fn validate_run(source: &Source, raw: RawRun) -> Result<Run, ScenarioError> {
@@ -50,6 +55,7 @@ pub(super) fn validate_run(source: &Source, raw: RawRun) -> Result<Run, Scenario
             .eval_episodes
             .as_ref()
             .map_or(Ok(20), |v| in_range(source, "run.eval_episodes", v, 1..=100_000))?,
+        await_episodes: opt(&raw.await_episodes, false),
     })
 }
 

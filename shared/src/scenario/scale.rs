@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{ErrorKind, ScenarioError};
-use super::learner::Learner;
+use super::learner::{LearnMode, Learner};
 use super::run::Run;
 use super::source::{S, Source, in_range};
 use crate::limits::MAX_PIPELINES;
@@ -27,6 +27,7 @@ pub(super) fn validate_scale(
     raw: RawScale,
     run: &Run,
     learner: &Learner,
+    self_play: bool,
 ) -> Result<Scale, ScenarioError> {
     let pipelines =
         raw.pipelines.as_ref().map_or(Ok(1), |v| in_range(source, "scale.pipelines", v, 1..=MAX_PIPELINES))?;
@@ -37,6 +38,14 @@ pub(super) fn validate_scale(
             "scale.pipelines",
             ErrorKind::Inconsistent,
             "`[learner] command` speaks docs/learner-protocol.md, which has one pipeline's services".into(),
+        ));
+    }
+    if pipelines > 1 && self_play && learner.mode == LearnMode::Deterministic {
+        return Err(source.error(
+            span,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+            "deterministic self-play needs one pipeline: several deliver their episodes to the phase gate in the order they arrive (or set `[learner] mode = \"throughput\"`)".into(),
         ));
     }
     if run.episodes < pipelines {

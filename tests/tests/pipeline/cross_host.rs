@@ -172,6 +172,9 @@ fn a_split_run_that_cannot_work_is_refused_with_the_reason() {
     let scenario = two_pipelines(&runs, "");
     let s = scenario.to_str().unwrap();
     let smoke = repo().join("scenarios/smoke.toml");
+    let awaiting = runs.join("awaiting.toml");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(&awaiting, text.replace("record = true", "record = true\nawait_episodes = true")).unwrap();
     for (args, says) in [
         (vec!["up", s, "--role", "learner"], "needs --listen or --connect"),
         (vec!["up", s, "--listen", "tcp/127.0.0.1:7447"], "give --role learner or --role rollout"),
@@ -190,6 +193,10 @@ fn a_split_run_that_cannot_work_is_refused_with_the_reason() {
         (
             vec!["up", smoke.to_str().unwrap(), "--role", "learner", "--listen", "tcp/127.0.0.1:7447"],
             "has no learning team",
+        ),
+        (
+            vec!["up", awaiting.to_str().unwrap(), "--role", "learner", "--listen", "tcp/127.0.0.1:7447"],
+            "sets `[run] await_episodes`",
         ),
         (vec!["up", "--resume", runs.to_str().unwrap(), "--role", "learner"], "does not resume"),
         (vec!["up", s, "--role", "learner", "--listen", "foo"], "--listen `foo` is not a Zenoh endpoint"),

@@ -95,3 +95,75 @@ fn a_self_play_run_switches_sides_at_its_gates_and_resumes_in_its_phase() {
     );
     let _ = std::fs::remove_dir_all(&runs);
 }
+
+/// Every file of a run that its seed decides: the tables, the pool, the final actors and the
+/// learners' replay buffers.
+fn seeded_files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut names =
+        vec!["phases.csv".to_string(), "episodes.csv".into(), "pursuer.weights".into(), "evader.weights".into()];
+    for sub in ["pool", "checkpoint"] {
+        let mut found: Vec<String> = std::fs::read_dir(dir.join(sub))
+            .unwrap()
+            .flatten()
+            .filter(|e| e.path().is_file())
+            .map(|e| format!("{sub}/{}", e.file_name().to_string_lossy()))
+            .collect();
+        found.sort();
+        names.extend(found);
+    }
+    names.into_iter().map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap_or_else(|e| panic!("{n}: {e}")))).collect()
+}
+
+#[test]
+fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
+    let runs = scratch("self-play-twice");
+    let scenario = runs.join("tiny.toml");
+    let text = std::fs::read_to_string(repo().join(TINY)).unwrap();
+    let short = text.replace("steps = 300000", "steps = 30000").replace("record = false", "record = true");
+    assert_ne!(short, text);
+    std::fs::write(&scenario, short).unwrap();
+    let dirs: Vec<std::path::PathBuf> = ["first", "second"]
+        .iter()
+        .map(|name| {
+            let out =
+                orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.join(name).to_str().unwrap()]);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            run_dir(&out)
+        })
+        .collect();
+    let gated: Vec<Vec<String>> = phases(&dirs[0]).into_iter().filter(|r| r[8] == "gate").collect();
+    assert!(!gated.is_empty(), "the test needs a phase switch: {gated:?}");
+    // Each switch took effect at the tick its gating episode ended: the segment's last recorded
+    // tick is that episode's last.
+    let episodes: Vec<Vec<String>> = std::fs::read_to_string(dirs[0].join("episodes.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let trajectory = std::fs::read_to_string(dirs[0].join("trajectory.csv")).unwrap();
+    let mut segments: Vec<Vec<[u64; 3]>> = vec![Vec::new()];
+    for row in trajectory.lines().skip(1) {
+        let f: Vec<u64> = row.split(',').take(3).map(|v| v.parse().unwrap()).collect();
+        if segments.last().unwrap().last().is_some_and(|last| f[0] < last[0]) {
+            segments.push(Vec::new());
+        }
+        segments.last_mut().unwrap().push([f[0], f[1], f[2]]);
+    }
+    for (phase, segment) in gated.iter().zip(&segments) {
+        let gating = phase[3].parse::<usize>().unwrap() + phase[5].parse::<usize>().unwrap() - 1;
+        let (arena, episode): (u64, u64) = (episodes[gating][0].parse().unwrap(), episodes[gating][1].parse().unwrap());
+        let ended = segment.iter().filter(|r| r[1] == arena && r[2] == episode).map(|r| r[0]).max().unwrap();
+        assert_eq!(
+            segment.last().unwrap()[0],
+            ended,
+            "phase {}: the segment went on past its gating episode",
+            phase[0]
+        );
+    }
+    for ((name, first), (_, second)) in seeded_files(&dirs[0]).iter().zip(seeded_files(&dirs[1])) {
+        assert!(*first == second, "{name} differs between two runs of one seed");
+    }
+    assert_eq!(seeded_files(&dirs[0]).len(), seeded_files(&dirs[1]).len());
+    let _ = std::fs::remove_dir_all(&runs);
+}
