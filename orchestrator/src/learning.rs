@@ -142,6 +142,8 @@ pub fn trained_scenario(s: &Scenario, dir: &Path) -> Scenario {
         for team in &mut trained.teams {
             team.learn = false;
         }
+        // Nothing switches in an evaluation: the tick need not wait for the orchestrator.
+        trained.run.await_episodes = false;
         return trained;
     }
     let mut trained = s.clone();

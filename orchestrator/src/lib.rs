@@ -5,6 +5,7 @@
 pub mod approach;
 pub mod cleanup;
 pub mod conductor;
+pub mod crossplay;
 pub mod eval;
 pub mod learning;
 pub mod plot;

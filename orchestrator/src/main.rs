@@ -1,4 +1,4 @@
-//! `orchestrator up | validate | eval | plot | clean`: the command a user types.
+//! `orchestrator up | validate | eval | crossplay | plot | approach | clean`: the command a user types.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use boidspe_orchestrator::approach::approach_of_runs;
 use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::{Endpoints, HostPart, Hosting, RunFailure};
+use boidspe_orchestrator::crossplay::{CrossPlayError, cross_play};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::plot::{PlotError, plot_run};
@@ -87,6 +88,18 @@ enum Command {
         /// Plot at most this many episodes, the first ones.
         #[arg(long, default_value_t = PLOTTED_EPISODES)]
         max_episodes: usize,
+    },
+    /// The cross-play table of a self-play run's policy pool: every pursuer snapshot against every
+    /// evader snapshot (exploration off, the same seeds for every pair), as a CSV, a Markdown
+    /// table and a heat map, and a rating per snapshot; written to <RUN_DIR>/crossplay/.
+    Crossplay {
+        run_dir: PathBuf,
+        /// Episodes per pair.
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+        episodes: u32,
+        /// Only the last this many snapshots of each side.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        last: Option<u64>,
     },
     /// Where the episodes' time goes: for each outcome, when the nearest pursuer first came
     /// within each distance of the evader and how low the evader flew, and for the captures how
@@ -250,6 +263,7 @@ fn main() -> ExitCode {
         }
         Command::Plot { run_dir, max_episodes } => plot(&run_dir, max_episodes),
         Command::Approach { run_dirs, within } => approach(&run_dirs, &within),
+        Command::Crossplay { run_dir, episodes, last } => crossplay(&run_dir, episodes, last),
         Command::Eval { scenario, trials, episodes, runs_dir, flight } => {
             eval(&scenario, trials, episodes, &runs_dir, flight)
         }
@@ -381,6 +395,34 @@ fn approach(run_dirs: &[PathBuf], within: &[f64]) -> Result<(), Failure> {
     let table = approach_of_runs(&dirs, within).map_err(|e| Failure::BadInput(e.to_string()))?;
     print!("{table}");
     Ok(())
+}
+
+fn crossplay(dir: &std::path::Path, episodes: u32, last: Option<u64>) -> Result<(), Failure> {
+    let path = dir.join("scenario.toml");
+    let s =
+        Scenario::load(&path).map_err(|e| Failure::BadInput(format!("{}: not a run directory: {e}", dir.display())))?;
+    if s.self_play.is_none() {
+        return Err(Failure::BadInput(format!(
+            "{}: scenario `{}` has no [self_play]: only a self-play run has a policy pool",
+            dir.display(),
+            s.name
+        )));
+    }
+    clean_stale_runs(STALE_AFTER_S);
+    let last_flag = last.map_or(String::new(), |k| format!(" --last {k}"));
+    let command = format!("orchestrator crossplay {} --episodes {episodes}{last_flag}", dir.display());
+    let run_id = new_run_id(&format!("{}-crossplay", s.name));
+    match cross_play(&s, dir, episodes, last.map(|k| k as usize), &run_id, &command) {
+        Ok((_, out)) => {
+            let table = std::fs::read_to_string(out.join("crossplay.md")).unwrap_or_default();
+            print!("{table}");
+            println!("cross-play: {}", out.display());
+            Ok(())
+        }
+        Err(CrossPlayError::Run { dir, failure }) => Err(Failure::Run(failure, dir)),
+        Err(e @ (CrossPlayError::Pool { .. } | CrossPlayError::Read { .. })) => Err(Failure::BadInput(e.to_string())),
+        Err(e) => Err(Failure::Failed(e.to_string())),
+    }
 }
 
 fn eval(
