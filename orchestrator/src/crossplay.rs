@@ -334,6 +334,35 @@ pub fn draw_table(path: &Path, title: &str, t: &Table) -> Result<(), PlotError> 
     root.present().map_err(|x| e(&x))
 }
 
+/// The game of self-play's last phases (capture, or escape into the safe area) between frozen
+/// actors of the run in `dir` (scenario `base`): `episodes` episodes of evaluation trial `trial`'s
+/// seeds, not recorded.
+pub fn game_scenario(base: &Scenario, dir: &Path, trial: u32, episodes: u32) -> Scenario {
+    let mut game = trial_scenario(&trained_scenario(base, dir), trial, episodes);
+    game.run.record = false;
+    game
+}
+
+/// Plays `game` ([`game_scenario`]) with the actors in `pursuer` and `evader` (`None`: as the game
+/// has them) as a run in `run_dir`.
+pub fn play(
+    game: &Scenario,
+    pursuer: Option<&Path>,
+    evader: Option<&Path>,
+    run_dir: &Path,
+    run_id: &str,
+) -> Result<Pairing, CrossPlayError> {
+    let mut s = game.clone();
+    for team in &mut s.teams {
+        if let Some(file) = if team.role == Role::Pursuer { pursuer } else { evader } {
+            team.weights = Some(file.to_path_buf());
+        }
+    }
+    let report = run(&s, run_dir, run_id, true, false, None, &Hosting::whole(&s))
+        .map_err(|failure| CrossPlayError::Run { dir: run_dir.to_path_buf(), failure })?;
+    Ok(Pairing::of(&report.episodes))
+}
+
 /// Plays every pair of the pool of the self-play run in `dir` (its scenario `base`) for
 /// `episodes` episodes, `last` snapshots of each side at most, and writes the table into
 /// `dir/crossplay/`. `run_id` names the pairs' runs; `command` is how to regenerate it.
@@ -366,24 +395,16 @@ pub fn cross_play(
     };
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).map_err(|source| CrossPlayError::Write { path: out.clone(), source })?;
-    // The game of self-play's last phases, every side frozen; the same seeds for every pair.
-    let mut game = trial_scenario(&trained_scenario(base, dir), 0, episodes);
-    game.run.record = false;
+    let game = game_scenario(base, dir, 0, episodes);
     let total = pursuers.len() * evaders.len();
     let mut results = Vec::with_capacity(pursuers.len());
     for (i, p) in pursuers.iter().enumerate() {
         let mut row = Vec::with_capacity(evaders.len());
         for (j, e) in evaders.iter().enumerate() {
             let pair = format!("{} vs {}", p.label(), e.label());
-            let mut s = game.clone();
-            for team in &mut s.teams {
-                team.weights = Some(if team.role == Role::Pursuer { p.file.clone() } else { e.file.clone() });
-            }
             let name = format!("{}-{}", p.label(), e.label());
             let pair_dir = out.join("pairs").join(&name);
-            let report = run(&s, &pair_dir, &format!("{run_id}-{name}"), true, false, None, &Hosting::whole(&s))
-                .map_err(|failure| CrossPlayError::Run { dir: pair_dir, failure })?;
-            let r = Pairing::of(&report.episodes);
+            let r = play(&game, Some(&p.file), Some(&e.file), &pair_dir, &format!("{run_id}-{name}"))?;
             println!(
                 "pair {}/{total}: {pair}: {} captures of {} episodes",
                 i * evaders.len() + j + 1,

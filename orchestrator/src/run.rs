@@ -16,7 +16,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cleanup::{clean_run, restrict_to_owner};
 use crate::conductor::{Conductor, Followed, Follower, Hosting, RunFailure};
-use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario, snapshot_pool};
+use crate::crossplay::CrossPlayError;
+use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, opponent_of_phase, phase_scenario, snapshot_pool};
 use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
@@ -291,7 +292,20 @@ pub fn run(
         let (segment_scenario, segment_text, segment_path) = match &machine {
             None => (scenario, text.clone(), scenario_path.clone()),
             Some(m) => {
-                let s = phase_scenario(scenario, m.phase(), dir);
+                let mut s = phase_scenario(scenario, m.phase(), dir);
+                let number = m.history().last().expect("the machine starts in a phase").number;
+                let drawn = opponent_of_phase(scenario, m.phase(), number, dir, run_id).map_err(|e| match e {
+                    CrossPlayError::Run { failure, .. } => failure,
+                    e => RunFailure::Io(format!("cannot draw the phase's opponent: {e}")),
+                })?;
+                if let Some((file, how)) = drawn {
+                    let mut role = "";
+                    for team in s.teams.iter_mut().filter(|t| !t.learn) {
+                        team.weights = Some(file.clone());
+                        role = team.role.name();
+                    }
+                    bar.suspend(|| println!("phase {number} {}: the frozen {role} plays {how}", m.phase().name()));
+                }
                 let path = dir.join(PHASE_SCENARIO_FILE);
                 let t = s.to_toml();
                 std::fs::write(&path, &t).map_err(|e| io(&format!("cannot write {}", path.display()), e))?;

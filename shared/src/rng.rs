@@ -17,6 +17,8 @@ pub enum Stream {
     Learner = 3,
     /// A learning actor's exploration noise (index: agent and arena, see `brain_index`).
     Exploration = 4,
+    /// Self-play's draw of the frozen side's opponent from the pool (index: the phase number).
+    Opponent = 5,
 }
 
 /// What a learner stream draws, as its index.

@@ -31,7 +31,7 @@ pub use restart::{Restart, RestartPolicy};
 pub use reward::Reward;
 pub use run::{DEFAULT_POLL_SPINS, Run};
 pub use scale::Scale;
-pub use self_play::{GateForm, SelfPlay};
+pub use self_play::{GateForm, Opponent, SelfPlay};
 pub use team::{Brain, CommandKind, Role, Team};
 
 use std::collections::BTreeMap;
@@ -588,6 +588,13 @@ mod tests {
             "the window defaults to twice the successes"
         );
         assert_eq!(sp.safe_area, Target { center: [-2.0, -2.0, 1.5], radius: 0.5 });
+        assert_eq!((sp.opponent, sp.opponent_window), (Opponent::Latest, 5), "the paper's latest opponent");
+        let pooled = parse(
+            &SELF_PLAY.replace("successes = 2", "successes = 2\nopponent = \"prioritized\"\nopponent_window = 3"),
+        )
+        .unwrap();
+        assert_eq!(parse(&pooled.to_toml()).unwrap(), pooled);
+        assert_eq!(pooled.self_play.unwrap().opponent, Opponent::Prioritized);
         assert_eq!(parse(&s.to_toml()).unwrap(), s, "{}", s.to_toml());
         let consecutive = parse(&SELF_PLAY.replace("successes = 2", "successes = 2\ngate = \"consecutive\"")).unwrap();
         assert_eq!(consecutive.self_play.unwrap().window, 2);
@@ -621,6 +628,10 @@ mod tests {
         );
         fails(&SELF_PLAY.replace("[2.0, 0.0, 1.5]", "[2.0, 0.0, 9.0]"), 4, "self_play.goal", ErrorKind::Inconsistent);
         fails(&SELF_PLAY.replace("radius = 0.5", "radius = 0.0"), 5, "self_play.safe_area", ErrorKind::OutOfRange);
+        let window = SELF_PLAY.replace("successes = 2", "successes = 2\nopponent_window = 0");
+        fails(&window, 4, "self_play.opponent_window", ErrorKind::OutOfRange);
+        let unknown = SELF_PLAY.replace("successes = 2", "successes = 2\nopponent = \"best\"");
+        fails(&unknown, 4, "self_play.opponent", ErrorKind::OutOfRange);
         fails(
             &SELF_PLAY.replacen("brain = \"actor\"\n", "brain = \"pure-pursuit\"\n", 1),
             1,

@@ -19,6 +19,20 @@ pub enum GateForm {
     Window,
 }
 
+/// Which of its pool the frozen side plays in a phase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Opponent {
+    /// Its latest actor (the paper's self-play).
+    Latest,
+    /// One of its last `opponent_window` snapshots, uniformly at random.
+    Uniform,
+    /// One of its last `opponent_window` snapshots, drawn with weight (1 − x)², x the learning
+    /// side's win rate against it in a short evaluation at the phase's start (prioritised
+    /// fictitious self-play).
+    Prioritized,
+}
+
 /// `[self_play]`: the paper's Sec. 3.4. The run alternates which side learns (the other is
 /// frozen): the evader learns to reach `goal`, then the pursuers learn to capture it, then the
 /// evader learns to escape into `safe_area`, and the last two alternate until `steps` are spent.
@@ -33,6 +47,10 @@ pub struct SelfPlay {
     pub window: u32,
     pub goal: Target,
     pub safe_area: Target,
+    pub opponent: Opponent,
+    /// The snapshots of the frozen side that `uniform` and `prioritized` draw from: its last this
+    /// many.
+    pub opponent_window: u32,
 }
 
 #[derive(Deserialize)]
@@ -44,6 +62,8 @@ pub(super) struct RawSelfPlay {
     pub(super) window: Option<S<u32>>,
     pub(super) goal: S<Target>,
     pub(super) safe_area: S<Target>,
+    pub(super) opponent: Option<S<Opponent>>,
+    pub(super) opponent_window: Option<S<u32>>,
 }
 
 pub(super) fn validate_self_play(
@@ -104,5 +124,17 @@ pub(super) fn validate_self_play(
     for (name, t) in [("goal", &raw.goal), ("safe_area", &raw.safe_area)] {
         check_target(source, &key(name), Some(t.span()), t.get_ref(), arena)?;
     }
-    Ok(SelfPlay { steps, gate, successes, window, goal: raw.goal.into_inner(), safe_area: raw.safe_area.into_inner() })
+    let opponent = opt(&raw.opponent, Opponent::Latest);
+    let opponent_window =
+        raw.opponent_window.as_ref().map_or(Ok(5), |v| in_range(source, &key("opponent_window"), v, 1..=1000))?;
+    Ok(SelfPlay {
+        steps,
+        gate,
+        successes,
+        window,
+        goal: raw.goal.into_inner(),
+        safe_area: raw.safe_area.into_inner(),
+        opponent,
+        opponent_window,
+    })
 }

@@ -119,7 +119,11 @@ fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
     let runs = scratch("self-play-twice");
     let scenario = runs.join("tiny.toml");
     let text = std::fs::read_to_string(repo().join(TINY)).unwrap();
-    let short = text.replace("steps = 300000", "steps = 30000").replace("record = false", "record = true");
+    // The frozen side drawn from the pool too, by the learner's win rates against its snapshots.
+    let short = text
+        .replace("steps = 300000", "steps = 30000")
+        .replace("record = false", "record = true")
+        .replace("window = 4", "window = 4\nopponent = \"prioritized\"\nopponent_window = 2");
     assert_ne!(short, text);
     std::fs::write(&scenario, short).unwrap();
     let dirs: Vec<std::path::PathBuf> = ["first", "second"]
@@ -127,12 +131,16 @@ fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
         .map(|name| {
             let out =
                 orchestrator(&["up", scenario.to_str().unwrap(), "--runs-dir", runs.join(name).to_str().unwrap()]);
+            let printed = String::from_utf8_lossy(&out.stdout);
             assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(printed.contains("phase 2 pursuer-capture: the frozen evader plays E1 (of E1 0."), "{printed}");
             run_dir(&out)
         })
         .collect();
     let gated: Vec<Vec<String>> = phases(&dirs[0]).into_iter().filter(|r| r[8] == "gate").collect();
     assert!(!gated.is_empty(), "the test needs a phase switch: {gated:?}");
+    let opponents = std::fs::read_to_string(dirs[0].join("pool/opponents.csv")).unwrap();
+    assert!(opponents.contains("\n2,evader,E1,1-evader-to-goal-evader.weights,\"E1 0."), "{opponents}");
     // Each switch took effect at the tick its gating episode ended: the segment's last recorded
     // tick is that episode's last.
     let episodes: Vec<Vec<String>> = std::fs::read_to_string(dirs[0].join("episodes.csv"))
