@@ -13,6 +13,11 @@ episode it asks whether a pursuer that flies straight at its maximum speed from 
 and stay there for `hold_s` before the time limit, or before the evader crashes: a pursuer at
 least as fast as the evader can hold once it is there, so the earliest such meeting plus the
 hold decides. Prints one line: the episodes and how many the bound allows.
+
+With --straight-to-target the evader is not the scenario's: from where it spawned it flies straight
+at its maximum speed to the nearest point of the scenario's `[episode] evader_target` (the
+self-play evader's safe area), and its arrival ends the episode uncaptured, as an evader that does
+the obvious thing would (the bound on the paper's Table 5 against such an evader).
 """
 
 import argparse
@@ -45,7 +50,21 @@ def hovering_copy(text: str) -> str:
     return text
 
 
-def bound_of_trial(trial: Path, pursuer_speed: float, radius: float, hold: float, limit: float) -> tuple[int, int]:
+def straight_flight(start: np.ndarray, target: dict, speed: float, times: np.ndarray) -> tuple[np.ndarray, float]:
+    """An evader's straight flight at `speed` from `start` to the ball `target`: its path at `times`
+    (it stops at the ball) and when it arrives."""
+    centre = np.array(target["center"], dtype=float)
+    gap = np.linalg.norm(centre - start) - target["radius"]
+    if gap <= 0.0:
+        return np.repeat(start[None, :], len(times), axis=0), 0.0
+    heading = (centre - start) / np.linalg.norm(centre - start)
+    travelled = np.minimum(times * speed, gap)
+    return start + travelled[:, None] * heading, gap / speed
+
+
+def bound_of_trial(
+    trial: Path, pursuer_speed: float, radius: float, hold: float, limit: float, to_target: tuple[dict, float] | None
+) -> tuple[int, int]:
     scenario = tomllib.loads((trial / "scenario.toml").read_text())
     roles = [t["role"] for t in scenario["team"]]
     pursuer_uav, evader_uav = roles.index("pursuer"), roles.index("evader")
@@ -63,13 +82,18 @@ def bound_of_trial(trial: Path, pursuer_speed: float, radius: float, hold: float
             arena, number = int(row["arena"]), int(row["episode"])
             start = np.array(paths[(arena, number, pursuer_uav)][0][:3])
             evader = np.array(paths[(arena, number, evader_uav)])
-            evader_crashed = row["outcome"] == "crash" and str(evader_uav) in row["touched_faces"].split(";")
-            end = float(row["duration_s"]) if evader_crashed else limit
-            # Past its recording (an episode that ended early otherwise), the evader flies on straight.
-            path = np.empty((ticks, 3))
-            known = min(len(evader), ticks)
-            path[:known] = evader[:known, :3]
-            path[known:] = evader[known - 1, :3] + evader[known - 1, 3:] * (np.arange(1, ticks - known + 1)[:, None] * dt)
+            if to_target is not None:
+                target, evader_speed = to_target
+                path, arrival = straight_flight(evader[0, :3], target, evader_speed, times)
+                end = min(limit, arrival)
+            else:
+                evader_crashed = row["outcome"] == "crash" and str(evader_uav) in row["touched_faces"].split(";")
+                end = float(row["duration_s"]) if evader_crashed else limit
+                # Past its recording (an episode that ended early otherwise), the evader flies on straight.
+                path = np.empty((ticks, 3))
+                known = min(len(evader), ticks)
+                path[:known] = evader[:known, :3]
+                path[known:] = evader[known - 1, :3] + evader[known - 1, 3:] * (np.arange(1, ticks - known + 1)[:, None] * dt)
             reach = np.linalg.norm(path - start, axis=1) <= radius + pursuer_speed * times
             meet = times[reach][0] if reach.any() else math.inf
             episodes += 1
@@ -82,6 +106,8 @@ def main() -> None:
     parser.add_argument("scenario", type=Path)
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--straight-to-target", action="store_true",
+                        help="the evader flies straight to [episode] evader_target at its maximum speed")
     args = parser.parse_args()
     text = args.scenario.read_text()
     scenario = tomllib.loads(text)
@@ -95,6 +121,11 @@ def main() -> None:
     pursuer_speed = teams[roles.index("pursuer")]["max_speed"]
     episode = scenario["episode"]
     radius, hold, limit = episode["capture_radius"], episode.get("hold_s", 0.0), episode["max_s"]
+    to_target = None
+    if args.straight_to_target:
+        if "evader_target" not in episode:
+            sys.exit(f"{args.scenario}: --straight-to-target needs [episode] evader_target")
+        to_target = (episode["evader_target"], evader["max_speed"])
     with tempfile.TemporaryDirectory() as scratch:
         copy = Path(scratch) / args.scenario.name
         copy.write_text(hovering_copy(text))
@@ -107,9 +138,10 @@ def main() -> None:
         eval_dir = Path(re.findall(r"^run: (.*)$", run.stdout, re.M)[-1])
         totals = np.zeros(2, dtype=int)
         for trial in sorted(eval_dir.glob("trial-*")):
-            totals += bound_of_trial(trial, pursuer_speed, radius, hold, limit)
+            totals += bound_of_trial(trial, pursuer_speed, radius, hold, limit, to_target)
     episodes, allowed = totals
-    print(f"{args.scenario}: {episodes} episodes, {allowed} within reach of a straight flight at full speed")
+    against = " of an evader flying straight to its target" if args.straight_to_target else ""
+    print(f"{args.scenario}: {episodes} episodes, {allowed} within reach of a straight flight at full speed{against}")
 
 
 if __name__ == "__main__":

@@ -146,6 +146,14 @@ for evader in linear random self-play; do
     cell[nsp-$evader]=$(evaluate 1v1 "table-nsp-$evader" "boids-pe:${dir[no-self-play-1v1]}/pursuer.weights" "$evader")
 done
 tables_s=$(took "$t0" "$(now)")
+# Table 5's bound: the episodes of its seeds in which a pursuer flying straight at full speed could
+# hold the capture before an evader that flies straight to the safe area arrives
+# (scripts/capture-bound.py --straight-to-target; numpy from .venv).
+./scripts/setup.sh
+target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' scenarios/self-play-1v1.toml)
+eval_scenario 1v1 table5-bound pure-pursuit linear | sed "s/^end_on_collision = .*/&\n$target/" > "$runs/table5-bound.toml"
+table5_bound=$(.venv/bin/python scripts/capture-bound.py "$runs/table5-bound.toml" --straight-to-target |
+    sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p')
 t0=$(now)
 for setting in 1v1 4v1; do
     cell[pp-$setting]=$(evaluate "$setting" "table6-$setting-pure-pursuit" pure-pursuit linear)
@@ -221,6 +229,12 @@ phases_table() {
     echo "| 5 | the self-play-trained evader | ${cell[sp-self-play]} | ${cell[nsp-self-play]} | 7, 8, 8, 6, 9 (6~9) | 3, 4, 5, 3, 3 (3~5) |"
     echo
     echo "(The paper's Table 3 lists six figures for five trials.)"
+    echo
+    echo "Table 5's bound: against an evader that flies straight to the safe area at its full speed, a pursuer"
+    echo "flying straight at its own (0.5 m/s) could hold 0.2 m for 5 s before the evader arrives in"
+    echo "$table5_bound of Table 5's 100 episodes (\`scripts/capture-bound.py --straight-to-target\` on Table 5's"
+    echo "seeds and spawn boxes): the spawn boxes put the evader nearer the safe area than the pursuer, so"
+    echo "a self-play evader that learned its task leaves nothing to capture."
     echo
     echo "## Table 6: captures per trial of 20 against the linear evader"
     echo
