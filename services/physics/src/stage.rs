@@ -373,7 +373,7 @@ where
         &inputs,
         || {
             let mut physics = cell.borrow_mut();
-            if physics.awaiting > 0 {
+            if physics.awaiting > 0 && !physics.done() {
                 if !physics.all_taken(taken.as_ref())? {
                     return Ok(physics.tick);
                 }

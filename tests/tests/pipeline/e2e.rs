@@ -149,10 +149,20 @@ fn the_same_seed_gives_byte_identical_episodes_and_recordings() {
     assert!(a.status.success() && b.status.success());
     let (da, db) = (run_dir(&a), run_dir(&b));
     assert_ne!(da, db);
+    // Physics holding each finished episode's next frame for the orchestrator's word
+    // (`await_episodes`, self-play's phase switches) changes nothing of what is played.
+    let awaiting = runs.join("smoke-awaiting.toml");
+    let smoke = std::fs::read_to_string(repo().join("scenarios/smoke.toml")).unwrap();
+    std::fs::write(&awaiting, smoke.replace("episodes = 3\n", "episodes = 3\nawait_episodes = true\n")).unwrap();
+    let c = up(awaiting.to_str().unwrap(), &runs);
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    let dc = run_dir(&c);
     for file in ["episodes.csv", "trajectory.csv"] {
-        let (x, y) = (std::fs::read(da.join(file)).unwrap(), std::fs::read(db.join(file)).unwrap());
-        assert!(x == y, "{file} differs between two runs of the same seed");
+        let x = std::fs::read(da.join(file)).unwrap();
+        assert!(x == std::fs::read(db.join(file)).unwrap(), "{file} differs between two runs of the same seed");
+        assert!(x == std::fs::read(dc.join(file)).unwrap(), "{file} differs when physics awaits the orchestrator");
     }
+    assert_clean(&dc);
     // And the threads-in-one-process pipeline agrees with the processes.
     let scenario = Scenario::load(&repo().join("scenarios/smoke.toml")).unwrap();
     let inproc = scratch("e2e-inproc");
