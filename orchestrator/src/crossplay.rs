@@ -270,6 +270,12 @@ fn heat(rate: f64) -> RGBColor {
     if rate < 0.5 { mix(lo, mid, rate * 2.0) } else { mix(mid, hi, rate * 2.0 - 1.0) }
 }
 
+/// `n` cells along an axis: plotters' segments of 0..k are the k + 1 values 0..=k, and the one
+/// value of 0..0 has no width, so a single cell takes the first of two.
+fn segments(n: u32) -> plotters::coord::ranged1d::SegmentedCoord<plotters::coord::types::RangedCoordu32> {
+    (0..n.saturating_sub(1).max(1)).into_segmented()
+}
+
 /// `crossplay.png`: the capture rate of every pair, the count in each cell.
 pub fn draw_table(path: &Path, title: &str, t: &Table) -> Result<(), PlotError> {
     let e = |x: &dyn std::fmt::Display| PlotError::Draw { path: path.into(), message: x.to_string() };
@@ -284,7 +290,7 @@ pub fn draw_table(path: &Path, title: &str, t: &Table) -> Result<(), PlotError> 
         .margin(10)
         .x_label_area_size(50)
         .y_label_area_size(60)
-        .build_cartesian_2d((0..cols).into_segmented(), (0..rows).into_segmented())
+        .build_cartesian_2d(segments(cols), segments(rows))
         .map_err(|x| e(&x))?;
     let name = |snaps: &[Snapshot], v: &SegmentValue<u32>| match v {
         SegmentValue::CenterOf(k) => snaps.get(*k as usize).map_or(String::new(), Snapshot::label),
@@ -504,9 +510,11 @@ mod tests {
         let md = table_markdown("sp", &t, &elo, "orchestrator crossplay runs/sp");
         assert!(md.contains("| | E1 | E3 | rating |"), "{md}");
         assert!(md.contains("| P4 | 9 | 6 |"), "{md}");
-        let png = std::env::temp_dir().join(format!("boidspe-crossplay-{}.png", std::process::id()));
-        draw_table(&png, "sp", &t).unwrap();
-        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
-        std::fs::remove_file(&png).unwrap();
+        for (name, t) in [("2x2", t), ("1x1", table(&[&[3]], 10))] {
+            let png = std::env::temp_dir().join(format!("boidspe-crossplay-{name}-{}.png", std::process::id()));
+            draw_table(&png, "sp", &t).unwrap();
+            assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+            std::fs::remove_file(&png).unwrap();
+        }
     }
 }
