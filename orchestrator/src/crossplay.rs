@@ -21,7 +21,7 @@ use crate::conductor::{Hosting, RunFailure};
 use crate::eval::trial_scenario;
 use crate::learning::trained_scenario;
 use crate::plot::{PlotError, register_font};
-use crate::run::run;
+use crate::run::{Reporting, latest_opponent, run};
 use crate::selfplay::POOL_DIR;
 
 /// The folder of the table in a run directory.
@@ -142,7 +142,7 @@ const PRIOR_PRECISION: f64 = 0.1;
 
 /// Bradley–Terry skills fitted to the table by Newton's method on the log-likelihood (capture:
 /// the pursuer won), with a weak prior: P(pursuer i captures evader j) = σ(s_i − s_j). Returned
-/// on the Elo scale with mean [`ELO_MEAN`], pursuers then evaders.
+/// on the Elo scale with mean 1000, pursuers then evaders.
 pub fn ratings(table: &Table) -> (Vec<f64>, Vec<f64>) {
     let (p, e) = (table.pursuers.len(), table.evaders.len());
     let n = p + e;
@@ -364,8 +364,9 @@ pub fn play(
             team.weights = Some(file.to_path_buf());
         }
     }
-    let report = run(&s, run_dir, run_id, true, false, None, &Hosting::whole(&s))
-        .map_err(|failure| CrossPlayError::Run { dir: run_dir.to_path_buf(), failure })?;
+    let report =
+        run(&s, run_dir, run_id, Reporting { quiet: true, timing: false }, None, &Hosting::whole(&s), &latest_opponent)
+            .map_err(|failure| CrossPlayError::Run { dir: run_dir.to_path_buf(), failure })?;
     Ok(Pairing::of(&report.episodes))
 }
 

@@ -11,7 +11,7 @@ use boidspe_shared::scenario::{Brain, Flight, Herding, Role, Scenario};
 
 use crate::conductor::Hosting;
 use crate::conductor::RunFailure;
-use crate::run::run;
+use crate::run::{Reporting, latest_opponent, run};
 
 /// One trial's result.
 #[derive(Clone, Debug, PartialEq)]
@@ -227,10 +227,10 @@ pub fn evaluate(
             &scenario,
             &dir.join(format!("trial-{}", trial + 1)),
             &format!("{run_id}-t{}", trial + 1),
-            true,
-            false,
+            Reporting { quiet: true, timing: false },
             None,
             &Hosting::whole(&scenario),
+            &latest_opponent,
         )?;
         let t = Trial::from_episodes(&report.episodes, evaders);
         println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);

@@ -8,6 +8,7 @@ pub mod conductor;
 pub mod crossplay;
 pub mod eval;
 pub mod learning;
+pub mod opponents;
 pub mod plot;
 pub mod recording;
 pub mod run;

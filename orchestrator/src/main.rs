@@ -9,8 +9,9 @@ use boidspe_orchestrator::conductor::{Endpoints, HostPart, Hosting, RunFailure};
 use boidspe_orchestrator::crossplay::{CrossPlayError, cross_play};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
+use boidspe_orchestrator::opponents;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
-use boidspe_orchestrator::run::{self, new_run_id, read_earlier, run, run_rollout};
+use boidspe_orchestrator::run::{self, Reporting, new_run_id, read_earlier, run, run_rollout};
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_orchestrator::supervisor::{LearnerCheckError, check_learner_keys};
 use boidspe_shared::messages::Outcome;
@@ -350,7 +351,8 @@ fn up(
         println!("run: {}", report.dir.display());
         return Ok(());
     }
-    let report = run(&s, &dir, &run_id, false, timing, earlier, &hosting).map_err(|e| Failure::Run(e, dir.clone()))?;
+    let report = run(&s, &dir, &run_id, Reporting { quiet: false, timing }, earlier, &hosting, &opponents::for_run)
+        .map_err(|e| Failure::Run(e, dir.clone()))?;
     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
     println!("{} episodes, {captures} captures", report.episodes.len());
     if timing {

@@ -16,8 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::cleanup::{clean_run, restrict_to_owner};
 use crate::conductor::{Conductor, Followed, Follower, Hosting, RunFailure};
-use crate::crossplay::CrossPlayError;
-use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, opponent_of_phase, phase_scenario, snapshot_pool};
+use crate::selfplay::{Command, PHASES_FILE, Phase, PhaseMachine, phase_scenario, snapshot_pool};
 use crate::supervisor::{Launch, Rung, Stages, proc_status, stage_binaries};
 
 /// The episode table's header.
@@ -197,6 +196,23 @@ pub fn read_earlier(dir: &Path, scenario: &Scenario) -> Result<Earlier, EarlierE
     Ok(Earlier { point: ResumePoint::after(last.segment + 1, arenas, &episodes), episodes, wall_s })
 }
 
+/// What the frozen side of self-play phase `number` (`Phase`) of scenario `base`, run directory
+/// `dir`, run `run_id`, plays: a snapshot file and how it was drawn, or `None` for its latest
+/// actor. `orchestrator up` passes `opponents::for_run`; a run without self-play
+/// [`latest_opponent`].
+pub type DrawOpponent = dyn Fn(&Scenario, Phase, u32, &Path, &str) -> Result<Option<(PathBuf, String)>, RunFailure>;
+
+/// Every phase's frozen side plays its latest actor.
+pub fn latest_opponent(
+    _: &Scenario,
+    _: Phase,
+    _: u32,
+    _: &Path,
+    _: &str,
+) -> Result<Option<(PathBuf, String)>, RunFailure> {
+    Ok(None)
+}
+
 /// The line printed for a finished episode.
 pub fn episode_line(number: usize, total: u32, e: &EpisodeEnd) -> String {
     let outcome = Outcome::from_u32(e.outcome).map_or("unknown", Outcome::as_str);
@@ -225,25 +241,35 @@ pub const MEMORY: &str = "memory.json";
 /// before the stop.
 pub const SWITCHES: &str = "switches.json";
 
+/// What [`run`] shows and measures besides the episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Reporting {
+    /// Hide the per-episode lines (an evaluation prints its own).
+    pub quiet: bool,
+    /// Physics times every tick into `timing.json`; the run writes [`MEMORY`] and [`SWITCHES`].
+    pub timing: bool,
+}
+
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
 /// stages, prints and tabulates the episodes, stops and reaps the stages, and removes the run's
-/// shared memory. `quiet` hides the per-episode lines (evaluation prints its own); `timing` has
-/// physics time every tick into `timing.json` and writes [`MEMORY`] and [`SWITCHES`]. With
+/// shared memory, reporting as `reporting` says. With
 /// `earlier` ([`read_earlier`]) it is the next
 /// segment of the run in `dir`: the scenario there stays, the tables grow, and the report holds
 /// every segment's episodes. A process that fails under an `on-failure` restart policy (within
 /// `restart.limit`) restarts the pipeline as the next segment, from the episodes done so far.
 /// `hosting` says which stages run here: all of them, or on the learner's host of a run split
-/// across hosts the learner and the link (the rollout hosts run [`run_rollout`]).
+/// across hosts the learner and the link (the rollout hosts run [`run_rollout`]). `draw` gives
+/// each self-play phase's frozen side its actor.
 pub fn run(
     scenario: &Scenario,
     dir: &Path,
     run_id: &str,
-    quiet: bool,
-    timing: bool,
+    reporting: Reporting,
     earlier: Option<Earlier>,
     hosting: &Hosting,
+    draw: &DrawOpponent,
 ) -> Result<RunReport, RunFailure> {
+    let Reporting { quiet, timing } = reporting;
     let io = |what: &str, e: std::io::Error| RunFailure::Io(format!("{what}: {e}"));
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
     let scenario_path = dir.join("scenario.toml");
@@ -294,11 +320,7 @@ pub fn run(
             Some(m) => {
                 let mut s = phase_scenario(scenario, m.phase(), dir);
                 let number = m.history().last().expect("the machine starts in a phase").number;
-                let drawn = opponent_of_phase(scenario, m.phase(), number, dir, run_id).map_err(|e| match e {
-                    CrossPlayError::Run { failure, .. } => failure,
-                    e => RunFailure::Io(format!("cannot draw the phase's opponent: {e}")),
-                })?;
-                if let Some((file, how)) = drawn {
+                if let Some((file, how)) = draw(scenario, m.phase(), number, dir, run_id)? {
                     let mut role = "";
                     for team in s.teams.iter_mut().filter(|t| !t.learn) {
                         team.weights = Some(file.clone());
