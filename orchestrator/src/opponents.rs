@@ -1,7 +1,7 @@
 //! Self-play's opponents from the policy pool (`[self_play] opponent`): which snapshot the frozen
 //! side plays in a phase, drawn once when the phase begins and recorded in `pool/opponents.csv`.
-//! `orchestrator up` hands [`opponent_of_phase`] to the run loop ([`crate::run::run`]); a
-//! `prioritized` draw plays games, runs of their own, to weigh the candidates.
+//! `orchestrator up` hands [`for_run`] (that is, [`opponent_of_phase`]) to the run loop
+//! ([`crate::run::run`]); a `prioritized` draw plays games, runs of their own, to weigh the candidates.
 
 use std::path::{Path, PathBuf};
 
