@@ -22,7 +22,7 @@ use crate::eval::trial_scenario;
 use crate::learning::trained_scenario;
 use crate::plot::{PlotError, register_font};
 use crate::run::{Reporting, latest_opponent, run};
-use crate::selfplay::POOL_DIR;
+use crate::selfplay::{POOL_DIR, POOL_TABLE};
 
 /// The folder of the table in a run directory.
 pub const CROSSPLAY_DIR: &str = "crossplay";
@@ -372,7 +372,8 @@ pub fn play(
 
 /// Plays every pair of the pool of the self-play run in `dir` (its scenario `base`) for
 /// `episodes` episodes, `last` snapshots of each side at most, and writes the table into
-/// `dir/crossplay/`. `run_id` names the pairs' runs; `command` is how to regenerate it.
+/// `dir/crossplay/`; returns `crossplay.md`'s text and that folder. `run_id` names the pairs'
+/// runs; `command` is how to regenerate it.
 pub fn cross_play(
     base: &Scenario,
     dir: &Path,
@@ -380,8 +381,8 @@ pub fn cross_play(
     last: Option<usize>,
     run_id: &str,
     command: &str,
-) -> Result<(Table, PathBuf), CrossPlayError> {
-    let pool_table = dir.join(POOL_DIR).join("pool.csv");
+) -> Result<(String, PathBuf), CrossPlayError> {
+    let pool_table = dir.join(POOL_DIR).join(POOL_TABLE);
     let text = std::fs::read_to_string(&pool_table)
         .map_err(|source| CrossPlayError::Read { path: pool_table.clone(), source })?;
     let all = snapshots(&text, &pool_table, last)?;
@@ -426,9 +427,10 @@ pub fn cross_play(
     let elo = ratings(&table);
     write(out.join("crossplay.csv"), &table_csv(&table))?;
     write(out.join("ratings.csv"), &ratings_csv(&table, &elo))?;
-    write(out.join("crossplay.md"), &table_markdown(&base.name, &table, &elo, command))?;
+    let markdown = table_markdown(&base.name, &table, &elo, command);
+    write(out.join("crossplay.md"), &markdown)?;
     draw_table(&out.join("crossplay.png"), &format!("{}: captures per pair", base.name), &table)?;
-    Ok((table, out))
+    Ok((markdown, out))
 }
 
 #[cfg(test)]

@@ -415,8 +415,7 @@ fn crossplay(dir: &std::path::Path, episodes: u32, last: Option<u64>) -> Result<
     let command = format!("orchestrator crossplay {} --episodes {episodes}{last_flag}", dir.display());
     let run_id = new_run_id(&format!("{}-crossplay", s.name));
     match cross_play(&s, dir, episodes, last.map(|k| k as usize), &run_id, &command) {
-        Ok((_, out)) => {
-            let table = std::fs::read_to_string(out.join("crossplay.md")).unwrap_or_default();
+        Ok((table, out)) => {
             print!("{table}");
             println!("cross-play: {}", out.display());
             Ok(())

@@ -11,7 +11,7 @@ use rand::Rng as _;
 
 use crate::conductor::RunFailure;
 use crate::crossplay::{CrossPlayError, Snapshot, game_scenario, play, snapshots};
-use crate::selfplay::{POOL_DIR, Phase};
+use crate::selfplay::{POOL_DIR, POOL_TABLE, Phase};
 
 /// The frozen side's actor of one phase, drawn from the pool (`[self_play] opponent`).
 #[derive(Clone, Debug, PartialEq)]
@@ -25,12 +25,17 @@ pub struct Drawn {
 impl Drawn {
     /// "E3 (of E1 0.25, E3 0.00)": the choice and what it was drawn from.
     pub fn describe(&self) -> String {
+        format!("{} (of {})", self.snapshot.label(), self.drawn_from())
+    }
+
+    /// "E1 0.25, E3 0.00": the candidates, with their rates where there are any.
+    fn drawn_from(&self) -> String {
         let of: Vec<String> = self
             .candidates
             .iter()
             .map(|(s, rate)| rate.map_or(s.label(), |r| format!("{} {r:.2}", s.label())))
             .collect();
-        format!("{} (of {})", self.snapshot.label(), of.join(", "))
+        of.join(", ")
     }
 }
 
@@ -48,7 +53,7 @@ pub fn draw_opponent(
 ) -> Result<Option<Drawn>, CrossPlayError> {
     let sp = base.self_play.expect("a self-play scenario");
     let Some(learns) = phase.learner() else { return Ok(None) };
-    let table = dir.join(POOL_DIR).join("pool.csv");
+    let table = dir.join(POOL_DIR).join(POOL_TABLE);
     if sp.opponent == Opponent::Latest || !table.is_file() {
         return Ok(None);
     }
@@ -130,8 +135,7 @@ pub fn opponent_of_phase(
     }
     let Some(drawn) = draw_opponent(base, phase, number, dir, run_id)? else { return Ok(None) };
     let file = drawn.snapshot.file.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    let description = drawn.describe();
-    let from = description.split_once(" (of ").map_or("", |(_, rest)| rest.trim_end_matches(')'));
+    let from = drawn.drawn_from();
     let header = if recorded.is_empty() { format!("{OPPONENTS_HEADER}\n") } else { String::new() };
     let row = format!("{header}{number},{},{},{file},\"{from}\"\n", drawn.snapshot.role.name(), drawn.snapshot.label());
     let write = |source| CrossPlayError::Write { path: path.clone(), source };
@@ -142,6 +146,7 @@ pub fn opponent_of_phase(
         .open(&path)
         .and_then(|mut f| f.write_all(row.as_bytes()))
         .map_err(write)?;
+    let description = drawn.describe();
     Ok(Some((drawn.snapshot.file, description)))
 }
 
@@ -197,7 +202,7 @@ mod tests {
             std::fs::write(pool.join(&file), number.to_string()).unwrap();
             table.push_str(&format!("{number},{phase},{role},true,{number}00,5,0.5,{file}\n"));
         }
-        std::fs::write(pool.join("pool.csv"), table).unwrap();
+        std::fs::write(pool.join(POOL_TABLE), table).unwrap();
         dir
     }
 
@@ -226,7 +231,7 @@ mod tests {
         assert_eq!((escape.snapshot.label(), escape.describe()), ("P2".to_string(), "P2 (of P2)".to_string()));
         // What a phase drew stays its opponent when it is resumed, whatever the pool holds then.
         let (file, how) = opponent_of_phase(&uniform, Phase::PursuerCapture, 6, &dir, "r").unwrap().unwrap();
-        std::fs::remove_file(dir.join(POOL_DIR).join("pool.csv")).unwrap();
+        std::fs::remove_file(dir.join(POOL_DIR).join(POOL_TABLE)).unwrap();
         assert_eq!(
             opponent_of_phase(&uniform, Phase::PursuerCapture, 6, &dir, "r").unwrap(),
             Some((file.clone(), how))

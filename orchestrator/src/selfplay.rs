@@ -285,6 +285,8 @@ impl PhaseMachine {
 /// per side and phase switch, and `<role>.weights`, each side's latest snapshot (what an
 /// evaluation of "the self-play-trained evader" loads).
 pub const POOL_DIR: &str = "pool";
+/// The pool's table in [`POOL_DIR`]: one row per side per snapshot.
+pub const POOL_TABLE: &str = "pool.csv";
 pub(crate) const POOL_HEADER: &str = "phase_number,phase,role,learned_in_phase,step,episodes,success_rate,file";
 
 /// At the end of phase `ended` (its learner has written its actor): copies both sides' latest
@@ -293,7 +295,7 @@ pub fn snapshot_pool(dir: &Path, ended: &PhaseRecord) -> std::io::Result<()> {
     use std::io::Write as _;
     let pool = dir.join(POOL_DIR);
     std::fs::create_dir_all(&pool)?;
-    let table = pool.join("pool.csv");
+    let table = pool.join(POOL_TABLE);
     let new = !table.is_file();
     let mut out = std::fs::OpenOptions::new().create(true).append(true).open(&table)?;
     if new {
