@@ -304,6 +304,9 @@ pub struct Conductor<S: Service> {
     health: Vec<Inlet<S, Health>>,
     _topics: Topics<S>,
     members: Vec<Member>,
+    /// The policies that the program that started the run plays (`brain = "external"`): no
+    /// process of the run's; their silence is that program's time, not a stall.
+    external: Vec<Member>,
     /// The pipelines that play in this segment (a resumed run's others spent their share).
     playing: Vec<bool>,
     stall_timeout: Duration,
@@ -347,6 +350,11 @@ where
                 .collect::<Result<_, _>>()?,
             _topics: topics,
             bus,
+            external: s
+                .external_agents()
+                .into_iter()
+                .map(|agent| Member { pipeline: 0, slot: ProcessSlot::Policy(agent) })
+                .collect(),
             members,
             playing: pipelines.iter().map(|&p| !resume.pipeline_spent(s, p)).collect(),
             stall_timeout: Duration::from_secs_f64(ctx.scenario.run.stall_timeout_s),
@@ -357,6 +365,11 @@ where
     /// Every stage of the run, pipeline by pipeline in slot order, then the learner.
     pub fn members(&self) -> &[Member] {
         &self.members
+    }
+
+    /// The members that the program that started the run plays: no process to start for them.
+    pub fn external(&self) -> &[Member] {
+        &self.external
     }
 
     /// Waits for every stage, starts the tick, hands each finished episode to `on_episode`, and
@@ -453,7 +466,10 @@ where
                         .members
                         .iter()
                         .filter(|m| !seen[m].ready)
-                        .map(|m| format!("`{m}`"))
+                        .map(|m| match self.external.contains(m) {
+                            true => format!("`{m}` (an external brain: its program joins the run)"),
+                            false => format!("`{m}`"),
+                        })
                         .collect::<Vec<_>>()
                         .join(", ");
                     return Err(RunFailure::StartTimeout { missing, seconds: self.startup_timeout.as_secs() });
@@ -467,6 +483,11 @@ where
                     .copied()
                     .filter(|m| seen[m].last_idle.is_none_or(|t| now.duration_since(t) > fresh))
                     .collect();
+                // Everything else waits on the external brain: its program takes its time.
+                if !silent.is_empty() && silent.iter().all(|m| self.external.contains(m)) {
+                    last_progress = now;
+                    continue;
+                }
                 let culprits: Vec<String> = silent.iter().map(|m| format!("`{m}`")).collect();
                 let waiting: Vec<String> = self
                     .members

@@ -83,6 +83,7 @@ fn brain_name(b: Brain) -> &'static str {
         Brain::PurePursuit => "pure pursuit",
         Brain::PotentialField => "potential field",
         Brain::Actor => "actor",
+        Brain::External => "external",
     }
 }
 

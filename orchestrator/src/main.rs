@@ -16,7 +16,7 @@ use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_orchestrator::supervisor::{LearnerCheckError, check_learner_keys};
 use boidspe_shared::messages::Outcome;
 use boidspe_shared::scenario::{Flight, Scenario};
-use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing};
+use boidspe_shared::stage::{EXIT_BAD_INPUT, EXIT_FAILURE, init_tracing, orphan_guard};
 use clap::{Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
@@ -29,36 +29,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario: every stage as its own process, episodes until the scenario's budget.
-    Up {
-        /// The scenario file (left out with --resume).
-        #[arg(required_unless_present = "resume")]
-        scenario: Option<PathBuf>,
-        /// Where run directories go.
-        #[arg(long, default_value = "runs")]
-        runs_dir: PathBuf,
-        /// Go on with the run in RUN_DIR where it stopped (Ctrl-C): its scenario, the learner's
-        /// checkpoint and replay buffer, each arena's next episode, the rest of the budget.
-        #[arg(long, value_name = "RUN_DIR", conflicts_with = "scenario")]
-        resume: Option<PathBuf>,
-        /// Time every tick in physics (wall clock) and report the distribution and physics' own
-        /// part of it (timing.json), every process's peak resident memory (memory.json) and its
-        /// context switches (switches.json).
-        #[arg(long)]
-        timing: bool,
-        /// The part of a run split across hosts that this host plays: `learner` (the learner, and
-        /// the conductor of the run) or `rollout` (rollout pipelines); `all` on one host.
-        #[arg(long, value_enum, default_value = "all")]
-        role: HostPart,
-        /// Zenoh endpoint this host's link listens on, e.g. tcp/0.0.0.0:7447 (repeatable).
-        #[arg(long, value_name = "ENDPOINT")]
-        listen: Vec<String>,
-        /// Zenoh endpoint of another host's link to connect to, e.g. tcp/10.0.0.1:7447 (repeatable).
-        #[arg(long, value_name = "ENDPOINT")]
-        connect: Vec<String>,
-        /// The pipelines a rollout host plays (`[scale] pipelines`), e.g. 0,1; all if left out.
-        #[arg(long, value_delimiter = ',')]
-        pipelines: Vec<u32>,
-    },
+    Up(UpArgs),
     /// Check a scenario file and exit (0 valid, 2 invalid).
     Validate { scenario: PathBuf },
     /// The paper's protocol: trials × episodes with learning and exploration off.
@@ -113,6 +84,54 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_values_t = [0.5, 0.3])]
         within: Vec<f64>,
     },
+}
+
+/// `orchestrator up`'s arguments.
+#[derive(clap::Args)]
+struct UpArgs {
+    /// The scenario file (left out with --resume).
+    #[arg(required_unless_present = "resume")]
+    scenario: Option<PathBuf>,
+    /// Where run directories go.
+    #[arg(long, default_value = "runs")]
+    runs_dir: PathBuf,
+    /// Go on with the run in RUN_DIR where it stopped (Ctrl-C): its scenario, the learner's
+    /// checkpoint and replay buffer, each arena's next episode, the rest of the budget.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with = "scenario")]
+    resume: Option<PathBuf>,
+    /// Time every tick in physics (wall clock) and report the distribution and physics' own
+    /// part of it (timing.json), every process's peak resident memory (memory.json) and its
+    /// context switches (switches.json).
+    #[arg(long)]
+    timing: bool,
+    /// The part of a run split across hosts that this host plays: `learner` (the learner, and
+    /// the conductor of the run) or `rollout` (rollout pipelines); `all` on one host.
+    #[arg(long, value_enum, default_value = "all")]
+    role: HostPart,
+    /// Zenoh endpoint this host's link listens on, e.g. tcp/0.0.0.0:7447 (repeatable).
+    #[arg(long, value_name = "ENDPOINT")]
+    listen: Vec<String>,
+    /// Zenoh endpoint of another host's link to connect to, e.g. tcp/10.0.0.1:7447 (repeatable).
+    #[arg(long, value_name = "ENDPOINT")]
+    connect: Vec<String>,
+    /// The pipelines a rollout host plays (`[scale] pipelines`), e.g. 0,1; all if left out.
+    #[arg(long, value_delimiter = ',')]
+    pipelines: Vec<u32>,
+    /// The run's id (letters, digits, `-` and `_`), and so its directory under --runs-dir and
+    /// its iceoryx2 domain; a fresh one from the scenario's name if left out. The program
+    /// that drives an external brain names the run it then joins.
+    #[arg(long, value_parser = parse_run_id, conflicts_with = "resume")]
+    run_id: Option<String>,
+}
+
+/// A run id given on the command line: it names a directory and a shared-memory domain.
+fn parse_run_id(id: &str) -> Result<String, String> {
+    let fits = !id.is_empty() && id.len() <= 100;
+    if fits && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        Ok(id.into())
+    } else {
+        Err("1 to 100 letters, digits, `-` and `_`".into())
+    }
 }
 
 /// Seconds after which a run domain without live nodes counts as stale.
@@ -259,9 +278,7 @@ fn main() -> ExitCode {
             clean_stale_runs(min_age_s);
             Ok(())
         }
-        Command::Up { scenario, runs_dir, resume, timing, role, listen, connect, pipelines } => {
-            up(scenario, runs_dir, resume, timing, role, Endpoints { listen, connect }, pipelines)
-        }
+        Command::Up(args) => up(args),
         Command::Plot { run_dir, max_episodes } => plot(&run_dir, max_episodes),
         Command::Approach { run_dirs, within } => approach(&run_dirs, &within),
         Command::Crossplay { run_dir, episodes, last } => crossplay(&run_dir, episodes, last),
@@ -291,15 +308,9 @@ fn validate(scenario: &std::path::Path) -> Result<(), Failure> {
     Ok(())
 }
 
-fn up(
-    scenario: Option<PathBuf>,
-    runs_dir: PathBuf,
-    resume: Option<PathBuf>,
-    timing: bool,
-    role: HostPart,
-    endpoints: Endpoints,
-    pipelines: Vec<u32>,
-) -> Result<(), Failure> {
+fn up(args: UpArgs) -> Result<(), Failure> {
+    let UpArgs { scenario, runs_dir, resume, timing, role, listen, connect, pipelines, run_id } = args;
+    let endpoints = Endpoints { listen, connect };
     if resume.is_some() && role != HostPart::All {
         return Err(Failure::BadInput(
             "--resume goes on with a run on one host; a run split across hosts does not resume".into(),
@@ -336,9 +347,26 @@ fn up(
         None => None,
     };
     let hosting = Hosting::for_role(&s, role, endpoints, pipelines).map_err(|e| Failure::BadInput(e.to_string()))?;
+    if !s.external_agents().is_empty() {
+        if role != HostPart::All {
+            return Err(Failure::BadInput(format!(
+                "scenario `{}` has an external brain, which joins the run on its own host",
+                s.name
+            )));
+        }
+        // The program that drives the external brain started this run: the run ends with it,
+        // however it ends (SIGKILL included), and removes its shared memory.
+        orphan_guard();
+    }
     clean_stale_runs(STALE_AFTER_S);
-    let run_id = new_run_id(&s.name);
+    let run_id = run_id.unwrap_or_else(|| new_run_id(&s.name));
     let dir = resume.unwrap_or_else(|| runs_dir.join(&run_id));
+    if earlier.is_none() && dir.exists() {
+        return Err(Failure::BadInput(format!(
+            "run directory {} exists already: give another --run-id",
+            dir.display()
+        )));
+    }
     if role == HostPart::Rollout {
         let report = run_rollout(&s, &dir, &run_id, timing, &hosting).map_err(|e| Failure::Run(e, dir.clone()))?;
         println!(
@@ -434,6 +462,12 @@ fn eval(
     flight: Option<Flight>,
 ) -> Result<(), Failure> {
     let s = load(scenario)?;
+    if !s.external_agents().is_empty() {
+        return Err(Failure::BadInput(format!(
+            "{}: an external brain plays where the program that starts the run says (python/: boidspe.make_vec), not in an evaluation",
+            scenario.display()
+        )));
+    }
     let s = match flight {
         None => s,
         Some(f) => {

@@ -572,7 +572,7 @@ fn run_segment(
         .map_err(|e| RunFailure::Io(format!("cannot restrict the run's shared memory to its user: {e}")))?;
     let here = link_member(hosting)
         .into_iter()
-        .chain(conductor.members().iter().copied().filter(|m| hosting.runs(m)))
+        .chain(conductor.members().iter().copied().filter(|m| hosting.runs(m) && !conductor.external().contains(m)))
         .collect::<Vec<_>>();
     let mut stages = Stages::spawn(launch, &here, &dir.join("stages.log"))?;
     let result = conductor.run(&mut stages, on_episode);

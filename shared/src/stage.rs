@@ -311,8 +311,10 @@ impl<S: Service> StageLinks<S> {
 
 use iceoryx2::waitset::WaitSetRunResult;
 
-/// Makes the kernel send this process SIGTERM when its parent (the orchestrator) dies, so that no
-/// stage outlives its run; exits at once if the parent is already gone.
+/// Makes the kernel send this process SIGTERM when its parent dies (a stage's orchestrator, or the
+/// program that started an orchestrator for its external brain), so that no process outlives the
+/// one it serves; exits at once if the parent is already gone. The kernel watches the parent's
+/// thread that started this process.
 pub fn orphan_guard() {
     #[cfg(target_os = "linux")]
     {
@@ -320,11 +322,11 @@ pub fn orphan_guard() {
         #[allow(unsafe_code)]
         let rc = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) };
         if rc != 0 {
-            tracing::warn!("prctl(PR_SET_PDEATHSIG) failed; this stage will not notice its orchestrator dying");
+            tracing::warn!("prctl(PR_SET_PDEATHSIG) failed; this process will not notice its parent dying");
         }
     }
     if std::os::unix::process::parent_id() == 1 {
-        tracing::error!("the orchestrator is gone before this stage started");
+        tracing::error!("the parent process is gone before this one started");
         std::process::exit(i32::from(EXIT_FAILURE));
     }
 }

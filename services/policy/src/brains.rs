@@ -101,7 +101,7 @@ impl Script {
             Brain::Random => Some(Self::Random),
             Brain::PurePursuit => Some(Self::PurePursuit),
             Brain::PotentialField => Some(Self::PotentialField),
-            Brain::Actor => None,
+            Brain::Actor | Brain::External => None,
         }
     }
 }

@@ -10,7 +10,7 @@ use boidspe_shared::messages::{
     WeightsHeader,
 };
 use boidspe_shared::resume::ResumePoint;
-use boidspe_shared::scenario::LearnMode;
+use boidspe_shared::scenario::{Brain, LearnMode};
 use boidspe_shared::stage::{Ended, StageContext, StageError, StageLinks};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -37,6 +37,11 @@ where
         )));
     }
     let team = s.uav_teams().nth(agent as usize).expect("agent within the arena").clone();
+    if team.brain == Brain::External {
+        return Err(StageError::Failure(format!(
+            "agent {agent} has an external brain: the program that started the run drives it, not a policy process"
+        )));
+    }
     let arenas = s.arena.count;
     let (n, me) = (uavs as usize, agent as usize);
     let view = ArenaView::new(s);

@@ -140,6 +140,11 @@ impl Scenario {
         self.teams.iter().any(|t| t.learn)
     }
 
+    /// The arena's UAV indices that an external brain drives (`brain = "external"`).
+    pub fn external_agents(&self) -> Vec<u32> {
+        self.uav_teams().enumerate().filter(|(_, t)| t.brain == Brain::External).map(|(i, _)| i as u32).collect()
+    }
+
     /// This scenario flown as `flight` instead of its own `[physics] flight`; an error says why it
     /// cannot be.
     pub fn flown(mut self, flight: Flight) -> Result<Self, FlightConflict> {
@@ -211,6 +216,34 @@ pub enum FlightConflict {
 fn flight_conflict(flight: Flight, teams: &[Team]) -> Option<FlightConflict> {
     (flight == Flight::Kinematic && teams.iter().any(|t| t.control == CommandKind::RotorSpeed))
         .then_some(FlightConflict::KinematicRotorSpeed)
+}
+
+/// A scenario with an external brain ([`Brain::External`]) is driven by the program that started
+/// it: one pipeline's arenas, and no built-in learner beside it.
+fn check_external(
+    source: &Source,
+    teams: &[Team],
+    scale: &Scale,
+    teams_span: Option<std::ops::Range<usize>>,
+) -> Result<(), ScenarioError> {
+    let Some(external) = teams.iter().position(|t| t.brain == Brain::External) else { return Ok(()) };
+    if scale.pipelines > 1 {
+        return Err(source.error(
+            None,
+            "scale.pipelines",
+            ErrorKind::Inconsistent,
+            format!("team[{external}] has an external brain, which drives the arenas of one pipeline"),
+        ));
+    }
+    if let Some(learning) = teams.iter().position(|t| t.learn) {
+        return Err(source.error(
+            teams_span,
+            &format!("team[{learning}].learn"),
+            ErrorKind::Inconsistent,
+            format!("team[{external}] has an external brain: the program that started the run learns, not the built-in learner"),
+        ));
+    }
+    Ok(())
 }
 
 impl RawScenario {
@@ -328,6 +361,7 @@ impl RawScenario {
             &learner,
             self_play.is_some(),
         )?;
+        check_external(source, &teams, &scale, teams_span)?;
         Ok(Scenario {
             name,
             seed,
@@ -398,6 +432,26 @@ mod tests {
         let e = parse(text).unwrap_err();
         assert_eq!((e.line, e.key.as_str(), e.kind), (line, key, kind), "{e}");
         assert!(e.to_string().starts_with("s.toml"), "{e}");
+    }
+
+    #[test]
+    fn an_external_brain_drives_one_pipeline_without_the_built_in_learner() {
+        let external = "seed = 3\n[[team]]\nrole = \"pursuer\"\ncount = 2\nbrain = \"external\"\n[[team]]\nrole = \"evader\"\n";
+        let s = parse(external).unwrap();
+        assert_eq!(s.external_agents(), [0, 1]);
+        assert!(!s.learns(), "an external team does not learn by itself");
+        assert!(s.teams[0].brain.acts_as_actor());
+        let two = format!("{external}[run]\nepisodes = 4\n[scale]\npipelines = 2\n");
+        fails(&two, 0, "scale.pipelines", ErrorKind::Inconsistent);
+        let beside_a_learner = external.replace("role = \"evader\"\n", "role = \"evader\"\nbrain = \"actor\"\n");
+        fails(&beside_a_learner, 2, "team[1].learn", ErrorKind::Inconsistent);
+        fails(&format!("{external}learn = true\n"), 8, "team[1].learn", ErrorKind::Inconsistent);
+        let learning = external.replace("brain = \"external\"\n", "brain = \"external\"\nlearn = true\n");
+        fails(&learning, 6, "team[0].learn", ErrorKind::Inconsistent);
+        let replaced = external.replace("brain = \"external\"\n", "brain = \"external\"\ncommand = [\"x\"]\n");
+        fails(&replaced, 6, "team[0].command", ErrorKind::Inconsistent);
+        let rotors = external.replace("brain = \"external\"\n", "brain = \"external\"\ncontrol = \"rotor-speed\"\n");
+        fails(&rotors, 6, "team[0].control", ErrorKind::Inconsistent);
     }
 
     #[test]

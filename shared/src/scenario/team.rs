@@ -90,6 +90,17 @@ pub enum Brain {
     PotentialField,
     /// A learned actor network (`[learner]`): trained while its team learns, else run as loaded.
     Actor,
+    /// The program that started the run drives the team's agents in their policies' place: the
+    /// Python environments of `python/` (`boidspe.make_vec`), which act as an actor would (its
+    /// observation and its action, `[learner] action`).
+    External,
+}
+
+impl Brain {
+    /// Whether the agent's action is an actor's (`[learner] action`) rather than a script's.
+    pub fn acts_as_actor(self) -> bool {
+        matches!(self, Brain::Actor | Brain::External)
+    }
 }
 
 #[derive(Deserialize)]
@@ -161,12 +172,22 @@ pub(super) fn validate_team(source: &Source, index: usize, arena: &Arena, raw: R
         ));
     }
     let control = opt(&raw.control, CommandKind::Velocity);
-    if brain == Brain::Actor && control == CommandKind::RotorSpeed {
+    if brain.acts_as_actor() && control == CommandKind::RotorSpeed {
         return Err(source.error(
             raw.control.as_ref().map(|c| c.span()),
             &key("control"),
             ErrorKind::Inconsistent,
             "an actor's action is the velocity action; rotor-speed teams are scripted".into(),
+        ));
+    }
+    if brain == Brain::External
+        && let Some(c) = &raw.command
+    {
+        return Err(source.error(
+            Some(c.span()),
+            &key("command"),
+            ErrorKind::Inconsistent,
+            "an external brain is the program that started the run; it has no policy process to replace".into(),
         ));
     }
     if let Some(w) = &raw.weights
