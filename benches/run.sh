@@ -2,7 +2,7 @@
 # The benchmark suite: physics throughput, the lockstep tick through real processes against the
 # same stages in one process, pipeline throughput at 1, 16 and 64 arenas, allocations per tick,
 # peak memory per process, hop latency per payload size against two other transports, learner
-# updates/s and actor inference latency.
+# updates/s and actor inference latency, and steps/s through the Python environments.
 # Writes benches/results/latest.md and latest.json. `--quick` runs each case briefly and writes
 # nothing under benches/results (CI uses it so that the suite cannot rot; its figures are not for
 # quoting).
@@ -77,6 +77,11 @@ else
   pybullet_json=null
   pybullet_section="Not measured: PyBullet is not installed here (\`./scripts/setup.sh --pybullet\` puts it into .venv)."
 fi
+# Through Python: the Gymnasium and PettingZoo envs of python/ (installed by ./scripts/setup.sh).
+python_out=$(.venv/bin/python benches/python_env.py $bench_flag --json "$work/python.json") ||
+  { echo "benches/run.sh: benches/python_env.py failed" >&2; exit 1; }
+python_table=$(printf '%s\n' "$python_out" | grep '^|')
+python_json=$(cat "$work/python.json")
 learner_line=$(cargo bench -q -p boidspe-benches --bench learner -- $bench_flag 2>/dev/null | tail -n 1)
 learner_field() { printf '%s\n' "$learner_line" | sed -n "s/.*$1=\([0-9.]*\).*/\1/p"; }
 ddpg_rate=$(learner_field ddpg_updates_per_s)
@@ -142,6 +147,7 @@ cat > "$results/latest.json" <<EOF
   "inference_flat_p99_us": $flat_99,
   "inference_burn_p50_us": $burn_50,
   "inference_burn_p99_us": $burn_99,
+  "python_envs": $python_json,
   "peak_rss_kib_4v1": $(cat "$work/4v1.memory.json"),
   "hop_oneway": [$hop_json
   ]
@@ -218,6 +224,19 @@ $physics_table
 ## Beside PyBullet
 
 $pybullet_section
+
+## Through Python (Gymnasium, PettingZoo)
+
+Random actions (drawn beforehand) through \`boidspe.make_vec\` (scenarios/python-1v1-slow.toml)
+and \`boidspe.make_parallel\` (scenarios/python-4v1.toml, a step moves all four pursuers), each a
+step of every arena; an env step is one arena's. Beside them the same run with a hover policy
+process in Python's place (\`orchestrator up --timing\`): the difference per step is what the
+Python boundary costs (the observations, the arrays, the env's bookkeeping). PyBullet: one world
+of the same drones (2 for 1v1, 5 for 4v1) doing gym-pybullet-drones' per-step work, stepped one
+env after the other as a SyncVectorEnv does on one core, so its env steps/s do not grow with the
+arenas. Method in \`benches/python_env.py\`.
+
+$python_table
 
 ## Learner and actor
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need on a fresh machine: a Rust toolchain (cargo) is
-# assumed; the Python learner's environment (.venv: iceoryx2's Python bindings, pinned to the
-# crate's version, and numpy) is made here. Safe to run again.
+# assumed; the Python environment (.venv: the Python learner's iceoryx2 bindings, pinned to the
+# crate's version, and numpy; the boidspe package of python/ with Gymnasium, PettingZoo and
+# pytest) is made here. Safe to run again.
 # `--pybullet` also installs PyBullet into .venv, for the benchmark's optional side-by-side row
 # (benches/pybullet/cf2x_rate.py); neither the build nor the tests need it.
 set -euo pipefail
@@ -25,6 +26,10 @@ if ! .venv/bin/python -c "import iceoryx2, numpy" >/dev/null 2>&1; then
   python3 -m venv .venv
   .venv/bin/pip install --quiet -r examples/python-learner/requirements.txt
 fi
+# The Python environments (python/: Gymnasium and PettingZoo over the pipeline) and their tests'
+# runner. Always reinstalled: maturin rebuilds the extension when the Rust it binds has changed
+# (seconds when nothing has).
+.venv/bin/pip install --quiet "./python[test]"
 if [ $pybullet = 1 ] && ! .venv/bin/python -c "import pybullet" >/dev/null 2>&1; then
   .venv/bin/pip install --quiet -r benches/pybullet/requirements.txt
 fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test of the workspace, in the release profile: the end-to-end tests run the orchestrator,
-# which starts physics, policy and controller from beside itself, so every binary is built first,
+# Every test of the workspace, in the release profile, then the Python environments' (pytest):
+# the end-to-end tests run the orchestrator, which starts physics, policy and controller from
+# beside itself, so every binary is built first,
 # and the Zenoh link of runs split across hosts (tests/tests/pipeline/cross_host.rs; its first build takes
 # minutes). One profile for the tests, `orchestrator up`, the benchmarks and the result scripts,
 # so that the heavy dependencies build once.
@@ -16,4 +17,8 @@ if [ "${1:-}" = "--quick" ]; then
 fi
 cargo build --release --workspace --bins
 cargo build --release -p boidspe-link --features zenoh
-cargo test --release --workspace --no-fail-fast "$@"
+status=0
+cargo test --release --workspace --no-fail-fast "$@" || status=$?
+# The Python environments' tests (python/tests): they start the binaries built above.
+.venv/bin/python -m pytest python/tests -q || status=$?
+exit $status

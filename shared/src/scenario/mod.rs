@@ -436,7 +436,8 @@ mod tests {
 
     #[test]
     fn an_external_brain_drives_one_pipeline_without_the_built_in_learner() {
-        let external = "seed = 3\n[[team]]\nrole = \"pursuer\"\ncount = 2\nbrain = \"external\"\n[[team]]\nrole = \"evader\"\n";
+        let external =
+            "seed = 3\n[[team]]\nrole = \"pursuer\"\ncount = 2\nbrain = \"external\"\n[[team]]\nrole = \"evader\"\n";
         let s = parse(external).unwrap();
         assert_eq!(s.external_agents(), [0, 1]);
         assert!(!s.learns(), "an external team does not learn by itself");
