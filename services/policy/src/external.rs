@@ -28,6 +28,11 @@ use iceoryx2::prelude::*;
 
 /// How long a wait for a frame blocks before it asks its program whether to go on.
 pub const WAIT_SLICE: Duration = Duration::from_millis(50);
+/// How long a wait for a frame polls, yielding the core between polls, before it blocks (unless
+/// `[run] poll_spins` is 0: no polling). A stage's `poll_spins` polls are over before physics has
+/// stepped many arenas, and the blocking wake-up then lands on every step of the program: at 16
+/// arenas its steps took about 1.4 times as long as with this (benches/python_env.py).
+pub const POLL_BEFORE_BLOCKING: Duration = Duration::from_millis(2);
 /// How often the services are looked for while the orchestrator creates them.
 const ATTACH_RETRY: Duration = Duration::from_millis(20);
 
@@ -251,14 +256,13 @@ impl<S: Service> ExternalBrain<S> {
         out: &mut FrameOut<'_>,
         mut keep_waiting: impl FnMut() -> Result<(), E>,
     ) -> Result<u64, E> {
-        let mut quiet_since = Instant::now();
-        let mut spins = 0;
+        let began = Instant::now();
+        let mut quiet_since = began;
         loop {
             if let Some(tick) = self.take_frame(out)? {
                 return Ok(tick);
             }
-            if spins < self.poll_spins {
-                spins += 1;
+            if self.poll_spins > 0 && began.elapsed() < POLL_BEFORE_BLOCKING {
                 std::thread::yield_now();
                 continue;
             }
