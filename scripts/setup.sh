@@ -4,14 +4,17 @@
 # crate's version, and numpy; the boidspe package of python/ with Gymnasium, PettingZoo and
 # pytest) is made here. Safe to run again.
 # `--pybullet` also installs PyBullet into .venv, for the benchmark's optional side-by-side row
-# (benches/pybullet/cf2x_rate.py); neither the build nor the tests need it.
+# (benches/pybullet/cf2x_rate.py); neither the build nor the tests need it. `--sb3` installs
+# Stable-Baselines3 and torch (a few GB) for examples/sb3 and examples/cleanrl_sac.py.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pybullet=0
+sb3=0
 for arg in "$@"; do
   case "$arg" in
     --pybullet) pybullet=1 ;;
-    *) echo "setup: unknown option $arg (known: --pybullet)" >&2; exit 2 ;;
+    --sb3) sb3=1 ;;
+    *) echo "setup: unknown option $arg (known: --pybullet, --sb3)" >&2; exit 2 ;;
   esac
 done
 if ! command -v cargo >/dev/null 2>&1; then
@@ -32,4 +35,7 @@ fi
 .venv/bin/pip install --quiet "./python[test]"
 if [ $pybullet = 1 ] && ! .venv/bin/python -c "import pybullet" >/dev/null 2>&1; then
   .venv/bin/pip install --quiet -r benches/pybullet/requirements.txt
+fi
+if [ $sb3 = 1 ] && ! .venv/bin/python -c "import stable_baselines3, torch" >/dev/null 2>&1; then
+  .venv/bin/pip install --quiet -r examples/sb3/requirements.txt
 fi

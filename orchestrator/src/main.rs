@@ -379,7 +379,10 @@ fn up(args: UpArgs) -> Result<(), Failure> {
         println!("run: {}", report.dir.display());
         return Ok(());
     }
-    let report = run(&s, &dir, &run_id, Reporting { quiet: false, timing }, earlier, &hosting, &opponents::for_run)
+    // A run that an external brain's program plays can go on for millions of episodes: that
+    // program sees each, and episodes.csv keeps them.
+    let quiet = !s.external_agents().is_empty();
+    let report = run(&s, &dir, &run_id, Reporting { quiet, timing }, earlier, &hosting, &opponents::for_run)
         .map_err(|e| Failure::Run(e, dir.clone()))?;
     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
     println!("{} episodes, {captures} captures", report.episodes.len());
