@@ -6,8 +6,9 @@ issue's task A), one sub-env per arena.
 What the vector env gives a learner, used as Gymnasium means it: the next episode's first
 observation comes on the step that ended one (same-step autoreset), so the transition's o' is
 `infos["final_obs"][i]` there; a timeout is `truncated` and is bootstrapped from, a capture or a
-crash `terminated` and is not. Prints the training capture rate as it goes and one line of JSON
-at the end. Needs torch (`./scripts/setup.sh --sb3`).
+crash `terminated` and is not. Prints the training capture rate as it goes, then evaluates the
+deterministic policy on seeds training never saw (as examples/sb3/train_sac.py does) and prints
+one line of JSON. Needs torch (`./scripts/setup.sh --sb3`).
 
     .venv/bin/python examples/cleanrl_sac.py [--total-steps 200000] [--num-envs 16]
 """
@@ -82,8 +83,11 @@ def main():
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--tau", type=float, default=0.005)
     p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--hidden", type=int, default=256)
+    p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--seed", type=int, default=3)
+    p.add_argument("--eval-seed", type=int, default=2024)
+    p.add_argument("--eval-arenas", type=int, default=20, help="evaluation: each arena's first --eval-per-arena episodes")
+    p.add_argument("--eval-per-arena", type=int, default=5)
     p.add_argument("--runs-dir", default="runs")
     args = p.parse_args()
     torch.manual_seed(args.seed)
@@ -153,12 +157,30 @@ def main():
             last = outcomes[-20:]
             print(f"{steps} steps, {time.perf_counter() - began:.0f} s: capture rate of the last 20 episodes {last.count('capture') / 20:.2f}", flush=True)
     env.close()
+    train_s = time.perf_counter() - began
+
+    # The deterministic policy (the squashed mean) on seeds training never saw.
+    env = boidspe.make_vec(args.scenario, num_envs=args.eval_arenas, runs_dir=args.runs_dir)
+    obs, _ = env.reset(seed=args.eval_seed)
+    ended = [[] for _ in range(args.eval_arenas)]
+    while min(len(e) for e in ended) < args.eval_per_arena:
+        with torch.no_grad():
+            actions = actor.sample(torch.as_tensor(obs))[2].numpy()
+        obs, _, terminated, truncated, infos = env.step(actions)
+        for i in np.flatnonzero(terminated | truncated):
+            ended[i].append(infos["final_info"]["outcome"][i])
+    env.close()
+    evaluated = [name for arena in ended for name in arena[: args.eval_per_arena]]
     print(json.dumps({
         "algorithm": "CleanRL-style SAC",
         "train_steps": steps,
-        "train_wall_s": round(time.perf_counter() - began, 1),
+        "train_wall_s": round(train_s, 1),
         "train_episodes": len(outcomes),
         "train_captures_last_100": outcomes[-100:].count("capture"),
+        "eval_seed": args.eval_seed,
+        "eval_episodes": len(evaluated),
+        "captures": evaluated.count("capture"),
+        "outcomes": {name: evaluated.count(name) for name in sorted(set(evaluated))},
     }))
 
 

@@ -63,7 +63,8 @@ def main():
         learning_starts=5_000,
         # 48 decisions a second: a 0.5 s hold is 24 ticks, γ = 0.99 a horizon of 2 s.
         gamma=0.99,
-        policy_kwargs={"net_arch": [256, 256]},
+        # The built-in learners' default size: an update takes a fraction of 256 × 256's.
+        policy_kwargs={"net_arch": [64, 64]},
         seed=args.seed,
         verbose=0,
     )
