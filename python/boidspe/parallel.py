@@ -10,9 +10,8 @@ import numpy as np
 from gymnasium.error import ResetNeeded
 from pettingzoo import ParallelEnv as PettingZooParallelEnv
 
-from . import _core
-from ._run import ClosedError, Run
-from ._spaces import OUTCOMES, Seeds, action_space, observation_space
+from ._arena import OneArena
+from ._spaces import action_space, observation_space
 
 
 class ParallelEnv(PettingZooParallelEnv):
@@ -34,18 +33,13 @@ class ParallelEnv(PettingZooParallelEnv):
         orchestrator: str | os.PathLike | None = None,
         startup_timeout_s: float = 60.0,
     ):
-        self._scenario = os.fspath(scenario)
-        info = _core.describe(self._scenario, 1)
-        self.info = info
-        self.possible_agents = [name for name, _uav, _role in info["agents"]]
+        options = dict(runs_dir=runs_dir, orchestrator=orchestrator, startup_timeout_s=startup_timeout_s)
+        self._arena = OneArena(scenario, options)
+        self.info = self._arena.info
+        self.possible_agents = [name for name, _uav, _role in self.info["agents"]]
         self.agents: list[str] = []
-        self._observation_space = observation_space(info)
-        self._action_space = action_space(info)
-        self._options = dict(runs_dir=runs_dir, orchestrator=orchestrator, startup_timeout_s=startup_timeout_s)
-        self._seeds = Seeds(info["seed"])
-        self._run: Run | None = None
-        self._next: np.ndarray | None = None
-        self._closed = False
+        self._observation_space = observation_space(self.info)
+        self._action_space = action_space(self.info)
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
@@ -63,46 +57,33 @@ class ParallelEnv(PettingZooParallelEnv):
 
     @property
     def run_dir(self):
-        return None if self._run is None else self._run.run_dir
+        return self._arena.run_dir
 
     def reset(self, seed=None, options=None):
-        if self._closed:
-            raise ClosedError("the environment is closed")
-        if self._run is None or seed is not None or self._next is None:
-            if self._run is not None:
-                self._run.close()
-            self._run = Run(self._scenario, arenas=1, seed=self._seeds.next(seed), **self._options)
-            self._next = self._run.frame().obs[0]
-        obs, self._next = self._next, None
+        obs = self._arena.reset(seed)
         self.agents = list(self.possible_agents)
         return {a: obs[j] for j, a in enumerate(self.agents)}, {a: {} for a in self.agents}
 
     def step(self, actions):
-        if self._closed:
-            raise ClosedError("the environment is closed")
-        if self._run is None or not self.agents:
+        self._arena.check_open()
+        if not self.agents:
             raise ResetNeeded("call reset() before step()")
-        unknown = set(actions) - set(self.agents)
-        missing = set(self.agents) - set(actions)
-        if unknown or missing:
+        if set(actions) != set(self.agents):
             raise ValueError(f"actions for {sorted(actions)}; expected one for each of {self.agents}")
         joint = np.stack([np.asarray(actions[a], dtype=np.float32) for a in self.agents])
         if joint.shape != (len(self.agents), *self._action_space.shape):
             raise ValueError(f"actions of shape {joint.shape[1:]}; expected {self._action_space.shape} each")
-        self._run.act(joint[None])
-        frame = self._run.frame()
+        frame, ended = self._arena.step(joint)
         agents = self.agents
         rewards = {a: float(frame.reward[0, j]) for j, a in enumerate(agents)}
-        if not frame.ended[0]:
+        if ended is None:
             obs = {a: frame.obs[0, j] for j, a in enumerate(agents)}
             done = dict.fromkeys(agents, False)
             return obs, rewards, done, dict(done), {a: {} for a in agents}
-        name, cut = OUTCOMES[int(frame.ended[0])]
-        obs = {a: frame.final_obs[0, j] for j, a in enumerate(agents)}
-        self._next = frame.obs[0]
+        name, cut = ended
         self.agents = []
         return (
-            obs,
+            {a: frame.final_obs[0, j] for j, a in enumerate(agents)},
             rewards,
             dict.fromkeys(agents, not cut),
             dict.fromkeys(agents, cut),
@@ -110,7 +91,4 @@ class ParallelEnv(PettingZooParallelEnv):
         )
 
     def close(self):
-        self._closed = True
-        if self._run is not None:
-            self._run.close()
-            self._run = None
+        self._arena.close()

@@ -3,6 +3,7 @@
 import warnings
 
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
@@ -27,3 +28,5 @@ def test_pettingzoo_s_parallel_api_test_passes_on_four_pursuers(runs):
     assert all(o.shape == (5 * 13 + 2,) and o.dtype == np.float32 for o in obs.values())
     parallel_api_test(env, num_cycles=1000)
     env.close()
+    with pytest.raises(boidspe.ClosedError):
+        env.step({a: np.zeros(3, np.float32) for a in env.possible_agents})
