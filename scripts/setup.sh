@@ -30,9 +30,11 @@ if ! .venv/bin/python -c "import iceoryx2, numpy" >/dev/null 2>&1; then
   .venv/bin/pip install --quiet -r examples/python-learner/requirements.txt
 fi
 # The Python environments (python/: Gymnasium and PettingZoo over the pipeline) and their tests'
-# runner. Always reinstalled: maturin rebuilds the extension when the Rust it binds has changed
-# (seconds when nothing has).
-.venv/bin/pip install --quiet "./python[test]"
+# runner, where they are not installed yet (./scripts/test.sh reinstalls them, so that they bind
+# the Rust of the checkout).
+if ! .venv/bin/python -c "import boidspe, pytest" >/dev/null 2>&1; then
+  .venv/bin/pip install --quiet "./python[test]"
+fi
 if [ $pybullet = 1 ] && ! .venv/bin/python -c "import pybullet" >/dev/null 2>&1; then
   .venv/bin/pip install --quiet -r benches/pybullet/requirements.txt
 fi

@@ -17,6 +17,8 @@ if [ "${1:-}" = "--quick" ]; then
 fi
 cargo build --release --workspace --bins
 cargo build --release -p boidspe-link --features zenoh
+# maturin rebuilds the extension where the Rust it binds changed (seconds where nothing did).
+.venv/bin/pip install --quiet "./python[test]"
 status=0
 cargo test --release --workspace --no-fail-fast "$@" || status=$?
 # The Python environments' tests (python/tests): they start the binaries built above.

@@ -347,15 +347,10 @@ fn up(args: UpArgs) -> Result<(), Failure> {
         None => None,
     };
     let hosting = Hosting::for_role(&s, role, endpoints, pipelines).map_err(|e| Failure::BadInput(e.to_string()))?;
+    // (A run split across hosts learns, which no scenario with an external brain does: refused
+    // above.) The program that drives the external brain started this run: the run ends with
+    // it, however it ends (SIGKILL included), and removes its shared memory.
     if !s.external_agents().is_empty() {
-        if role != HostPart::All {
-            return Err(Failure::BadInput(format!(
-                "scenario `{}` has an external brain, which joins the run on its own host",
-                s.name
-            )));
-        }
-        // The program that drives the external brain started this run: the run ends with it,
-        // however it ends (SIGKILL included), and removes its shared memory.
         orphan_guard();
     }
     clean_stale_runs(STALE_AFTER_S);
