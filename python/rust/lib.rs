@@ -151,6 +151,8 @@ struct Scratch {
     ended: Vec<u32>,
     final_obs: Vec<f32>,
     episode: Vec<u32>,
+    /// The actions of a step, read out of the caller's array.
+    actions: Vec<f32>,
 }
 
 /// The external brain of a run that this process started (see `boidspe.run`).
@@ -191,6 +193,7 @@ impl Brain {
             ended: vec![0; a],
             final_obs: vec![0.0; a * k * d],
             episode: vec![0; a],
+            actions: vec![0.0; a * k * inner.action_dim()],
         };
         Ok(Self { inner: Some(inner), scratch })
     }
@@ -209,7 +212,7 @@ impl Brain {
         episode: &Bound<'_, PyAny>,
         check: Py<PyAny>,
     ) -> PyResult<u64> {
-        let Scratch { obs: o, reward: r, ended: e, final_obs: f, episode: ep } = &mut self.scratch;
+        let Scratch { obs: o, reward: r, ended: e, final_obs: f, episode: ep, .. } = &mut self.scratch;
         let buffers = (
             writable::<f32>(obs, "obs", o.len())?,
             writable::<f32>(reward, "reward", r.len())?,
@@ -232,8 +235,16 @@ impl Brain {
 
     /// Publishes the actions (float32, arenas × agents × action_dim) of the frame last read.
     fn act(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
-        let values = PyBuffer::<f32>::get(actions)?.to_vec(py)?;
-        self.brain()?.act(&values).map_err(|e| BrainError::from(e).into())
+        let buffer = PyBuffer::<f32>::get(actions)?;
+        let brain = self.inner.as_mut().ok_or_else(|| PyRuntimeError::new_err("the brain is closed"))?;
+        let result = if buffer.item_count() == self.scratch.actions.len() {
+            buffer.copy_to_slice(py, &mut self.scratch.actions)?;
+            brain.act(&self.scratch.actions)
+        } else {
+            // The brain names the wrong length.
+            brain.act(&buffer.to_vec(py)?)
+        };
+        result.map_err(|e| BrainError::from(e).into())
     }
 
     /// The run's resolved scenario, as TOML.
