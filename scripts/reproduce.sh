@@ -20,6 +20,11 @@ began_all=$(date +%s)
 now() { date +%s.%N; }
 took() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
 run_dir_of() { sed -n 's/^run: //p' | tail -1; }
+# budget SETTING: the self-play scenario's step budget, as 500,000.
+budget() { awk '$1 == "steps" && $2 == "=" { print $3 }' "scenarios/self-play-$1.toml" | sed ':a; s/\B[0-9]\{3\}\>/,&/; ta'; }
+# A pursuer that learns alone sees relative positions in 2 cm units, as the learning results'
+# pursuers alone do (docs/results/learning.md, task A by unit); its evaluation flies it so too.
+alone_unit="relative_unit_m = 0.02"
 
 # --- Training -------------------------------------------------------------------------------
 # train SETTING (1v1 or 4v1): self-play with scenarios/self-play-SETTING.toml, then the same
@@ -41,7 +46,8 @@ train() {
     without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
     without_self_play "$setting" "train-$setting-no-module" |
         sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' \
-            -e 's/^boids_weight = .*/boids_weight = 0.0/' -e '/^action_penalty = /d' -e "/^# Its action adds to the module's command/d" > "$runs/no-module-$setting.toml"
+            -e 's/^boids_weight = .*/boids_weight = 0.0/' -e '/^action_penalty = /d' -e "/^# Its action adds to the module's command/d" \
+            -e "s/^\[learner\]$/&\n$alone_unit/" > "$runs/no-module-$setting.toml"
     for kind in no-self-play no-module; do
         t0=$(now)
         dir[$kind-$setting]=$("$orch" up "$runs/$kind-$setting.toml" --runs-dir "$runs" | run_dir_of)
@@ -56,6 +62,16 @@ t0=$(now)
 dir[sp-1d]=$("$orch" up scenarios/self-play-1d.toml --runs-dir "$runs" | run_dir_of)
 secs[sp-1d]=$(took "$t0" "$(now)")
 
+# Whether either side improved from phase to phase: each self-play run's cross-play table (its last
+# six snapshots of each side, 10 episodes per pair; `orchestrator crossplay`).
+declare -A crossplay
+t0=$(now)
+for setting in 1v1 4v1 1d; do
+    crossplay[$setting]=$("$orch" crossplay "${dir[sp-$setting]}" --last 6 --episodes 10 | sed '1d; /^Regenerate: /d; /^cross-play: /d')
+    cp "${dir[sp-$setting]}/crossplay/crossplay.png" "$plots/crossplay-$setting.png"
+done
+crossplay_s=$(took "$t0" "$(now)")
+
 # --- Evaluation -----------------------------------------------------------------------------
 # One protocol for every cell: capture within 0.2 m held 5 s, a 20 s limit (the paper's hold and
 # limit; its 3 cm radius cannot be held by two airframes that touch at 0.12 m), the floor ends an
@@ -68,7 +84,7 @@ scenario_value() { awk -v k="$2" '$1 == k && $2 == "=" { v = $3 } END { print (v
 # actor:<weights> (an actor with no target of its own).
 eval_scenario() {
     local setting=$1 name=$2 pursuer=$3 evader=$4 sp=scenarios/self-play-$1.toml
-    local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false
+    local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false unit=""
     case $pursuer in
         pure-pursuit) pbrain=pure-pursuit ;;
         module) pbrain=hover pw=0.0 aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight) ;;
@@ -76,7 +92,7 @@ eval_scenario() {
             pbrain=actor pweights="weights = \"${pursuer#boids-pe:}\""
             pw=$(scenario_value "$setting" policy_weight) aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight)
             ;;
-        no-module:*) pbrain=actor pweights="weights = \"${pursuer#no-module:}\"" ;;
+        no-module:*) pbrain=actor pweights="weights = \"${pursuer#no-module:}\"" unit=$alone_unit ;;
     esac
     case $evader in
         linear | random) ebrain=$evader ;;
@@ -113,6 +129,7 @@ apollonius_weight = $aw
 
 [learner]
 $(grep '^hidden = ' "$sp")
+$unit
 
 [[team]]
 role = "pursuer"
@@ -197,16 +214,17 @@ phases_table() {
     echo "  4v1) except in the rows \"without the module\". The paper gives no reward constants; ours are in"
     echo "  the scenario files."
     echo "- **Self-play**: the phase machine of the paper's Fig. 6, a gate of 3 successes in the last 6"
-    echo "  episodes, a budget of 10⁶ steps (1v1: ${secs[sp-1v1]} s, 4v1: ${secs[sp-4v1]} s); its phases are below. Its"
+    echo "  episodes, a budget of $(budget 1v1) steps in 1v1, $(budget 4v1) in 4v1 (1v1: ${secs[sp-1v1]} s, 4v1: ${secs[sp-4v1]} s); its phases are below. Its"
     echo "  training rules differ from the evaluation's: capture held 0.5 s, 10 s episodes (a 5 s hold within"
     echo "  20 s gives the learners too few successes to gate on)."
     echo "- **Without self-play** (1v1: ${secs[no-self-play-1v1]} s, 4v1: ${secs[no-self-play-4v1]} s): the same scenario, networks and"
     echo "  rules, the pursuers learning in as many episodes as the self-play run played (1v1: ${episodes[1v1]}, 4v1:"
     echo "  ${episodes[4v1]}) against the linear evader. **DDPG without the module**: the same, the actor alone"
-    echo "  (1v1: ${secs[no-module-1v1]} s, 4v1: ${secs[no-module-4v1]} s)."
+    echo "  (1v1: ${secs[no-module-1v1]} s, 4v1: ${secs[no-module-4v1]} s), relative positions in 2 cm units (\`[learner]"
+    echo "  relative_unit_m = 0.02\`, as the pursuers alone of \`docs/results/learning.md\`)."
     echo "- **The self-play-trained evader** is the pool's last evader (\`pool/evader.weights\`); reaching its"
     echo "  safe area ends an episode uncaptured."
-    echo "- **1-D** (\`scenarios/self-play-1d.toml\`, ${secs[sp-1d]} s, 5 × 10⁵ steps): both UAVs move along x only (rapier"
+    echo "- **1-D** (\`scenarios/self-play-1d.toml\`, ${secs[sp-1d]} s, $(budget 1d) steps): both UAVs move along x only (rapier"
     echo "  locks y and z), the pursuer at 0.8 m/s behind a 0.5 m/s evader; goal 1 m ahead, safe area at the far"
     echo "  end. Same gate, module and rules as 1v1."
     echo "- Not reproduced: the paper's four published baselines (PSO-M3DDPG, DualCL, RL-CombatA3C, batA3C: no"
@@ -216,6 +234,20 @@ phases_table() {
         echo "Self-play's phases, $setting (\`phases.csv\`):"
         echo
         phases_table "$setting"
+        echo
+    done
+    echo "## Cross-play: did self-play improve either side?"
+    echo
+    echo "Each self-play run's last six snapshots of each side, every pursuer against every evader"
+    echo "(\`orchestrator crossplay RUN_DIR --last 6 --episodes 10\`, the training rules: capture held 0.5 s"
+    echo "within 10 s), $crossplay_s s in all. A self-play run that works shows later pursuers beating earlier"
+    echo "evaders and the other way round."
+    echo
+    for setting in 1v1 4v1 1d; do
+        echo "### $setting"
+        echo "${crossplay[$setting]}"
+        echo
+        echo "![cross-play $setting](results/plots/crossplay-$setting.png)"
         echo
     done
     echo "## Tables 3–5: pursuers trained with and without self-play (1v1)"
