@@ -27,6 +27,12 @@ pub fn proc_status(pid: &str, keys: &[&str]) -> Option<u64> {
 /// How long each rung of the stop ladder waits for the processes to exit.
 pub const LADDER_STEP: Duration = Duration::from_secs(2);
 
+/// How long the stop message's rung waits for a learner still finishing once every other stage
+/// has exited: at a stop a learner trains what the last meeting owes (768 updates in 4v1
+/// self-play, over 2 s on a loaded 2-core machine) and writes its weights and a checkpoint of
+/// its replay buffer, and a SIGTERM in the middle of that would leave the run to a SIGKILL.
+pub const LEARNER_FINISH: Duration = Duration::from_secs(30);
+
 /// Where a run's stage binaries are: beside the orchestrator's own executable, where cargo builds
 /// every binary of the workspace. `link`: the run is split across hosts and needs the link too.
 pub fn stage_binaries(link: bool) -> Result<PathBuf, RunFailure> {
@@ -208,6 +214,12 @@ impl Stages {
         self.all_exited()
     }
 
+    /// Whether every stage still running is a learner.
+    fn only_learners_run(&mut self) -> bool {
+        self.poll();
+        self.stages.iter().filter(|s| s.status.is_none()).all(|s| s.slot.slot == ProcessSlot::Learner)
+    }
+
     fn signal_group(&self, signal: i32) {
         if self.group > 0 {
             // SAFETY: killpg takes plain integers; the group is the one these children were spawned in.
@@ -228,11 +240,12 @@ impl Stages {
         }
     }
 
-    /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait, then SIGTERM
-    /// the group, wait, then SIGKILL it; reap every child. Returns the rung that ended it and
+    /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait (up to
+    /// [`LEARNER_FINISH`] where only a learner is left), then SIGTERM the group, wait, then
+    /// SIGKILL it; reap every child. Returns the rung that ended it and
     /// the stages still running when that rung came.
     pub fn stop(&mut self) -> (Rung, Vec<Member>) {
-        if self.wait_all(LADDER_STEP) {
+        if self.wait_all(LADDER_STEP) || (self.only_learners_run() && self.wait_all(LEARNER_FINISH - LADDER_STEP)) {
             return (Rung::Message, Vec::new());
         }
         let running =
@@ -337,5 +350,46 @@ pub fn stop_on_hangup() {
     #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGHUP, hang_up as *const () as libc::sighandler_t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::os::unix::process::CommandExt;
+    use std::process::Command;
+
+    use super::*;
+
+    /// `sh -c script` in process group `group` (0: a new one, led by it).
+    fn child(script: &str, group: i32) -> Child {
+        Command::new("sh").args(["-c", script]).process_group(group).spawn().unwrap()
+    }
+
+    fn stages(slots: &[(ProcessSlot, &str)]) -> Stages {
+        let mut stages = Stages { stages: Vec::new(), group: 0 };
+        for &(slot, script) in slots {
+            let c = child(script, stages.group);
+            if stages.group == 0 {
+                stages.group = c.id() as i32;
+            }
+            stages.stages.push(Stage { slot: Member { pipeline: 0, slot }, child: c, status: None });
+        }
+        stages
+    }
+
+    #[test]
+    fn a_learner_still_finishing_after_the_others_exited_is_not_sent_sigterm() {
+        // Physics leads the group and exits at once; the learner needs 3 s, past LADDER_STEP.
+        let mut s = stages(&[(ProcessSlot::Physics, "exit 0"), (ProcessSlot::Learner, "sleep 3")]);
+        assert_eq!(s.stop(), (Rung::Message, Vec::new()));
+        assert!(s.failures().is_empty(), "{:?}", s.failures());
+    }
+
+    #[test]
+    fn a_stage_other_than_the_learner_still_running_gets_sigterm_at_the_first_rung() {
+        let mut s = stages(&[(ProcessSlot::Learner, "sleep 3"), (ProcessSlot::Controller, "sleep 30")]);
+        let (rung, stragglers) = s.stop();
+        assert_eq!(rung, Rung::Terminate);
+        assert_eq!(stragglers.len(), 2, "both were running when the first rung ended");
     }
 }
