@@ -17,6 +17,8 @@ runs=$(mktemp -d)
 # Kept when the script fails, for its logs.
 trap 'if [ $? = 0 ]; then rm -rf "$runs"; else echo "runs kept in $runs" >&2; fi' EXIT
 began_all=$(date +%s)
+# The commit the runs are built from (the page names it, whatever is committed meanwhile).
+commit=$(git rev-parse --short HEAD)
 now() { date +%s.%N; }
 took() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
 run_dir_of() { sed -n 's/^run: //p' | tail -1; }
@@ -67,7 +69,8 @@ secs[sp-1d]=$(took "$t0" "$(now)")
 declare -A crossplay
 t0=$(now)
 for setting in 1v1 4v1 1d; do
-    crossplay[$setting]=$("$orch" crossplay "${dir[sp-$setting]}" --last 6 --episodes 10 | sed '1d; /^Regenerate: /d; /^cross-play: /d')
+    "$orch" crossplay "${dir[sp-$setting]}" --last 6 --episodes 10 > /dev/null
+    crossplay[$setting]=$(sed '1d; /^Regenerate: /d' "${dir[sp-$setting]}/crossplay/crossplay.md")
     cp "${dir[sp-$setting]}/crossplay/crossplay.png" "$plots/crossplay-$setting.png"
 done
 crossplay_s=$(took "$t0" "$(now)")
@@ -196,7 +199,7 @@ phases_table() {
 {
     echo "# Reproduction of the paper's Tables 3–6"
     echo
-    echo "Written by \`scripts/reproduce.sh\` at commit $(git rev-parse --short HEAD) on $(nproc) cores"
+    echo "Written by \`scripts/reproduce.sh\` at commit $commit on $(nproc) cores"
     echo "($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')), $(took "$began_all" "$(date +%s)") s in all. Every number below comes"
     echo "from runs that script made; the paper's published figures stand beside them, marked as such."
     echo
