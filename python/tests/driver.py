@@ -10,7 +10,7 @@ from conftest import SLOW_1V1
 how, runs = sys.argv[1], sys.argv[2]
 env = boidspe.make_vec(SLOW_1V1, num_envs=2, runs_dir=runs)
 env.reset(seed=1)
-print(env._run.run_id, env._run._proc.pid, flush=True)
+print(env._run.run_id, flush=True)
 for _ in range(10):
     env.step(env.action_space.sample())
 if how == "raise":

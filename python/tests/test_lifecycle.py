@@ -19,13 +19,35 @@ from conftest import SLOW_1V1, orchestrator, processes_of, shared_memory_left, w
 DRIVER = Path(__file__).with_name("driver.py")
 
 
-def start_driver(how, runs):
-    proc = subprocess.Popen(
-        [sys.executable, str(DRIVER), how, str(runs)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    line = proc.stdout.readline().split()
-    assert line, proc.stderr.read()
-    return proc, line[0], int(line[1])
+class Driver:
+    """driver.py run as `how`. Its stderr goes to a file, not a pipe: a pipe nobody reads until
+    the program exits would block the program's writes once full, and with them its exit. With
+    faulthandler on, `wait` dumps the program's stack into that file before failing on a timeout."""
+
+    def __init__(self, how, runs):
+        runs.mkdir(parents=True, exist_ok=True)
+        self.log = runs / f"driver-{how}.stderr"
+        with open(self.log, "w") as err:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-X", "faulthandler", str(DRIVER), how, str(runs)],
+                stdout=subprocess.PIPE,
+                stderr=err,
+                text=True,
+            )
+        line = self.proc.stdout.readline().split()
+        assert line, self.stderr()
+        self.run_id = line[0]
+
+    def stderr(self):
+        return self.log.read_text(errors="replace")
+
+    def wait(self, timeout_s=60):
+        try:
+            return self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.proc.send_signal(signal.SIGABRT)
+            self.proc.wait(10)
+            pytest.fail(f"driver.py did not exit within {timeout_s} s; its stderr:\n{self.stderr()}")
 
 
 def test_close_stops_every_stage_and_leaves_no_shared_memory(runs):
@@ -46,33 +68,33 @@ def test_close_stops_every_stage_and_leaves_no_shared_memory(runs):
 
 
 def test_a_program_that_raises_leaves_nothing_behind(runs):
-    proc, run_id, _ = start_driver("raise", runs)
-    assert proc.wait(60) == 1
-    assert "the program fails" in proc.stderr.read()
-    assert wait_gone(run_id) == []
-    assert shared_memory_left(run_id) == []
+    driver = Driver("raise", runs)
+    assert driver.wait() == 1
+    assert "the program fails" in driver.stderr()
+    assert wait_gone(driver.run_id) == []
+    assert shared_memory_left(driver.run_id) == []
 
 
 def test_ctrl_c_stops_the_program_and_its_run(runs):
-    proc, run_id, _ = start_driver("forever", runs)
+    driver = Driver("forever", runs)
     time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
-    proc.wait(60)
-    assert "KeyboardInterrupt" in proc.stderr.read()
-    assert wait_gone(run_id) == []
-    assert shared_memory_left(run_id) == []
+    driver.proc.send_signal(signal.SIGINT)
+    driver.wait()
+    assert "KeyboardInterrupt" in driver.stderr()
+    assert wait_gone(driver.run_id) == []
+    assert shared_memory_left(driver.run_id) == []
 
 
 def test_a_killed_program_s_run_ends_and_clean_removes_what_it_held(runs):
-    proc, run_id, orchestrator_pid = start_driver("forever", runs)
+    driver = Driver("forever", runs)
     time.sleep(0.5)
-    proc.kill()
-    proc.wait(60)
+    driver.proc.kill()
+    driver.wait()
     # The orchestrator hears of its parent's death from the kernel and stops the run.
-    assert wait_gone(run_id) == []
+    assert wait_gone(driver.run_id) == []
     out = subprocess.run([str(orchestrator()), "clean", "--min-age-s", "0"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert shared_memory_left(run_id) == []
+    assert shared_memory_left(driver.run_id) == []
 
 
 def test_a_stage_that_dies_raises_an_error_naming_it(runs):
