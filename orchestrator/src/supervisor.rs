@@ -242,8 +242,8 @@ impl Stages {
 
     /// The stop ladder: `stop` (the stop message) has been sent by the caller; wait (up to
     /// [`LEARNER_FINISH`] where only a learner is left), then SIGTERM the group, wait, then
-    /// SIGKILL it; reap every child. Returns the rung that ended it and
-    /// the stages still running when that rung came.
+    /// SIGKILL it; reap every child. Returns the rung that ended it and the stages still running
+    /// when that rung came.
     pub fn stop(&mut self) -> (Rung, Vec<Member>) {
         if self.wait_all(LADDER_STEP) || (self.only_learners_run() && self.wait_all(LEARNER_FINISH - LADDER_STEP)) {
             return (Rung::Message, Vec::new());
