@@ -22,6 +22,21 @@ pub(super) fn strike_place(e: DVec3, at: DVec3, distance: f64) -> DVec3 {
     e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * distance
 }
 
+/// m: a corner striker higher than the evader by more than `WAKE_ABOVE` and nearer than
+/// `WAKE_CLEAR` to the vertical through it first moves out to `WAKE_CLEAR` beside it at its own
+/// height: descending straight onto a slow evader, its wake drove the evader into the floor (traced
+/// crashes of `train-1v1-linear` once the striker made straight for a drifting evader).
+const WAKE_ABOVE: f64 = 0.1;
+const WAKE_CLEAR: f64 = 0.3;
+
+/// Where a corner striker at `at` over the evader at `e` goes to get out of its own wake's way,
+/// if it is over it (see [`WAKE_CLEAR`]).
+pub(super) fn clear_of_wake(e: DVec3, at: DVec3) -> Option<DVec3> {
+    let beside = (at - e).with_z(0.0);
+    (at.z - e.z > WAKE_ABOVE && beside.length() < WAKE_CLEAR)
+        .then(|| e + beside.try_normalize().unwrap_or(DVec3::X) * WAKE_CLEAR)
+}
+
 impl Encirclement {
     /// The herding corner for an evader at `at`: the nearest of the four ceiling corners, inset
     /// from the faces; the present one is kept unless another is clearly nearer. Only ceiling
@@ -122,13 +137,14 @@ mod tests {
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.2, 0.0, 0.0) };
         let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
-        // Far: the interception point of its Apollonius circle (k = 0.8) on the evader's course.
+        // Far: the interception point on the evader's course of its Apollonius circle at the speed
+        // it flies (k = 0.2 / 0.5), not at its top speed (0.4 / 0.5).
         let mut pursuers = ring;
         pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
         let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
         let target = heading(&pursuers, &out, 2, evader);
-        let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.8).unwrap();
+        let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.4).unwrap();
         assert!(target.distance(cut) < 1e-9);
         // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
         let mut longer =
@@ -142,5 +158,44 @@ mod tests {
         a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
         let target = heading(&pursuers, &out, 2, evader);
         assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
+    }
+
+    /// Regression: a linear evader drifting at a tenth of its top speed was met, at the top
+    /// speed, far along its course, and the striker flew seconds out of its way (traced timeouts
+    /// of `train-1v1-linear`'s module alone). It heads for the evader's neighbourhood instead.
+    #[test]
+    fn the_striker_does_not_detour_after_a_drifting_evader() {
+        let mut a = open_space();
+        let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(-0.03, -0.03, 0.0) };
+        let striker = Boid { position: evader.position + DVec3::new(-3.0, 1.0, 0.0), velocity: DVec3::ZERO };
+        let mut out = [DVec3::ZERO; 1];
+        let plan = a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        assert_eq!(plan.striker, Some(0));
+        let target = heading(&[striker], &out, 0, evader);
+        let at_top_speed = interception(striker.position, evader.position, evader.velocity, 1.0).unwrap();
+        assert!(at_top_speed.distance(evader.position) > 2.0, "{at_top_speed}");
+        assert!(target.distance(evader.position) < 0.5, "{target}");
+    }
+
+    /// Regression: a striker straight over a slow evader descended onto it, and its wake drove the
+    /// evader into the floor (traced crashes of `train-1v1-linear`). It comes down beside it.
+    #[test]
+    fn the_striker_does_not_descend_onto_the_evader_in_its_own_wake() {
+        let mut a = open_space();
+        let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.01, 0.0, 0.0) };
+        let mut striker = Boid { position: evader.position + DVec3::new(0.0, 0.05, 0.8), velocity: DVec3::ZERO };
+        let mut out = [DVec3::ZERO; 1];
+        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        let target = heading(&[striker], &out, 0, evader);
+        assert!(target.distance(evader.position + DVec3::Y * WAKE_CLEAR) < 1e-9, "{target}");
+        // Out of the column, or level with the evader: its course as before.
+        striker.position = evader.position + DVec3::new(0.0, 0.35, 0.8);
+        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        let cut = interception(striker.position, evader.position, evader.velocity, 0.02).unwrap();
+        assert!(heading(&[striker], &out, 0, evader).distance(cut) < 1e-9);
+        striker.position = evader.position + DVec3::new(0.0, 0.05, 0.05);
+        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        let beside = evader.position + DVec3::Y * PARAMS.strike_distance;
+        assert!(heading(&[striker], &out, 0, evader).distance(beside) < 1e-9);
     }
 }

@@ -207,6 +207,12 @@ impl Encirclement {
         let e = evader.position;
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
+        // The gates and the coverage assume the evader's top speed (what it could do); the
+        // interception point is where its present course is met at the speed it flies. At the top
+        // speed an evader drifting at a tenth of it is met far along its course, and the striker
+        // flew a detour of seconds toward that point.
+        let course_speed = evader.velocity.length().min(evader_speed);
+        let course_ratio = |i: usize| if speeds[i] > 0.0 { course_speed / speeds[i] } else { f64::INFINITY };
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
         // A pursuer at least as fast as the evader needs no enclosure to catch it.
@@ -274,10 +280,14 @@ impl Encirclement {
             let target = if striking {
                 // In the cap, straight for the cornered evader. Elsewhere, beyond the intercept
                 // distance, head for where the evader's present course meets this pursuer's
-                // Apollonius circle, when it does; nearer, the layout's place by the evader.
+                // Apollonius circle at the speed it flies (`course_ratio`), when it does; nearer,
+                // the layout's place by the evader.
                 match p.herding {
                     Herding::Cap => cap::strike_place(e, at, p.strike_distance),
-                    Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, ratio(i)) {
+                    Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, course_ratio(i)) {
+                        _ if p.herding == Herding::Corner && corner::clear_of_wake(e, at).is_some() => {
+                            corner::clear_of_wake(e, at).expect("just checked")
+                        }
                         Some(cut) if at.distance(e) > p.intercept_distance => cut,
                         _ if p.herding == Herding::Corner => corner::strike_place(e, at, p.strike_distance),
                         _ => self.floor_strike_place(evader),
