@@ -15,6 +15,11 @@ use crate::vehicle::Vehicle;
 /// Clearance kept between airframes at spawn, beyond touching.
 pub const SPAWN_CLEARANCE: f64 = 0.05;
 
+/// m: a UAV spawned nearer a wall than this heads away from it. Spawned 0.12 m from a wall and
+/// heading into it at up to 0.5 m/s, its velocity lag carried it into the wall within 0.2 s,
+/// before any command could turn it (9 of `train-1v1-linear`'s 500 evaluation episodes).
+pub const SPAWN_HEADING_MARGIN: f64 = 0.3;
+
 /// The arena a scenario describes.
 pub fn arena_spec(s: &Scenario) -> ArenaSpec {
     let p = &s.physics;
@@ -73,14 +78,17 @@ pub fn arena_spec(s: &Scenario) -> ArenaSpec {
 }
 
 /// Draws initial states: positions uniform in each team's spawn box (resampled until airframes
-/// keep [`SPAWN_CLEARANCE`]), headings uniform in [0, 2π), horizontal speed uniform in the team's
-/// range along the heading (the paper's Table 2).
+/// keep [`SPAWN_CLEARANCE`]), headings uniform in [0, 2π), turned away from a wall nearer than
+/// [`SPAWN_HEADING_MARGIN`], horizontal speed uniform in the team's range along the heading (the
+/// paper's Table 2).
 #[derive(Clone, Debug)]
 pub struct Spawner {
     seed: u64,
     /// Per UAV: spawn box and speed range.
     boxes: Vec<([f64; 3], [f64; 3], [f64; 2])>,
     min_separation: f64,
+    bounds_min: DVec3,
+    bounds_max: DVec3,
 }
 
 impl Spawner {
@@ -90,7 +98,27 @@ impl Spawner {
             .iter()
             .flat_map(|t| std::iter::repeat_n((t.spawn_min, t.spawn_max, t.initial_speed), t.count as usize))
             .collect();
-        Self { seed: s.seed, boxes, min_separation: 2.0 * vehicle.collision_radius + SPAWN_CLEARANCE }
+        Self {
+            seed: s.seed,
+            boxes,
+            min_separation: 2.0 * vehicle.collision_radius + SPAWN_CLEARANCE,
+            bounds_min: DVec3::from_array(s.arena.bounds_min),
+            bounds_max: DVec3::from_array(s.arena.bounds_max),
+        }
+    }
+
+    /// The horizontal unit heading of `yaw`, each component that points into a wall nearer than
+    /// [`SPAWN_HEADING_MARGIN`] to `at` turned back.
+    fn heading_from(&self, at: DVec3, yaw: f64) -> DVec3 {
+        let mut heading = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
+        for axis in 0..2 {
+            let into_min = at[axis] - self.bounds_min[axis] < SPAWN_HEADING_MARGIN && heading[axis] < 0.0;
+            let into_max = self.bounds_max[axis] - at[axis] < SPAWN_HEADING_MARGIN && heading[axis] > 0.0;
+            if into_min || into_max {
+                heading[axis] = -heading[axis];
+            }
+        }
+        heading
     }
 
     /// The initial states of episode `episode` of arena `arena`: the same for the same seed,
@@ -111,12 +139,12 @@ impl Spawner {
                     break;
                 }
             }
-            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            let heading = self.heading_from(position, rng.random_range(0.0..std::f64::consts::TAU));
             let speed = if speed[0] < speed[1] { rng.random_range(speed[0]..=speed[1]) } else { speed[0] };
             out.push(InitialState {
                 position,
-                rotation: DQuat::from_rotation_z(yaw),
-                linvel: DVec3::new(yaw.cos(), yaw.sin(), 0.0) * speed,
+                rotation: DQuat::from_rotation_z(heading.y.atan2(heading.x)),
+                linvel: heading * speed,
                 angvel: DVec3::ZERO,
             });
         }
@@ -195,5 +223,35 @@ impl Arenas {
 
     pub fn arena(&self, index: usize) -> &Arena {
         &self.arenas[index]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// Regression: a UAV spawned 0.12 m from a wall, heading into it, hit it within 0.2 s
+    /// (`SPAWN_HEADING_MARGIN`). Spawned against the +x wall, every UAV now heads away from it, at
+    /// the speed and the y heading it drew; away from the walls, the heading is as drawn.
+    #[test]
+    fn a_uav_spawned_at_a_wall_does_not_head_into_it() {
+        let text = "seed = 3\n[[team]]\nrole = \"pursuer\"\nbrain = \"hover\"\nspawn_min = [2.85, -0.5, 1.0]\n\
+            spawn_max = [2.9, 0.5, 2.0]\ninitial_speed = [0.5, 0.5]\n[[team]]\nrole = \"evader\"\nbrain = \"hover\"\n\
+            spawn_min = [-0.5, -0.5, 1.0]\nspawn_max = [0.5, 0.5, 2.0]\ninitial_speed = [0.5, 0.5]\n";
+        let s = Scenario::parse(text, Path::new("t.toml")).unwrap();
+        let spawner = Spawner::new(&s, &Vehicle::cf2x());
+        let mut out = Vec::new();
+        let mut evader_headings = [0; 2];
+        for episode in 0..200 {
+            spawner.draw(0, episode, &mut out);
+            let [at_wall, free] = [&out[0], &out[1]];
+            assert!(at_wall.linvel.x <= 0.0, "{:?}", at_wall.linvel);
+            assert!((at_wall.linvel.length() - 0.5).abs() < 1e-12);
+            let forward = at_wall.rotation * DVec3::X;
+            assert!(forward.distance(at_wall.linvel / 0.5) < 1e-9, "the airframe faces where it flies");
+            evader_headings[usize::from(free.linvel.x > 0.0)] += 1;
+        }
+        assert!(evader_headings.iter().all(|&n| n > 70), "{evader_headings:?}");
     }
 }
