@@ -22,10 +22,11 @@ pub(super) fn strike_place(e: DVec3, at: DVec3, distance: f64) -> DVec3 {
     e + (at - e).with_z(0.0).try_normalize().unwrap_or(DVec3::X) * distance
 }
 
-/// m: a corner striker higher than the evader by more than `WAKE_ABOVE` and nearer than
-/// `WAKE_CLEAR` to the vertical through it first moves out to `WAKE_CLEAR` beside it at its own
-/// height: descending straight onto a slow evader, its wake drove the evader into the floor (traced
-/// crashes of `train-1v1-linear` once the striker made straight for a drifting evader).
+/// m: a corner striker beyond the intercept distance, higher than the evader by more than
+/// `WAKE_ABOVE` and nearer than `WAKE_CLEAR` to the vertical through it, makes for `WAKE_CLEAR`
+/// beside it at its height: descending straight onto a slow evader, its wake drove the evader into
+/// the floor (traced crashes of `train-1v1-linear` once the striker made straight for a drifting
+/// evader). Within the intercept distance its place is level beside the evader already.
 const WAKE_ABOVE: f64 = 0.1;
 const WAKE_CLEAR: f64 = 0.3;
 
@@ -138,7 +139,8 @@ mod tests {
         let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
         // Far: the interception point on the evader's course of its Apollonius circle at the speed
-        // it flies (k = 0.2 / 0.5), not at its top speed (0.4 / 0.5).
+        // it is commanded (k = 0.2 / 0.5: at a first look, its velocity), not at its top speed
+        // (0.4 / 0.5).
         let mut pursuers = ring;
         pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
         let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
@@ -188,14 +190,17 @@ mod tests {
         a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
         let target = heading(&[striker], &out, 0, evader);
         assert!(target.distance(evader.position + DVec3::Y * WAKE_CLEAR) < 1e-9, "{target}");
-        // Out of the column, or level with the evader: its course as before.
+        // Out of the column, or within the intercept distance (holding it from just above): as
+        // before, its course and its place beside the evader.
         striker.position = evader.position + DVec3::new(0.0, 0.35, 0.8);
         a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
         let cut = interception(striker.position, evader.position, evader.velocity, 0.02).unwrap();
         assert!(heading(&[striker], &out, 0, evader).distance(cut) < 1e-9);
-        striker.position = evader.position + DVec3::new(0.0, 0.05, 0.05);
-        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
         let beside = evader.position + DVec3::Y * PARAMS.strike_distance;
-        assert!(heading(&[striker], &out, 0, evader).distance(beside) < 1e-9);
+        for above in [0.05, 0.2] {
+            striker.position = evader.position + DVec3::new(0.0, 0.05, above);
+            a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+            assert!(heading(&[striker], &out, 0, evader).distance(beside) < 1e-9, "{above} m above");
+        }
     }
 }

@@ -38,7 +38,9 @@
 //!    circle the evader would meet sooner. Once it reaches `strike_coverage`, or whenever the
 //!    nearest pursuer is not slower than the evader, that pursuer strikes: farther from it than
 //!    `intercept_distance`, toward its interception point on the evader's present course (where
-//!    that course meets its Apollonius circle); nearer, to its place as the layout says;
+//!    that course, flown at the evader's estimated command speed, meets its Apollonius circle; in
+//!    the corner layout, coming down beside an evader below it); nearer, to its place as the
+//!    layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`; the striker, at the evader's command as estimated from
 //!    how its velocity changes (`[controller] evader_lag_s`), so that it turns when the evader
@@ -207,12 +209,6 @@ impl Encirclement {
         let e = evader.position;
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
-        // The gates and the coverage assume the evader's top speed (what it could do); the
-        // interception point is where its present course is met at the speed it flies. At the top
-        // speed an evader drifting at a tenth of it is met far along its course, and the striker
-        // flew a detour of seconds toward that point.
-        let course_speed = evader.velocity.length().min(evader_speed);
-        let course_ratio = |i: usize| if speeds[i] > 0.0 { course_speed / speeds[i] } else { f64::INFINITY };
         let coverage = self.coverage(e, (0..n).map(|i| (pursuers[i].position, ratio(i))));
         let enclosed = coverage >= 1.0;
         // A pursuer at least as fast as the evader needs no enclosure to catch it.
@@ -272,6 +268,12 @@ impl Encirclement {
         }
 
         let command = self.evader_command(evader.velocity, evader_speed);
+        // The gates and the coverage assume the evader's top speed (what it could do); the
+        // interception point is where its present course is met at the speed it is commanded to
+        // fly. At the top speed an evader drifting at a tenth of it is met far along its course,
+        // and the striker flew a detour of seconds toward that point.
+        let course_speed = command.length();
+        let course_ratio = |i: usize| if speeds[i] > 0.0 { course_speed / speeds[i] } else { f64::INFINITY };
         for i in 0..n {
             let at = pursuers[i].position;
             let striking = Some(i) == striker;
@@ -280,18 +282,20 @@ impl Encirclement {
             let target = if striking {
                 // In the cap, straight for the cornered evader. Elsewhere, beyond the intercept
                 // distance, head for where the evader's present course meets this pursuer's
-                // Apollonius circle at the speed it flies (`course_ratio`), when it does; nearer,
-                // the layout's place by the evader.
+                // Apollonius circle at its commanded speed (`course_ratio`), when it does, coming
+                // down beside the evader in the corner layout; nearer, the layout's place by it.
+                let far = at.distance(e) > p.intercept_distance;
                 match p.herding {
                     Herding::Cap => cap::strike_place(e, at, p.strike_distance),
-                    Herding::Corner | Herding::Floor => match interception(at, e, evader.velocity, course_ratio(i)) {
-                        _ if p.herding == Herding::Corner && corner::clear_of_wake(e, at).is_some() => {
-                            corner::clear_of_wake(e, at).expect("just checked")
+                    Herding::Corner | Herding::Floor => {
+                        let clearing = (far && p.herding == Herding::Corner).then(|| corner::clear_of_wake(e, at));
+                        match (clearing.flatten(), interception(at, e, evader.velocity, course_ratio(i))) {
+                            (Some(beside), _) => beside,
+                            (None, Some(cut)) if far => cut,
+                            _ if p.herding == Herding::Corner => corner::strike_place(e, at, p.strike_distance),
+                            _ => self.floor_strike_place(evader),
                         }
-                        Some(cut) if at.distance(e) > p.intercept_distance => cut,
-                        _ if p.herding == Herding::Corner => corner::strike_place(e, at, p.strike_distance),
-                        _ => self.floor_strike_place(evader),
-                    },
+                    }
                 }
             } else {
                 self.gates[self.slot_of[i]]
@@ -434,7 +438,9 @@ mod tests {
             |ticks| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(ticks);
         let (mut lagged, mut plain) = (planner(3.0), planner(0.0));
         let centre = DVec3::new(0.0, 0.0, 1.5);
-        let pursuers = tetrahedron(0.6).map(|p| Boid { position: centre + p, velocity: DVec3::ZERO });
+        // Within the intercept distance, where the striker's place does not depend on the
+        // command (its interception point, farther out, does: `course_ratio`).
+        let pursuers = tetrahedron(0.25).map(|p| Boid { position: centre + p, velocity: DVec3::ZERO });
         // What each pursuer copies beyond the evader's velocity (m/s): the two planners' steering
         // differs by that alone. The evader is no faster than the pursuers, so the nearest strikes.
         let mut extra = |lagged: &mut Encirclement, velocity: DVec3| {
