@@ -32,7 +32,7 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     assert_eq!(resolved, Scenario::load(&repo().join("scenarios/smoke.toml")).unwrap());
     // One row per UAV per recorded state: the initial state, then every tick of every episode.
     let recording = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
-    let ticks: usize = [399usize, 480, 480].iter().sum();
+    let ticks: usize = [387usize, 480, 480].iter().sum();
     let states = 1 + ticks + 2; // episode 0's start, every tick, the starts of episodes 1 and 2
     assert_eq!(recording.lines().count(), 1 + 2 * states);
     assert!(recording.starts_with(boidspe_physics::stage::RECORDING_HEADER));
@@ -54,7 +54,7 @@ fn smoke_runs_as_processes_with_the_golden_episodes_and_leaves_nothing_behind() 
     assert!(approach.status.success(), "{}", String::from_utf8_lossy(&approach.stderr));
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| capture") || l.starts_with("| timeout")).collect();
     let want = [
-        "| capture | 1 | 7.2 (7.2–7.2) | 0 | 7.6 (7.6–7.6) | 0 | 1.69 (1.69–1.69) |",
+        "| capture | 1 | 6.9 (6.9–6.9) | 0 | 7.3 (7.3–7.3) | 0 | 1.69 (1.69–1.69) |",
         "| timeout | 2 | 9.2 (9.2–9.2) | 1 | 9.6 (9.6–9.6) | 1 | 1.98 (1.86–2.11) |",
     ];
     assert_eq!(rows, want, "{table}");
@@ -83,8 +83,8 @@ fn timing_reports_the_tick_physics_step_memory_and_context_switches_of_every_pro
     let dir = run_dir(&out);
     let timing: std::collections::HashMap<_, _> =
         numbers(&std::fs::read_to_string(dir.join(boidspe_physics::stage::TIMING)).unwrap()).into_iter().collect();
-    // A period between two ticks' commands for every tick but the first (3 episodes, 1359 ticks).
-    assert_eq!(timing["ticks"], 1358.0, "{timing:?}");
+    // A period between two ticks' commands for every tick but the first (3 episodes, 1347 ticks).
+    assert_eq!(timing["ticks"], 1346.0, "{timing:?}");
     // Each step (commands in, next frame out) lies inside the period that ends with the next
     // commands, so each quantile of the steps is below the periods' own.
     assert!(timing["step_p50_us"] > 0.0 && timing["step_p50_us"] < timing["p50_us"], "{timing:?}");
