@@ -5,8 +5,9 @@
 # of trial 1, else its first episode) in docs/results/plots/. Each scenario is also flown
 # kinematically (`--flight kinematic`: every UAV at its commanded velocity), which separates what
 # a strategy does from what the airframes let it do; its captures are the summary's third column.
-# Each scenario with the module on is also flown with `[controller] face_brake_s` at 0 and at 0.6
-# (overriding what it sets), the summary's last column.
+# Each scenario with the module on is also flown with `[controller] face_brake_s` at 0 and at 0.6,
+# and with `course_speed` at "top" and "commanded" (overriding what it sets), the summary's last
+# two columns.
 # Each scenario's section ends with `orchestrator approach` of its trial 1: when the pursuers came
 # close, how low the evader flew, and where the captures happened.
 set -euo pipefail
@@ -29,12 +30,25 @@ scenarios=(paper-4v1-linear paper-4v1-linear-boids paper-4v1-random paper-4v1-ra
     echo "\"flown kinematically\" is the same evaluation with \`--flight kinematic\`: every UAV at its commanded velocity,"
     echo "no rotors or aerodynamics (tables of those runs are not kept here). The last column flies the"
     echo "scenarios that use the module with \`[controller] face_brake_s\` (the pursuers' speed toward"
-    echo "each face cut short of it) off and at 0.6 s, whatever the scenario sets."
+    echo "each face cut short of it) off and at 0.6 s, and then with \`course_speed\` (the evader's"
+    echo "speed at which the striker meets its course) at its top speed and at its estimated command's,"
+    echo "whatever the scenario sets."
     echo
-    echo "| scenario | captures of 100 | flown kinematically | face_brake_s 0 / 0.6 |"
-    echo "|---|---:|---:|---:|"
+    echo "| scenario | captures of 100 | flown kinematically | face_brake_s 0 / 0.6 | course_speed top / commanded |"
+    echo "|---|---:|---:|---:|---:|"
 } > "$out/controller.md.head"
 : > "$out/controller.md.body"
+# overridden NAME KEY VALUE...: the captures of scenario NAME with `[controller] KEY` at each VALUE
+# in turn, as "a / b".
+overridden() {
+    local name=$1 key=$2 value dir
+    shift 2
+    for value in "$@"; do
+        sed "/^$key = /d; s/^\[controller\]/[controller]\n$key = $value/" "scenarios/$name.toml" > "$runs/$name-$key.toml"
+        dir=$(./target/release/orchestrator eval "$runs/$name-$key.toml" --runs-dir "$runs" | sed -n 's/^run: //p' | tail -1)
+        awk -F, 'NR > 1 { s += $3 } END { print s }' "$dir/eval.csv"
+    done | paste -sd/ | sed 's|/| / |'
+}
 for name in "${scenarios[@]}"; do
     log=$(./target/release/orchestrator eval "scenarios/$name.toml" --runs-dir "$runs")
     dir=$(echo "$log" | sed -n 's/^run: //p' | tail -1)
@@ -42,15 +56,12 @@ for name in "${scenarios[@]}"; do
     kinematic_log=$(./target/release/orchestrator eval "scenarios/$name.toml" --flight kinematic --runs-dir "$runs")
     kinematic_dir=$(echo "$kinematic_log" | sed -n 's/^run: //p' | tail -1)
     kinematic=$(awk -F, 'NR > 1 { s += $3 } END { print s }' "$kinematic_dir/eval.csv")
-    braked=–
+    braked=– course=–
     if grep -q '^apollonius_weight = [1-9]' "scenarios/$name.toml"; then
-        braked=$(for brake in 0.0 0.6; do
-            sed "/^face_brake_s = /d; s/^\[controller\]/[controller]\nface_brake_s = $brake/" "scenarios/$name.toml" > "$runs/$name-brake.toml"
-            brake_dir=$(./target/release/orchestrator eval "$runs/$name-brake.toml" --runs-dir "$runs" | sed -n 's/^run: //p' | tail -1)
-            awk -F, 'NR > 1 { s += $3 } END { print s }' "$brake_dir/eval.csv"
-        done | paste -sd/ | sed 's|/| / |')
+        braked=$(overridden "$name" face_brake_s 0.0 0.6)
+        course=$(overridden "$name" course_speed '"top"' '"commanded"')
     fi
-    echo "| \`$name\` | $captures | $kinematic | $braked |" >> "$out/controller.md.head"
+    echo "| \`$name\` | $captures | $kinematic | $braked | $course |" >> "$out/controller.md.head"
     episode=$(awk -F, 'NR > 1 && $3 == "capture" { print $2; exit }' "$dir/trial-1/episodes.csv")
     episode=${episode:-0}
     cp "$dir/trial-1/plots/arena0-episode$episode.png" "$out/plots/$name.png"

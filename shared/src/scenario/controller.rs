@@ -22,6 +22,18 @@ pub enum Herding {
     Cap,
 }
 
+/// The evader's speed along its present course at which the striker's interception point is
+/// computed (`[controller] course_speed`); the gates and the coverage always take its top speed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CourseSpeed {
+    /// Its top speed: the point where it could be met, whatever it does.
+    Top,
+    /// Its command as the striker estimates it: a linear evader drifting at a tenth of its top
+    /// speed is met where it drifts, not metres along its course.
+    Commanded,
+}
+
 impl Herding {
     /// The axes on which the layout keeps `corner_inset` off the faces: all three for a corner
     /// (the gates of the ceiling corner, the herding corner of the cap), only the walls' for the
@@ -89,6 +101,9 @@ pub struct Controller {
     /// m: corner and floor herding: farther than this from the evader the striker heads for its
     /// interception point, nearer for its place at `strike_distance`; the default is twice that.
     pub intercept_distance: f64,
+    /// Corner and floor herding: the evader's speed along its course at which the striker's
+    /// interception point is computed.
+    pub course_speed: CourseSpeed,
     /// s: how far the evader's horizontal velocity lags its command, for the striker to fly the
     /// command it estimates; absent, the flight's ([`Scenario::evader_lag_s`](super::Scenario::evader_lag_s)).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -128,6 +143,7 @@ pub(super) struct RawController {
     pub(super) strike_coverage: Option<S<f64>>,
     pub(super) strike_distance: Option<S<f64>>,
     pub(super) intercept_distance: Option<S<f64>>,
+    course_speed: Option<S<CourseSpeed>>,
     pub(super) evader_lag_s: Option<S<f64>>,
     face_brake_s: Option<S<f64>>,
 }
@@ -167,6 +183,7 @@ pub(super) fn validate_controller(
         strike_coverage: number(&raw.strike_coverage, "strike_coverage", 0.85, 0.0..=1.0)?,
         strike_distance,
         intercept_distance: length(&raw.intercept_distance, "intercept_distance", 2.0 * strike_distance)?,
+        course_speed: opt(&raw.course_speed, CourseSpeed::Top),
         evader_lag_s: raw
             .evader_lag_s
             .as_ref()

@@ -22,7 +22,7 @@ mod team;
 
 pub use algorithm_keys::AlgorithmKeys;
 pub use arena::{Arena, Axis, DEFAULT_BOUNDS_MAX, DEFAULT_BOUNDS_MIN, Obstacle, SPAWN_INSET};
-pub use controller::{Controller, Herding};
+pub use controller::{Controller, CourseSpeed, Herding};
 pub use episode::{CollisionClass, Episode, Target};
 pub use error::{ErrorKind, ScenarioError};
 pub use learner::{ActionSpace, Exploration, LearnMode, Learner};

@@ -81,7 +81,7 @@ impl Encirclement {
 
 #[cfg(test)]
 mod tests {
-    use boidspe_shared::scenario::Controller;
+    use boidspe_shared::scenario::{Controller, CourseSpeed};
 
     use super::super::fixtures::*;
     use super::*;
@@ -138,16 +138,19 @@ mod tests {
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.2, 0.0, 0.0) };
         let ring = tetrahedron(0.6).map(|p| Boid { position: evader.position + p, velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
-        // Far: the interception point on the evader's course of its Apollonius circle at the speed
-        // it is commanded (k = 0.2 / 0.5: at a first look, its velocity), not at its top speed
-        // (0.4 / 0.5).
+        // Far: the interception point on the evader's course of its Apollonius circle at its top
+        // speed (k = 0.8) or, with `course_speed = "commanded"`, at the speed it is commanded
+        // (k = 0.4: at a first look, its velocity's).
         let mut pursuers = ring;
         pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
-        let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
-        assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
-        let target = heading(&pursuers, &out, 2, evader);
-        let cut = interception(pursuers[2].position, evader.position, evader.velocity, 0.4).unwrap();
-        assert!(target.distance(cut) < 1e-9);
+        for (course_speed, k) in [(CourseSpeed::Top, 0.8), (CourseSpeed::Commanded, 0.4)] {
+            let mut a = Encirclement::new(Controller { course_speed, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
+            let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+            assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
+            let target = heading(&pursuers, &out, 2, evader);
+            let cut = interception(pursuers[2].position, evader.position, evader.velocity, k).unwrap();
+            assert!(target.distance(cut) < 1e-9, "{course_speed:?}");
+        }
         // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
         let mut longer =
             Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
@@ -164,10 +167,16 @@ mod tests {
 
     /// Regression: a linear evader drifting at a tenth of its top speed was met, at the top
     /// speed, far along its course, and the striker flew seconds out of its way (traced timeouts
-    /// of `train-1v1-linear`'s module alone). It heads for the evader's neighbourhood instead.
+    /// of `train-1v1-linear`'s module alone). At its commanded speed, the striker heads for the
+    /// evader's neighbourhood instead.
     #[test]
-    fn the_striker_does_not_detour_after_a_drifting_evader() {
-        let mut a = open_space();
+    fn at_the_commanded_speed_the_striker_does_not_detour_after_a_drifting_evader() {
+        let mut a = Encirclement::new(
+            Controller { course_speed: CourseSpeed::Commanded, ..PARAMS },
+            [-100.0; 3],
+            [100.0; 3],
+            8,
+        );
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(-0.03, -0.03, 0.0) };
         let striker = Boid { position: evader.position + DVec3::new(-3.0, 1.0, 0.0), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];
@@ -183,7 +192,12 @@ mod tests {
     /// evader into the floor (traced crashes of `train-1v1-linear`). It comes down beside it.
     #[test]
     fn the_striker_does_not_descend_onto_the_evader_in_its_own_wake() {
-        let mut a = open_space();
+        let mut a = Encirclement::new(
+            Controller { course_speed: CourseSpeed::Commanded, ..PARAMS },
+            [-100.0; 3],
+            [100.0; 3],
+            8,
+        );
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.01, 0.0, 0.0) };
         let mut striker = Boid { position: evader.position + DVec3::new(0.0, 0.05, 0.8), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];

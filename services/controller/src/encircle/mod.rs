@@ -38,9 +38,9 @@
 //!    circle the evader would meet sooner. Once it reaches `strike_coverage`, or whenever the
 //!    nearest pursuer is not slower than the evader, that pursuer strikes: farther from it than
 //!    `intercept_distance`, toward its interception point on the evader's present course (where
-//!    that course, flown at the evader's estimated command speed, meets its Apollonius circle; in
-//!    the corner layout, coming down beside an evader below it); nearer, to its place as the
-//!    layout says;
+//!    that course, flown at its top speed or at its estimated command's, `course_speed`, meets
+//!    its Apollonius circle; in the corner layout, coming down beside an evader below it);
+//!    nearer, to its place as the layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`; the striker, at the evader's command as estimated from
 //!    how its velocity changes (`[controller] evader_lag_s`), so that it turns when the evader
@@ -53,7 +53,7 @@
 
 use glam::DVec3;
 
-use boidspe_shared::scenario::{Controller, Herding};
+use boidspe_shared::scenario::{Controller, CourseSpeed, Herding};
 
 use crate::apollonius::{interception, ray_to_boundary};
 use crate::boids::Boid;
@@ -269,10 +269,11 @@ impl Encirclement {
 
         let command = self.evader_command(evader.velocity, evader_speed);
         // The gates and the coverage assume the evader's top speed (what it could do); the
-        // interception point is where its present course is met at the speed it is commanded to
-        // fly. At the top speed an evader drifting at a tenth of it is met far along its course,
-        // and the striker flew a detour of seconds toward that point.
-        let course_speed = command.length();
+        // interception point, the speed `course_speed` says (`CourseSpeed`).
+        let course_speed = match p.course_speed {
+            CourseSpeed::Top => evader_speed,
+            CourseSpeed::Commanded => command.length(),
+        };
         let course_ratio = |i: usize| if speeds[i] > 0.0 { course_speed / speeds[i] } else { f64::INFINITY };
         for i in 0..n {
             let at = pursuers[i].position;
@@ -282,7 +283,7 @@ impl Encirclement {
             let target = if striking {
                 // In the cap, straight for the cornered evader. Elsewhere, beyond the intercept
                 // distance, head for where the evader's present course meets this pursuer's
-                // Apollonius circle at its commanded speed (`course_ratio`), when it does, coming
+                // Apollonius circle (at the speed `course_ratio` takes), when it does, coming
                 // down beside the evader in the corner layout; nearer, the layout's place by it.
                 let far = at.distance(e) > p.intercept_distance;
                 match p.herding {
@@ -338,6 +339,7 @@ mod fixtures {
         strike_coverage: 1.0,
         strike_distance: 0.15,
         intercept_distance: 0.3,
+        course_speed: CourseSpeed::Top,
         evader_lag_s: None,
         face_brake_s: 0.0,
     };
