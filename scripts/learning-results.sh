@@ -151,7 +151,8 @@ done
     echo "capture (\`docs/learning.md\`). Over the module the pursuer flies under the controller's face"
     echo "brake (\`[controller] face_brake_s = 0.6\`, \`docs/controller.md\`), and so does the pursuer"
     echo "alone, a velocity cap near a face that does no pursuit; the rows marked \`face_brake_s = 0\`"
-    echo "fly without it."
+    echo "fly without it. The module's striker meets the evader's course at the evader's commanded"
+    echo "speed (\`course_speed = \"commanded\"\`, \`docs/controller.md\`)."
     echo
     echo "| pursuer | captures | episodes | wall s | 95% training rate | updates/s | updates per transition | mean \\|a\\| | saturated |"
     echo "|---|---:|---:|---:|---|---:|---:|---:|---:|"
