@@ -165,18 +165,17 @@ mod tests {
         assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
     }
 
+    fn open_space_meeting_the_commanded_course() -> Encirclement {
+        Encirclement::new(Controller { course_speed: CourseSpeed::Commanded, ..PARAMS }, [-100.0; 3], [100.0; 3], 8)
+    }
+
     /// Regression: a linear evader drifting at a tenth of its top speed was met, at the top
     /// speed, far along its course, and the striker flew seconds out of its way (traced timeouts
     /// of `train-1v1-linear`'s module alone). At its commanded speed, the striker heads for the
     /// evader's neighbourhood instead.
     #[test]
     fn at_the_commanded_speed_the_striker_does_not_detour_after_a_drifting_evader() {
-        let mut a = Encirclement::new(
-            Controller { course_speed: CourseSpeed::Commanded, ..PARAMS },
-            [-100.0; 3],
-            [100.0; 3],
-            8,
-        );
+        let mut a = open_space_meeting_the_commanded_course();
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(-0.03, -0.03, 0.0) };
         let striker = Boid { position: evader.position + DVec3::new(-3.0, 1.0, 0.0), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];
@@ -192,12 +191,7 @@ mod tests {
     /// evader into the floor (traced crashes of `train-1v1-linear`). It comes down beside it.
     #[test]
     fn the_striker_does_not_descend_onto_the_evader_in_its_own_wake() {
-        let mut a = Encirclement::new(
-            Controller { course_speed: CourseSpeed::Commanded, ..PARAMS },
-            [-100.0; 3],
-            [100.0; 3],
-            8,
-        );
+        let mut a = open_space_meeting_the_commanded_course();
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.01, 0.0, 0.0) };
         let mut striker = Boid { position: evader.position + DVec3::new(0.0, 0.05, 0.8), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];
