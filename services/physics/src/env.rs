@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use boidspe_shared::rng::{self, Stream};
-use boidspe_shared::scenario::{self, Scenario};
+use boidspe_shared::scenario::{self, Scenario, turned_from_faces};
 use rand::Rng;
 
 use crate::arena::{Arena, ArenaError, ArenaSpec, Boundary, ControlMode, InitialState, Obstacle};
@@ -87,8 +87,8 @@ pub struct Spawner {
     /// Per UAV: spawn box and speed range.
     boxes: Vec<([f64; 3], [f64; 3], [f64; 2])>,
     min_separation: f64,
-    bounds_min: DVec3,
-    bounds_max: DVec3,
+    bounds_min: [f64; 3],
+    bounds_max: [f64; 3],
 }
 
 impl Spawner {
@@ -102,23 +102,22 @@ impl Spawner {
             seed: s.seed,
             boxes,
             min_separation: 2.0 * vehicle.collision_radius + SPAWN_CLEARANCE,
-            bounds_min: DVec3::from_array(s.arena.bounds_min),
-            bounds_max: DVec3::from_array(s.arena.bounds_max),
+            bounds_min: s.arena.bounds_min,
+            bounds_max: s.arena.bounds_max,
         }
     }
 
     /// The horizontal unit heading of `yaw`, each component that points into a wall nearer than
     /// [`SPAWN_HEADING_MARGIN`] to `at` turned back.
     fn heading_from(&self, at: DVec3, yaw: f64) -> DVec3 {
-        let mut heading = DVec3::new(yaw.cos(), yaw.sin(), 0.0);
-        for axis in 0..2 {
-            let into_min = at[axis] - self.bounds_min[axis] < SPAWN_HEADING_MARGIN && heading[axis] < 0.0;
-            let into_max = self.bounds_max[axis] - at[axis] < SPAWN_HEADING_MARGIN && heading[axis] > 0.0;
-            if into_min || into_max {
-                heading[axis] = -heading[axis];
-            }
-        }
-        heading
+        let drawn = [yaw.cos(), yaw.sin(), 0.0];
+        DVec3::from_array(turned_from_faces(
+            at.to_array(),
+            drawn,
+            self.bounds_min,
+            self.bounds_max,
+            SPAWN_HEADING_MARGIN,
+        ))
     }
 
     /// The initial states of episode `episode` of arena `arena`: the same for the same seed,

@@ -13,7 +13,7 @@
 
 use boidspe_shared::messages::UavState;
 use boidspe_shared::rng::{self, Stream};
-use boidspe_shared::scenario::{Brain, Role, Scenario};
+use boidspe_shared::scenario::{Brain, Role, Scenario, turned_from_faces};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -70,16 +70,8 @@ impl ArenaView {
     }
 
     /// `dir` with each component that points into a face closer than the margin turned back.
-    fn reflect(&self, at: V3, mut dir: V3) -> V3 {
-        for axis in 0..3 {
-            if at[axis] - self.bounds_min[axis] < REFLECT_MARGIN && dir[axis] < 0.0 {
-                dir[axis] = -dir[axis];
-            }
-            if self.bounds_max[axis] - at[axis] < REFLECT_MARGIN && dir[axis] > 0.0 {
-                dir[axis] = -dir[axis];
-            }
-        }
-        dir
+    fn reflect(&self, at: V3, dir: V3) -> V3 {
+        turned_from_faces(at, dir, self.bounds_min, self.bounds_max, REFLECT_MARGIN)
     }
 }
 

@@ -38,6 +38,20 @@ pub enum Axis {
     Z,
 }
 
+/// `dir` with each component that points into a face of the box `[min, max]` nearer than
+/// `margin` to `at` turned back: how the scripted brains turn at the faces, and how a UAV spawned
+/// by a wall heads away from it.
+pub fn turned_from_faces(at: [f64; 3], mut dir: [f64; 3], min: [f64; 3], max: [f64; 3], margin: f64) -> [f64; 3] {
+    for axis in 0..3 {
+        let into_min = at[axis] - min[axis] < margin && dir[axis] < 0.0;
+        let into_max = max[axis] - at[axis] < margin && dir[axis] > 0.0;
+        if into_min || into_max {
+            dir[axis] = -dir[axis];
+        }
+    }
+    dir
+}
+
 impl Arena {
     /// Whether UAVs move along x, y, z.
     pub fn free_axes(&self) -> [bool; 3] {

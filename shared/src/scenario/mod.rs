@@ -21,7 +21,7 @@ mod source;
 mod team;
 
 pub use algorithm_keys::AlgorithmKeys;
-pub use arena::{Arena, Axis, DEFAULT_BOUNDS_MAX, DEFAULT_BOUNDS_MIN, Obstacle, SPAWN_INSET};
+pub use arena::{Arena, Axis, DEFAULT_BOUNDS_MAX, DEFAULT_BOUNDS_MIN, Obstacle, SPAWN_INSET, turned_from_faces};
 pub use controller::{Controller, CourseSpeed, Herding};
 pub use episode::{CollisionClass, Episode, Target};
 pub use error::{ErrorKind, ScenarioError};
