@@ -250,6 +250,14 @@ pub struct Reporting {
     pub timing: bool,
 }
 
+/// Writes the run's resolved scenario whole or not at all: an external brain polls for this file
+/// and must never read it empty or cut short (a plain write truncates first).
+fn write_resolved_scenario(path: &Path, text: &str) -> std::io::Result<()> {
+    let part = path.with_extension("toml.part");
+    std::fs::write(&part, text)?;
+    std::fs::rename(&part, path)
+}
+
 /// Runs `scenario` in `dir` (created) as run `run_id`: writes the resolved scenario, starts the
 /// stages, prints and tabulates the episodes, stops and reaps the stages, and removes the run's
 /// shared memory, reporting as `reporting` says. With
@@ -278,7 +286,7 @@ pub fn run(
         Some(_) => std::fs::read_to_string(&scenario_path).map_err(|e| io("cannot read the run's scenario", e))?,
         None => {
             let text = scenario.to_toml();
-            std::fs::write(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
+            write_resolved_scenario(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
             text
         }
     };
@@ -490,7 +498,7 @@ pub fn run_rollout(
     std::fs::create_dir_all(dir).map_err(|e| io(&format!("cannot create {}", dir.display()), e))?;
     let scenario_path = dir.join("scenario.toml");
     let text = scenario.to_toml();
-    std::fs::write(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
+    write_resolved_scenario(&scenario_path, &text).map_err(|e| io("cannot write the resolved scenario", e))?;
     let bin_dir = stage_binaries(true)?;
     let ctx = StageContext::from_text(run_id, &text, &scenario_path, dir).map_err(|e| RunFailure::Io(e.to_string()))?;
     let follower = Follower::<ipc::Service>::new(&ctx, &hosting.pipelines)?;
