@@ -3,7 +3,8 @@
 # self-play (scenarios/self-play-{1v1,4v1}.toml), the same pursuers without self-play (the same
 # scenario with a linear evader throughout, as many episodes) and without the bio-inspired module,
 # then evaluates them 5 trials × 20 episodes (1v1 against the linear, the random and the
-# self-play-trained evader) beside the scripted baselines; trains the 1-D self-play
+# self-play-trained evader; the 1v1 pair again over 500 episodes against the last two) beside the
+# scripted baselines; trains the 1-D self-play
 # (scenarios/self-play-1d.toml) for the paper's Figs. 7–8; writes docs/reproduction.md (with the
 # paper's published figures beside ours) and trajectory plots into docs/results/plots/.
 set -euo pipefail
@@ -166,6 +167,30 @@ for evader in linear random self-play; do
     cell[nsp-$evader]=$(evaluate 1v1 "table-nsp-$evader" "boids-pe:${dir[no-self-play-1v1]}/pursuer.weights" "$evader")
 done
 tables_s=$(took "$t0" "$(now)")
+# Self-play against none, beyond the tables' noise: the same two 1v1 pursuers against the random
+# and the self-play-trained evader over 25 trials x 20 episodes (the first five trials are the
+# tables'; both pursuers meet the same initial states).
+# captures_of_500 SETTING NAME PURSUER EVADER: the captures of 25 trials x 20 episodes.
+captures_of_500() {
+    eval_scenario "$@" > "$runs/$2.toml"
+    local out
+    out=$("$orch" eval "$runs/$2.toml" --runs-dir "$runs" --trials 25 | run_dir_of)
+    awk -F, 'NR > 1 { s += $3 } END { print s }' "$out/eval.csv"
+}
+declare -A of500
+t0=$(now)
+for evader in random self-play; do
+    of500[sp-$evader]=$(captures_of_500 1v1 "compare-sp-$evader" "boids-pe:${dir[sp-1v1]}/pool/pursuer.weights" "$evader")
+    of500[nsp-$evader]=$(captures_of_500 1v1 "compare-nsp-$evader" "boids-pe:${dir[no-self-play-1v1]}/pursuer.weights" "$evader")
+done
+compare_s=$(took "$t0" "$(now)")
+# compare_row EVADER LABEL: a row of the comparison, with one standard deviation of the difference
+# of two binomial counts of 500, sqrt(500 p1 (1 - p1) + 500 p2 (1 - p2)).
+compare_row() {
+    awk -v a="${of500[sp-$1]}" -v b="${of500[nsp-$1]}" -v label="$2" 'BEGIN {
+        p = a / 500; q = b / 500; sd = sqrt(500 * p * (1 - p) + 500 * q * (1 - q))
+        printf "| %s | %d | %d | %+d | %.1f |\n", label, a, b, a - b, sd }'
+}
 # Table 5's bound: the episodes of its seeds in which a pursuer flying straight at full speed could
 # hold the capture before an evader that flies straight to the safe area arrives
 # (scripts/capture-bound.py --straight-to-target; numpy from .venv).
@@ -270,6 +295,18 @@ phases_table() {
     echo "$table5_bound of Table 5's 100 episodes (\`scripts/capture-bound.py --straight-to-target\` on Table 5's"
     echo "seeds and spawn boxes): the spawn boxes put the evader nearer the safe area than the pursuer, so"
     echo "a self-play evader that learned its task leaves nothing to capture."
+    echo
+    echo "## Self-play against none, 500 episodes each"
+    echo
+    echo "The same two 1v1 pursuers as Tables 4 and 5, 25 trials × 20 episodes each (trial k seeded"
+    echo "derive_seed(2024, k); the first five are the tables'), both meeting the same initial states;"
+    echo "$compare_s s. A difference counts once it is well beyond one standard deviation of the difference of"
+    echo "two binomial counts (the last column)."
+    echo
+    echo "| evader | with self-play, captures of 500 | without self-play | difference | one sd of the difference |"
+    echo "|---|---:|---:|---:|---:|"
+    compare_row random "random motion (Table 4)"
+    compare_row self-play "the self-play-trained evader (Table 5)"
     echo
     echo "## Table 6: captures per trial of 20 against the linear evader"
     echo
