@@ -28,6 +28,10 @@ budget() { awk '$1 == "steps" && $2 == "=" { print $3 }' "scenarios/self-play-$1
 # A pursuer that learns alone sees relative positions in 2 cm units, as the learning results'
 # pursuers alone do (docs/results/learning.md, task A by unit); its evaluation flies it so too.
 alone_unit="relative_unit_m = 0.02"
+# ... and, as there, flies under the face brake and is paid the capture hold's progress.
+alone_brake="face_brake_s = 0.6"
+alone_hold_gain="hold_gain = 60.0"
+declare -A alone_episodes
 
 # --- Training -------------------------------------------------------------------------------
 # train SETTING (1v1 or 4v1): self-play with scenarios/self-play-SETTING.toml, then the same
@@ -46,11 +50,19 @@ train() {
     dir[sp-$setting]=$("$orch" up "scenarios/self-play-$setting.toml" --runs-dir "$runs" | run_dir_of)
     secs[sp-$setting]=$(took "$t0" "$(now)")
     episodes[$setting]=$(($(wc -l < "${dir[sp-$setting]}/episodes.csv") - 1))
+    # Its self-play run's episodes last up to 10 s, the pursuer alone's 20 s.
+    if [ "$setting" = 1v1 ]; then alone_episodes[$setting]=2400; else alone_episodes[$setting]=$((episodes[$setting] / 2)); fi
     without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
+    # DDPG without the module learns as the pursuer alone of docs/results/learning.md's task B: on
+    # the evaluation's rules (a 5 s hold within 20 s), paid the hold's progress (`hold_gain`), under
+    # the face brake; 1v1 for task B's 2400 episodes, 4v1 for about its self-play run's steps.
     without_self_play "$setting" "train-$setting-no-module" |
         sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' \
             -e 's/^boids_weight = .*/boids_weight = 0.0/' -e '/^action_penalty = /d' -e "/^# Its action adds to the module's command/d" \
-            -e "s/^\[learner\]$/&\n$alone_unit/" > "$runs/no-module-$setting.toml"
+            -e "s/^\[learner\]$/&\n$alone_unit/" -e "s/^\[controller\]$/&\n$alone_brake/" -e "s/^\[reward\]$/&\n$alone_hold_gain/" \
+            -e 's/^hold_s = .*/hold_s = 5.0/' -e 's/^max_s = .*/max_s = 20.0/' -e "s/^episodes = .*/episodes = ${alone_episodes[$setting]}/" \
+            > "$runs/no-module-$setting.toml"
+    grep -q "^$alone_brake" "$runs/no-module-$setting.toml" && grep -q "^$alone_hold_gain" "$runs/no-module-$setting.toml"
     for kind in no-self-play no-module; do
         t0=$(now)
         dir[$kind-$setting]=$("$orch" up "$runs/$kind-$setting.toml" --runs-dir "$runs" | run_dir_of)
@@ -88,7 +100,7 @@ scenario_value() { awk -v k="$2" '$1 == k && $2 == "=" { v = $3 } END { print (v
 # actor:<weights> (an actor with no target of its own).
 eval_scenario() {
     local setting=$1 name=$2 pursuer=$3 evader=$4 sp=scenarios/self-play-$1.toml
-    local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false unit=""
+    local pw=1.0 aw=0.0 bw=0.0 pbrain pweights="" ebrain eweights="" target="" record=false unit="" brake=""
     case $pursuer in
         pure-pursuit) pbrain=pure-pursuit ;;
         module) pbrain=hover pw=0.0 aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight) ;;
@@ -96,7 +108,7 @@ eval_scenario() {
             pbrain=actor pweights="weights = \"${pursuer#boids-pe:}\""
             pw=$(scenario_value "$setting" policy_weight) aw=$(scenario_value "$setting" apollonius_weight) bw=$(scenario_value "$setting" boids_weight)
             ;;
-        no-module:*) pbrain=actor pweights="weights = \"${pursuer#no-module:}\"" unit=$alone_unit ;;
+        no-module:*) pbrain=actor pweights="weights = \"${pursuer#no-module:}\"" unit=$alone_unit brake=$alone_brake ;;
     esac
     case $evader in
         linear | random) ebrain=$evader ;;
@@ -130,6 +142,7 @@ record = $record
 policy_weight = $pw
 boids_weight = $bw
 apollonius_weight = $aw
+$brake
 
 [learner]
 $(grep '^hidden = ' "$sp")
@@ -247,9 +260,12 @@ phases_table() {
     echo "  20 s gives the learners too few successes to gate on)."
     echo "- **Without self-play** (1v1: ${secs[no-self-play-1v1]} s, 4v1: ${secs[no-self-play-4v1]} s): the same scenario, networks and"
     echo "  rules, the pursuers learning in as many episodes as the self-play run played (1v1: ${episodes[1v1]}, 4v1:"
-    echo "  ${episodes[4v1]}) against the linear evader. **DDPG without the module**: the same, the actor alone"
-    echo "  (1v1: ${secs[no-module-1v1]} s, 4v1: ${secs[no-module-4v1]} s), relative positions in 2 cm units (\`[learner]"
-    echo "  relative_unit_m = 0.02\`, as the pursuers alone of \`docs/results/learning.md\`)."
+    echo "  ${episodes[4v1]}) against the linear evader. **DDPG without the module**: the actor alone, trained"
+    echo "  as the pursuer alone of \`docs/results/learning.md\`'s task B: on the evaluation's rules (5 s hold"
+    echo "  within 20 s), paid the hold's progress (\`[reward] hold_gain = 60\`), flying under the controller's"
+    echo "  face brake (\`[controller] face_brake_s = 0.6\`, a velocity cap near a face that does no pursuit; in its"
+    echo "  evaluation too), relative positions in 2 cm units; 1v1: ${alone_episodes[1v1]} episodes, ${secs[no-module-1v1]} s;"
+    echo "  4v1: ${alone_episodes[4v1]} episodes (about its self-play run's steps), ${secs[no-module-4v1]} s."
     echo "- **The self-play-trained evader** is the pool's last evader (\`pool/evader.weights\`); reaching its"
     echo "  safe area ends an episode uncaptured."
     echo "- **1-D** (\`scenarios/self-play-1d.toml\`, ${secs[sp-1d]} s, $(budget 1d) steps): both UAVs move along x only (rapier"
