@@ -52,7 +52,7 @@ episodes=$((100 * ${#seeds[@]}))
     echo "  \`[controller] course_speed = \"commanded\"\` (the striker meets the evader's course at the evader's"
     echo "  estimated command speed, not its top speed: \`docs/controller.md\`)."
     echo "- Each cell: \`orchestrator eval\` with the scenario's seed set to the row's (5 trials × 20"
-    echo "  episodes, exploration off); the two arms meet the same initial states. Capture: within 0.2 m"
+    echo "  episodes, exploration off); the three arms meet the same initial states. Capture: within 0.2 m"
     echo "  for 0.5 s; 20 s episodes; evader 0.65 m/s, pursuers 0.5 m/s."
     echo
     echo "| seed | scripted, captures of 100 | scripted, commanded course speed | learned, captures of 100 |"
