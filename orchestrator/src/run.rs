@@ -623,7 +623,40 @@ fn clean_domain(run_id: &str) {
 
 #[cfg(test)]
 mod tests {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
     use super::*;
+
+    /// Regression: an external brain read the run's scenario file between `std::fs::write`'s
+    /// truncation and its write, and refused it as empty (python/tests/test_vector.py in CI).
+    #[test]
+    fn a_reader_never_sees_the_resolved_scenario_empty_or_cut_short() {
+        let dir = std::env::temp_dir().join(format!("boidspe-resolved-scenario-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("scenario.toml");
+        let text = "name = \"rewritten\"\n".repeat(20_000);
+        write_resolved_scenario(&path, &text).unwrap();
+        let written = AtomicBool::new(false);
+        let reads = std::thread::scope(|s| {
+            let reader = s.spawn(|| {
+                let mut reads = 0;
+                while !written.load(Ordering::Relaxed) {
+                    let read = std::fs::read_to_string(&path).expect("the file stays in place");
+                    assert_eq!(read.len(), text.len(), "a read of the scenario file mid-write");
+                    reads += 1;
+                }
+                reads
+            });
+            for _ in 0..200 {
+                write_resolved_scenario(&path, &text).unwrap();
+            }
+            written.store(true, Ordering::Relaxed);
+            reader.join().unwrap()
+        });
+        assert!(reads > 0);
+        assert!(!dir.join("scenario.toml.part").exists(), "no part file left behind");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn an_episode_row_reads_back_to_the_same_row() {
