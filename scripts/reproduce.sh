@@ -25,12 +25,15 @@ took() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.0f", b - a }'; }
 run_dir_of() { sed -n 's/^run: //p' | tail -1; }
 # budget SETTING: the self-play scenario's step budget, as 500,000.
 budget() { awk '$1 == "steps" && $2 == "=" { print $3 }' "scenarios/self-play-$1.toml" | sed ':a; s/\B[0-9]\{3\}\>/,&/; ta'; }
-# A pursuer that learns alone sees relative positions in 2 cm units, as the learning results'
-# pursuers alone do (docs/results/learning.md, task A by unit); its evaluation flies it so too.
-alone_unit="relative_unit_m = 0.02"
-# ... and, as there, flies under the face brake and is paid the capture hold's progress.
-alone_brake="face_brake_s = 0.6"
-alone_hold_gain="hold_gain = 60.0"
+# A pursuer that learns alone is trained and flown as the learning results' task B
+# (scenarios/train-1v1-linear-no-module.toml, docs/results/learning.md): relative positions in its
+# unit, under its face brake, paid its capture hold's progress; its evaluation flies it so too.
+task_b=scenarios/train-1v1-linear-no-module.toml
+task_b_line() { grep -m1 "^$1 = " "$task_b"; }
+alone_unit=$(task_b_line relative_unit_m)
+alone_brake=$(task_b_line face_brake_s)
+alone_hold_gain=$(task_b_line hold_gain)
+task_b_episodes=$(task_b_line episodes | sed 's/.* = //')
 declare -A alone_episodes
 
 # --- Training -------------------------------------------------------------------------------
@@ -51,11 +54,11 @@ train() {
     secs[sp-$setting]=$(took "$t0" "$(now)")
     episodes[$setting]=$(($(wc -l < "${dir[sp-$setting]}/episodes.csv") - 1))
     # Its self-play run's episodes last up to 10 s, the pursuer alone's 20 s.
-    if [ "$setting" = 1v1 ]; then alone_episodes[$setting]=2400; else alone_episodes[$setting]=$((episodes[$setting] / 2)); fi
+    if [ "$setting" = 1v1 ]; then alone_episodes[$setting]=$task_b_episodes; else alone_episodes[$setting]=$((episodes[$setting] / 2)); fi
     without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
     # DDPG without the module learns as the pursuer alone of docs/results/learning.md's task B: on
     # the evaluation's rules (a 5 s hold within 20 s), paid the hold's progress (`hold_gain`), under
-    # the face brake; 1v1 for task B's 2400 episodes, 4v1 for about its self-play run's steps.
+    # the face brake; 1v1 for as many episodes as task B, 4v1 for about its self-play run's steps.
     without_self_play "$setting" "train-$setting-no-module" |
         sed -e 's/^policy_weight = .*/policy_weight = 1.0/' -e 's/^apollonius_weight = .*/apollonius_weight = 0.0/' \
             -e 's/^boids_weight = .*/boids_weight = 0.0/' -e '/^action_penalty = /d' -e "/^# Its action adds to the module's command/d" \
@@ -163,10 +166,15 @@ EOF
 }
 # evaluate SETTING NAME PURSUER EVADER: prints "a, b, c, d, e (min~max)", the captures per trial,
 # and keeps the plots of the first episode of a recorded evaluation.
+# eval_run SETTING NAME PURSUER EVADER [TRIALS]: evaluates that cell over TRIALS (5) trials of 20
+# episodes and prints the evaluation's run directory.
+eval_run() {
+    eval_scenario "$1" "$2" "$3" "$4" > "$runs/$2.toml"
+    "$orch" eval "$runs/$2.toml" --runs-dir "$runs" --trials "${5:-5}" | run_dir_of
+}
 evaluate() {
-    eval_scenario "$@" > "$runs/$2.toml"
     local out f
-    out=$("$orch" eval "$runs/$2.toml" --runs-dir "$runs" | run_dir_of)
+    out=$(eval_run "$@")
     for f in "$out"/trial-1/plots/arena0-episode0*.png; do
         if [ -e "$f" ]; then cp "$f" "$plots/$2-$(basename "$f")"; fi
     done
@@ -185,9 +193,8 @@ tables_s=$(took "$t0" "$(now)")
 # tables'; both pursuers meet the same initial states).
 # captures_of_500 SETTING NAME PURSUER EVADER: the captures of 25 trials x 20 episodes.
 captures_of_500() {
-    eval_scenario "$@" > "$runs/$2.toml"
     local out
-    out=$("$orch" eval "$runs/$2.toml" --runs-dir "$runs" --trials 25 | run_dir_of)
+    out=$(eval_run "$@" 25)
     awk -F, 'NR > 1 { s += $3 } END { print s }' "$out/eval.csv"
 }
 declare -A of500
