@@ -3,13 +3,14 @@
 
     scripts/capture-bound.py SCENARIO [--trials N] [--episodes M]
 
-SCENARIO is a 1v1 scenario whose evader does not react to the pursuer (`brain = "linear"` or
-`"hover"`), so that its path is the same whatever the pursuer does (but for the pursuer's wake
-and contact). The script evaluates it as `orchestrator eval` does, on the same seeds, with the
-pursuer hovering where it spawned and a capture radius too small to end an episode, recorded,
-so that every evader path is known up to the time limit or the evader's own crash. Then for each
-episode it asks whether a pursuer that flies straight at its maximum speed from its first tick
-(no acceleration, no drag, no wake) could come within the scenario's capture radius of that path
+SCENARIO is a 1v1 scenario whose evader does not react to the pursuer (`brain = "linear"`,
+`"random"`, whose seeded headings depend on its own position alone, or `"hover"`), so that its
+path is the same whatever the pursuer does (but for the pursuer's wake and contact). The script
+evaluates it as `orchestrator eval` does, on the same seeds, with the pursuer hovering where it
+spawned and a capture radius too small to end an episode, recorded, so that every evader path is
+known up to the time limit or the evader's own crash. Then for each episode it asks whether a
+pursuer that flies straight at its maximum speed from its first tick (no acceleration, no drag,
+no wake) could come within the scenario's capture radius of that path
 and stay there for `hold_s` before the time limit, or before the evader crashes: a pursuer at
 least as fast as the evader can hold once it is there, so the earliest such meeting plus the
 hold decides. Prints one line: the episodes and how many the bound allows.
@@ -116,7 +117,7 @@ def main() -> None:
     if sorted(roles) != ["evader", "pursuer"] or any(t.get("count", 1) != 1 for t in teams):
         sys.exit(f"{args.scenario}: the bound is for one pursuer and one evader")
     evader = teams[roles.index("evader")]
-    if evader.get("brain", "hover") not in ("linear", "hover"):
+    if evader.get("brain", "hover") not in ("linear", "random", "hover"):
         sys.exit(f"{args.scenario}: the evader's brain is {evader['brain']!r}; the bound needs one that does not react")
     pursuer_speed = teams[roles.index("pursuer")]["max_speed"]
     episode = scenario["episode"]
