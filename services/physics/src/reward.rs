@@ -2,10 +2,12 @@
 //!
 //! One pursuer (Eq. 3): `r = k (d_{t−1} − d_t) − R·[d_t > D_f] + R_f·[d_t < D_n]` (a bracket is 1
 //! where its condition holds), the evader −r.
-//! Several (Eqs. 4–7): pursuer i gets r_i + r_g with
+//! Several (Eqs. 4–7, `[reward] pursuers = "team"`): pursuer i gets r_i + r_g with
 //! r_i = Σ_{j≠i} k_1 r_1(d_ij) + k_2 r_2(d_ie), r_1(d) = −R_r if d ≤ x_1 else −a·d,
 //! r_2(d) = β / (d + α), r_g = ρ / (d_ce + γ) (d_ce: the pursuers' centroid to the evader); the
 //! evader gets minus the pursuers' mean (the paper names no evader reward for this case).
+//! With `pursuers = "each"`, pursuer i gets Eq. 3 for its own distance d_ie plus
+//! Σ_{j≠i} k_1 r_1(d_ij), the evader minus their mean.
 //! Where the episode sets an evader target (self-play), the evader also gets
 //! target_gain·(d^T_{t−1} − d^T_t) for closing on it, and +target_reward on reaching it (−it to
 //! every pursuer).
@@ -16,7 +18,7 @@
 //! pursuer is not charged for the evader's crash into a wall, nor the other way round).
 
 use boidspe_shared::messages::Outcome;
-use boidspe_shared::scenario::{Reward, Role, Scenario};
+use boidspe_shared::scenario::{PursuersReward, Reward, Role, Scenario};
 
 use crate::arena::Arena;
 use crate::math::DVec3;
@@ -26,7 +28,7 @@ pub struct Rewards {
     params: Reward,
     pursuers: Vec<usize>,
     evader: usize,
-    /// d_{t−1} of each arena's single pursuer (Eq. 3).
+    /// Eq. 3's d_{t−1} of each pursuer, arena by arena (`pursuers.len()` per arena).
     last_distance: Vec<f64>,
     /// The evader's target centre, and the evader's last distance to it in each arena.
     target: Option<DVec3>,
@@ -42,11 +44,12 @@ impl Rewards {
     pub fn new(s: &Scenario) -> Self {
         let roles: Vec<Role> = s.uav_teams().map(|t| t.role).collect();
         let arenas = s.arena.count as usize;
+        let pursuers: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == Role::Pursuer).collect();
         Self {
             params: s.reward,
-            pursuers: (0..roles.len()).filter(|&i| roles[i] == Role::Pursuer).collect(),
+            last_distance: vec![0.0; arenas * pursuers.len()],
+            pursuers,
             evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
-            last_distance: vec![0.0; arenas],
             target: s.episode.evader_target.map(|t| DVec3::from_array(t.center)),
             last_target_distance: vec![0.0; arenas],
             last_hold: vec![0.0; arenas],
@@ -68,7 +71,10 @@ impl Rewards {
     }
 
     fn start_at(&mut self, index: usize) {
-        self.last_distance[index] = self.positions[self.pursuers[0]].distance(self.positions[self.evader]);
+        let n = self.pursuers.len();
+        for (k, &i) in self.pursuers.iter().enumerate() {
+            self.last_distance[index * n + k] = self.positions[i].distance(self.positions[self.evader]);
+        }
         if let Some(target) = self.target {
             self.last_target_distance[index] = self.positions[self.evader].distance(target);
         }
@@ -92,34 +98,38 @@ impl Rewards {
     fn step_at(&mut self, index: usize, outcome: Option<Outcome>, hold: f32, touched: u64, out: &mut [f32]) {
         let p = &self.params;
         let evader = self.positions[self.evader];
+        let n = self.pursuers.len();
+        // Eq. 3 for pursuer k, at distance d.
+        let mut alone = |k: usize, d: f64| {
+            let last = std::mem::replace(&mut self.last_distance[index * n + k], d);
+            p.distance_gain * (last - d) - if d > p.far_distance { p.far_penalty } else { 0.0 }
+                + if d < p.near_distance { p.near_reward } else { 0.0 }
+        };
+        let spacing = |i: usize| -> f64 {
+            let me = self.positions[i];
+            self.pursuers
+                .iter()
+                .filter(|&&j| j != i)
+                .map(|&j| {
+                    let d = me.distance(self.positions[j]);
+                    if d <= p.repulsion_distance { -p.repulsion_penalty } else { -p.spread_gain * d }
+                })
+                .sum()
+        };
+        let centroid = self.pursuers.iter().map(|&j| self.positions[j]).sum::<DVec3>() / n as f64;
+        let global = p.global_rho / (centroid.distance(evader) + p.global_gamma);
         let mut pursuer_sum = 0.0;
-        if let [only] = self.pursuers[..] {
-            let d = self.positions[only].distance(evader);
-            let r = p.distance_gain * (self.last_distance[index] - d)
-                - if d > p.far_distance { p.far_penalty } else { 0.0 }
-                + if d < p.near_distance { p.near_reward } else { 0.0 };
-            self.last_distance[index] = d;
-            out[only] = r as f32;
-            pursuer_sum = r;
-        } else {
-            let centroid = self.pursuers.iter().map(|&i| self.positions[i]).sum::<DVec3>() / self.pursuers.len() as f64;
-            let global = p.global_rho / (centroid.distance(evader) + p.global_gamma);
-            for &i in &self.pursuers {
-                let me = self.positions[i];
-                let spacing: f64 = self
-                    .pursuers
-                    .iter()
-                    .filter(|&&j| j != i)
-                    .map(|&j| {
-                        let d = me.distance(self.positions[j]);
-                        if d <= p.repulsion_distance { -p.repulsion_penalty } else { -p.spread_gain * d }
-                    })
-                    .sum();
-                let approach = p.approach_beta / (me.distance(evader) + p.approach_alpha);
-                let r = p.local_k1 * spacing + p.local_k2 * approach + global;
-                out[i] = r as f32;
-                pursuer_sum += r;
-            }
+        for (k, &i) in self.pursuers.iter().enumerate() {
+            let d = self.positions[i].distance(evader);
+            let r = match (n, p.pursuers) {
+                (1, _) => alone(k, d),
+                (_, PursuersReward::Each) => alone(k, d) + p.local_k1 * spacing(i),
+                (_, PursuersReward::Team) => {
+                    p.local_k1 * spacing(i) + p.local_k2 * p.approach_beta / (d + p.approach_alpha) + global
+                }
+            };
+            out[i] = r as f32;
+            pursuer_sum += r;
         }
         let pursuer_mean = pursuer_sum / self.pursuers.len() as f64;
         let mut evader_own = 0.0;
@@ -233,6 +243,32 @@ mod tests {
         assert!(out[2] > -1.0, "and not the evader, which touched nothing: {out:?}");
         r.step_at(0, Some(Outcome::Crash), 0.0, 0b100, &mut out);
         assert!(out[0] > -1.0 && out[1] > -1.0 && out[2] < -9.0, "the evader's crash is its own: {out:?}");
+    }
+
+    #[test]
+    fn each_pursuer_alone_is_paid_eq_3_for_its_own_distance_and_the_spacing() {
+        let text =
+            "[reward]\npursuers = \"each\"\n[[team]]\nrole = \"pursuer\"\ncount = 2\n[[team]]\nrole = \"evader\"\n";
+        let mut r = Rewards::new(&Scenario::parse(text, Path::new("r.toml")).unwrap());
+        // Pursuers 2 m and 1 m from the evader.
+        r.positions = vec![DVec3::new(-2.0, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0), DVec3::ZERO];
+        r.start_at(0);
+        // The first closes 0.1 m, the second loses 0.05 m; they end 0.85 m apart (beyond x_1).
+        r.positions[0].x = -1.9;
+        r.positions[1].x = -1.05;
+        let mut out = [0.0; 3];
+        r.step_at(0, None, 0.0, 0, &mut out);
+        let (first, second) = (10.0 * 0.1 - 0.01 * 0.85, -10.0 * 0.05 - 0.01 * 0.85);
+        assert!((f64::from(out[0]) - first).abs() < 1e-5, "{out:?} vs {first}");
+        assert!((f64::from(out[1]) - second).abs() < 1e-5, "{out:?} vs {second}");
+        assert!((f64::from(out[2]) + (first + second) / 2.0).abs() < 1e-5, "{out:?}");
+        // Within D_n of the evader and staying put: R_f and the spacing only, no level for being
+        // near (Eqs. 5 and 7 would pay about 0.9 a tick here).
+        r.positions[1].x = -0.1;
+        r.step_at(0, None, 0.0, 0, &mut out);
+        r.step_at(0, None, 0.0, 0, &mut out);
+        let still = 0.1 - 0.01 * 1.8;
+        assert!((f64::from(out[1]) - still).abs() < 1e-5, "{out:?} vs {still}");
     }
 
     #[test]

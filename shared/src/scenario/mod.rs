@@ -28,7 +28,7 @@ pub use error::{ErrorKind, ScenarioError};
 pub use learner::{ActionSpace, Exploration, LearnMode, Learner};
 pub use physics::{AttitudeRate, Boundary, Downwash, Flight, Physics, QUADROTOR_VELOCITY_LAG_S};
 pub use restart::{Restart, RestartPolicy};
-pub use reward::Reward;
+pub use reward::{PursuersReward, Reward};
 pub use run::{DEFAULT_POLL_SPINS, Run};
 pub use scale::Scale;
 pub use self_play::{GateForm, Opponent, SelfPlay};

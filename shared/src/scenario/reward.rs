@@ -5,12 +5,27 @@ use serde::{Deserialize, Serialize};
 use super::episode::Episode;
 use super::error::{ErrorKind, ScenarioError};
 use super::learner::Learner;
-use super::source::{S, Source, in_range, positive};
+use super::source::{S, Source, in_range, opt, positive};
+
+/// How several pursuers are paid (`[reward] pursuers`); one pursuer always gets Eq. 3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PursuersReward {
+    /// The paper's Eqs. 4–7: spacing, approach and the centroid's approach, levels paid each tick.
+    Team,
+    /// Each pursuer Eq. 3 for its own distance to the evader, as if it were alone, plus k_1 times
+    /// Eq. 4's spacing: progress is paid, not nearness, so a capture is worth more than staying
+    /// near (Eqs. 5 and 7 pay up to β/α + ρ/γ a tick near the evader, a stream that a capture
+    /// ends).
+    Each,
+}
 
 /// `[reward]`: the paper's Eq. 3 (1v1) and Eqs. 4–7 (many-vs-one). The paper gives no values;
 /// these defaults are ours (scenarios/README.md says why).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Reward {
+    /// How several pursuers are paid.
+    pub pursuers: PursuersReward,
     /// Eq. 3's k: reward per metre closed on the evader in a tick.
     pub distance_gain: f64,
     /// Eq. 3's D_f and R: farther than this, −R per tick.
@@ -52,6 +67,7 @@ pub struct Reward {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawReward {
+    pub(super) pursuers: Option<S<PursuersReward>>,
     pub(super) distance_gain: Option<S<f64>>,
     pub(super) far_distance: Option<S<f64>>,
     pub(super) far_penalty: Option<S<f64>>,
@@ -82,6 +98,7 @@ pub(super) fn validate_reward(source: &Source, raw: RawReward, episode: &Episode
         value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v))
     };
     Ok(Reward {
+        pursuers: opt(&raw.pursuers, PursuersReward::Team),
         distance_gain: number(&raw.distance_gain, "distance_gain", 10.0)?,
         far_distance: length(&raw.far_distance, "far_distance", 3.0)?,
         far_penalty: number(&raw.far_penalty, "far_penalty", 0.01)?,
