@@ -6,8 +6,8 @@
 //! r_i = Σ_{j≠i} k_1 r_1(d_ij) + k_2 r_2(d_ie), r_1(d) = −R_r if d ≤ x_1 else −a·d,
 //! r_2(d) = β / (d + α), r_g = ρ / (d_ce + γ) (d_ce: the pursuers' centroid to the evader); the
 //! evader gets minus the pursuers' mean (the paper names no evader reward for this case).
-//! With `pursuers = "each"`, pursuer i gets Eq. 3 for its own distance d_ie plus
-//! Σ_{j≠i} k_1 r_1(d_ij), the evader minus their mean.
+//! With `pursuers = "each"`, pursuer i gets Eq. 3 for its own distance d_ie, the evader minus
+//! their mean.
 //! Where the episode sets an evader target (self-play), the evader also gets
 //! target_gain·(d^T_{t−1} − d^T_t) for closing on it, and +target_reward on reaching it (−it to
 //! every pursuer).
@@ -121,12 +121,10 @@ impl Rewards {
         let mut pursuer_sum = 0.0;
         for (k, &i) in self.pursuers.iter().enumerate() {
             let d = self.positions[i].distance(evader);
-            let r = match (n, p.pursuers) {
-                (1, _) => alone(k, d),
-                (_, PursuersReward::Each) => alone(k, d) + p.local_k1 * spacing(i),
-                (_, PursuersReward::Team) => {
-                    p.local_k1 * spacing(i) + p.local_k2 * p.approach_beta / (d + p.approach_alpha) + global
-                }
+            let r = if n == 1 || p.pursuers == PursuersReward::Each {
+                alone(k, d)
+            } else {
+                p.local_k1 * spacing(i) + p.local_k2 * p.approach_beta / (d + p.approach_alpha) + global
             };
             out[i] = r as f32;
             pursuer_sum += r;
@@ -246,29 +244,28 @@ mod tests {
     }
 
     #[test]
-    fn each_pursuer_alone_is_paid_eq_3_for_its_own_distance_and_the_spacing() {
+    fn each_pursuer_is_paid_eq_3_for_its_own_distance_as_if_alone() {
         let text =
             "[reward]\npursuers = \"each\"\n[[team]]\nrole = \"pursuer\"\ncount = 2\n[[team]]\nrole = \"evader\"\n";
         let mut r = Rewards::new(&Scenario::parse(text, Path::new("r.toml")).unwrap());
         // Pursuers 2 m and 1 m from the evader.
         r.positions = vec![DVec3::new(-2.0, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0), DVec3::ZERO];
         r.start_at(0);
-        // The first closes 0.1 m, the second loses 0.05 m; they end 0.85 m apart (beyond x_1).
+        // The first closes 0.1 m, the second loses 0.05 m.
         r.positions[0].x = -1.9;
         r.positions[1].x = -1.05;
         let mut out = [0.0; 3];
         r.step_at(0, None, 0.0, 0, &mut out);
-        let (first, second) = (10.0 * 0.1 - 0.01 * 0.85, -10.0 * 0.05 - 0.01 * 0.85);
+        let (first, second) = (10.0 * 0.1, -10.0 * 0.05);
         assert!((f64::from(out[0]) - first).abs() < 1e-5, "{out:?} vs {first}");
         assert!((f64::from(out[1]) - second).abs() < 1e-5, "{out:?} vs {second}");
         assert!((f64::from(out[2]) + (first + second) / 2.0).abs() < 1e-5, "{out:?}");
-        // Within D_n of the evader and staying put: R_f and the spacing only, no level for being
-        // near (Eqs. 5 and 7 would pay about 0.9 a tick here).
+        // Within D_n of the evader and staying put: R_f alone, no level for being near (Eqs. 5
+        // and 7 would pay about 0.9 a tick here), and nothing for the pursuers' spacing.
         r.positions[1].x = -0.1;
         r.step_at(0, None, 0.0, 0, &mut out);
         r.step_at(0, None, 0.0, 0, &mut out);
-        let still = 0.1 - 0.01 * 1.8;
-        assert!((f64::from(out[1]) - still).abs() < 1e-5, "{out:?} vs {still}");
+        assert!((out[1] - 0.1).abs() < 1e-6 && out[0] == 0.0, "{out:?}");
     }
 
     #[test]

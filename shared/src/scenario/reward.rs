@@ -13,10 +13,9 @@ use super::source::{S, Source, in_range, opt, positive};
 pub enum PursuersReward {
     /// The paper's Eqs. 4–7: spacing, approach and the centroid's approach, levels paid each tick.
     Team,
-    /// Each pursuer Eq. 3 for its own distance to the evader, as if it were alone, plus k_1 times
-    /// Eq. 4's spacing: progress is paid, not nearness, so a capture is worth more than staying
-    /// near (Eqs. 5 and 7 pay up to β/α + ρ/γ a tick near the evader, a stream that a capture
-    /// ends).
+    /// Each pursuer Eq. 3 for its own distance to the evader, as if it were alone: progress is
+    /// paid, not nearness, so a capture is worth more than staying near (Eqs. 5 and 7 pay up to
+    /// β/α + ρ/γ a tick near the evader, a stream that a capture ends).
     Each,
 }
 
