@@ -172,14 +172,18 @@ eval_run() {
     eval_scenario "$1" "$2" "$3" "$4" > "$runs/$2.toml"
     "$orch" eval "$runs/$2.toml" --runs-dir "$runs" --trials "${5:-5}" | run_dir_of
 }
+# per_trial RUN_DIR: its evaluation's captures per trial, as "a, b, c, d, e (min~max)".
+per_trial() {
+    awk -F, 'NR > 1 { n = $3 + 0; c[NR - 1] = n; if (NR == 2 || n < min) min = n; if (NR == 2 || n > max) max = n }
+        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%d~%d)", s, min, max }' "$1/eval.csv"
+}
 evaluate() {
     local out f
     out=$(eval_run "$@")
     for f in "$out"/trial-1/plots/arena0-episode0*.png; do
         if [ -e "$f" ]; then cp "$f" "$plots/$2-$(basename "$f")"; fi
     done
-    awk -F, 'NR > 1 { n = $3 + 0; c[NR - 1] = n; if (NR == 2 || n < min) min = n; if (NR == 2 || n > max) max = n }
-        END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%d~%d)", s, min, max }' "$out/eval.csv"
+    per_trial "$out"
 }
 declare -A cell
 t0=$(now)
@@ -219,6 +223,30 @@ target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' scenarios/self-play
 eval_scenario 1v1 table5-bound pure-pursuit linear | sed "s/^end_on_collision = .*/&\n$target/" > "$runs/table5-bound.toml"
 table5_bound=$(.venv/bin/python scripts/capture-bound.py "$runs/table5-bound.toml" --straight-to-target |
     sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p')
+# Why 1v1 self-play's first capture phase is not won: the module alone (no learned action) against
+# the evader that phase met, the pool's phase-1 evader, under that phase's rules (capture held 0.5 s
+# within 10 s, the safe area ending an episode): how its episodes end, and how many of them end with
+# the evader's own crash (UAV 1 among those that touched something).
+sp1v1_target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' scenarios/self-play-1v1.toml)
+eval_scenario 1v1 phase2-module module "actor:${dir[sp-1v1]}/pool/1-evader-to-goal-evader.weights" |
+    sed -e 's/^hold_s = .*/hold_s = 0.5/' -e 's/^max_s = .*/max_s = 10.0/' -e "s/^end_on_collision = .*/&\n$sp1v1_target/" > "$runs/phase2-module.toml"
+phase2_module=$("$orch" eval "$runs/phase2-module.toml" --runs-dir "$runs" --trials 5 | run_dir_of)
+phase2_outcomes=$(cat "$phase2_module"/trial-*/episodes.csv | awk -F, '$1 != "arena" { o[$3]++; if ($3 == "crash" && $13 ~ /(^|;)1(;|$)/) e++ }
+    END { printf "%d captures, %d timeouts, %d crashes (%d of them the evader'"'"'s), %d reached the safe area", o["capture"], o["timeout"], o["crash"], e, o["reached"] }')
+# Table 4's ceiling: the random evader does not react to the pursuer (its seeded headings depend on
+# its own position alone), so capture-bound.py bounds its seeds too; and the module alone against
+# it, flown, flown with the downwash off, and kinematically (every UAV at its commanded velocity),
+# to tell the strategy's misses from the airframes'.
+eval_scenario 1v1 table4-bound pure-pursuit random > "$runs/table4-bound.toml"
+table4_bound=$(.venv/bin/python scripts/capture-bound.py "$runs/table4-bound.toml" |
+    sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p')
+t0=$(now)
+cell[module-random]=$(evaluate 1v1 table4-module module random)
+eval_scenario 1v1 table4-module-no-downwash module random | sed 's/^\[arena\]$/[physics]\ndownwash = "off"\n\n&/' > "$runs/table4-module-no-downwash.toml"
+cell[module-random-no-downwash]=$(per_trial "$("$orch" eval "$runs/table4-module-no-downwash.toml" --runs-dir "$runs" --trials 5 | run_dir_of)")
+eval_scenario 1v1 table4-module-kinematic module random > "$runs/table4-module-kinematic.toml"
+cell[module-random-kinematic]=$(per_trial "$("$orch" eval "$runs/table4-module-kinematic.toml" --runs-dir "$runs" --trials 5 --flight kinematic | run_dir_of)")
+table4_ceiling_s=$(took "$t0" "$(now)")
 t0=$(now)
 for setting in 1v1 4v1; do
     cell[pp-$setting]=$(evaluate "$setting" "table6-$setting-pure-pursuit" pure-pursuit linear)
@@ -312,6 +340,31 @@ phases_table() {
     echo "| 5 | the self-play-trained evader | ${cell[sp-self-play]} | ${cell[nsp-self-play]} | 7, 8, 8, 6, 9 (6~9) | 3, 4, 5, 3, 3 (3~5) |"
     echo
     echo "(The paper's Table 3 lists six figures for five trials.)"
+    echo
+    echo "Table 4's ceiling ($table4_ceiling_s s). The random evader does not react to the pursuer, so its paths are"
+    echo "known in advance: a pursuer flying straight at 0.5 m/s from its first tick could hold 0.2 m for"
+    echo "5 s in $table4_bound of Table 4's 100 episodes (\`scripts/capture-bound.py\` on its seeds). The module alone"
+    echo "(no learned action) against it, on the same seeds:"
+    echo
+    echo "| the module alone against the random evader | captures per trial of 20 |"
+    echo "|---|---|"
+    echo "| flown (as the tables) | ${cell[module-random]} |"
+    echo "| flown, downwash off (\`[physics] downwash = \"off\"\`) | ${cell[module-random-no-downwash]} |"
+    echo "| kinematic (\`orchestrator eval --flight kinematic\`: every UAV at its commanded velocity) | ${cell[module-random-kinematic]} |"
+    echo
+    echo "What the kinematic row captures and the flown one misses is the airframes': the evader turns every"
+    echo "second at the pursuer's own top speed, and the striker, level beside it at 0.15 m of the 0.2 m"
+    echo "radius, follows each turn a velocity lag late, with no speed to spare to make up the gap; when it"
+    echo "falls below a climbing evader, the evader's wake presses it down (the downwash-off row: how much of"
+    echo "it that is). Table 4's pursuers, a learned 0.3 × action over the module, capture about what the"
+    echo "module alone does."
+    echo
+    echo "Self-play's first capture phase (1v1, phase 2 above) met the evader of phase 1, which passed its gate"
+    echo "of 3 successes in 6 within its first episodes, and was never trained past its goal: phase 2's episodes"
+    echo "do not end at the goal, only at the safe area, and that evader flies on into the wall by its goal and"
+    echo "slides down it to the floor (a recorded trial, traced). The module alone (no learned action) against it,"
+    echo "under phase 2's rules (capture held 0.5 s within 10 s), 5 × 20 episodes: $phase2_outcomes."
+    echo "An evader that crashes ends the episode uncaptured, so the pursuer's phase passes its gate by chance or never."
     echo
     echo "Table 5's bound: against an evader that flies straight to the safe area at its full speed, a pursuer"
     echo "flying straight at its own (0.5 m/s) could hold 0.2 m for 5 s before the evader arrives in"
