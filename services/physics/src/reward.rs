@@ -116,15 +116,21 @@ impl Rewards {
                 })
                 .sum()
         };
-        let centroid = self.pursuers.iter().map(|&j| self.positions[j]).sum::<DVec3>() / n as f64;
-        let global = p.global_rho / (centroid.distance(evader) + p.global_gamma);
+        let team = n > 1 && p.pursuers == PursuersReward::Team;
+        // Eq. 7's r_g, the same for every pursuer of a team.
+        let global = if team {
+            let centroid = self.pursuers.iter().map(|&j| self.positions[j]).sum::<DVec3>() / n as f64;
+            p.global_rho / (centroid.distance(evader) + p.global_gamma)
+        } else {
+            0.0
+        };
         let mut pursuer_sum = 0.0;
         for (k, &i) in self.pursuers.iter().enumerate() {
             let d = self.positions[i].distance(evader);
-            let r = if n == 1 || p.pursuers == PursuersReward::Each {
-                alone(k, d)
-            } else {
+            let r = if team {
                 p.local_k1 * spacing(i) + p.local_k2 * p.approach_beta / (d + p.approach_alpha) + global
+            } else {
+                alone(k, d)
             };
             out[i] = r as f32;
             pursuer_sum += r;
