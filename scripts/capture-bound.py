@@ -10,10 +10,9 @@ evaluates it as `orchestrator eval` does, on the same seeds, with the pursuer ho
 spawned and a capture radius too small to end an episode, recorded, so that every evader path is
 known up to the time limit or the evader's own crash. Then for each episode it asks whether a
 pursuer that flies straight at its maximum speed from its first tick (no acceleration, no drag,
-no wake) could come within the scenario's capture radius of that path
-and stay there for `hold_s` before the time limit, or before the evader crashes: a pursuer at
-least as fast as the evader can hold once it is there, so the earliest such meeting plus the
-hold decides. Prints one line: the episodes and how many the bound allows.
+no wake) could come within the scenario's capture radius of that path and stay there for `hold_s`
+before the time limit, or before the evader crashes: a pursuer at least as fast as the evader can
+hold once it is there, so the earliest such meeting plus the hold decides. Prints one line: the episodes and how many the bound allows.
 
 With --straight-to-target the evader is not the scenario's: from where it spawned it flies straight
 at its maximum speed to the nearest point of the scenario's `[episode] evader_target` (the

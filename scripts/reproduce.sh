@@ -164,19 +164,26 @@ $eweights
 $(awk '/^role = "evader"/ { e = 1 } e && /^(max_speed|initial_speed|spawn_min|spawn_max) =/' "$sp")
 EOF
 }
-# evaluate SETTING NAME PURSUER EVADER: prints "a, b, c, d, e (min~max)", the captures per trial,
-# and keeps the plots of the first episode of a recorded evaluation.
+# eval_file NAME TRIALS [EVAL_ARGS...]: evaluates $runs/NAME.toml over TRIALS trials of 20 episodes
+# (`orchestrator eval` with EVAL_ARGS) and prints the evaluation's run directory.
+eval_file() {
+    local name=$1 trials=$2
+    shift 2
+    "$orch" eval "$runs/$name.toml" --runs-dir "$runs" --trials "$trials" "$@" | run_dir_of
+}
 # eval_run SETTING NAME PURSUER EVADER [TRIALS]: evaluates that cell over TRIALS (5) trials of 20
 # episodes and prints the evaluation's run directory.
 eval_run() {
     eval_scenario "$1" "$2" "$3" "$4" > "$runs/$2.toml"
-    "$orch" eval "$runs/$2.toml" --runs-dir "$runs" --trials "${5:-5}" | run_dir_of
+    eval_file "$2" "${5:-5}"
 }
 # per_trial RUN_DIR: its evaluation's captures per trial, as "a, b, c, d, e (min~max)".
 per_trial() {
     awk -F, 'NR > 1 { n = $3 + 0; c[NR - 1] = n; if (NR == 2 || n < min) min = n; if (NR == 2 || n > max) max = n }
         END { s = c[1]; for (i = 2; i in c; i++) s = s ", " c[i]; printf "%s (%d~%d)", s, min, max }' "$1/eval.csv"
 }
+# evaluate SETTING NAME PURSUER EVADER: prints "a, b, c, d, e (min~max)", the captures per trial,
+# and keeps the plots of the first episode of a recorded evaluation.
 evaluate() {
     local out f
     out=$(eval_run "$@")
@@ -221,16 +228,20 @@ compare_row() {
 ./scripts/setup.sh
 target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' scenarios/self-play-1v1.toml)
 eval_scenario 1v1 table5-bound pure-pursuit linear | sed "s/^end_on_collision = .*/&\n$target/" > "$runs/table5-bound.toml"
-table5_bound=$(.venv/bin/python scripts/capture-bound.py "$runs/table5-bound.toml" --straight-to-target |
-    sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p')
+# bound_of NAME [ARGS...]: how many of $runs/NAME.toml's episodes capture-bound.py allows.
+bound_of() {
+    local name=$1
+    shift
+    .venv/bin/python scripts/capture-bound.py "$runs/$name.toml" "$@" | sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p'
+}
+table5_bound=$(bound_of table5-bound --straight-to-target)
 # Why 1v1 self-play's first capture phase is not won: the module alone (no learned action) against
 # the evader that phase met, the pool's phase-1 evader, under that phase's rules (capture held 0.5 s
 # within 10 s, the safe area ending an episode): how its episodes end, and how many of them end with
 # the evader's own crash (UAV 1 among those that touched something).
-sp1v1_target=$(sed -n 's/^safe_area = \(.*\)/evader_target = \1/p' scenarios/self-play-1v1.toml)
 eval_scenario 1v1 phase2-module module "actor:${dir[sp-1v1]}/pool/1-evader-to-goal-evader.weights" |
-    sed -e 's/^hold_s = .*/hold_s = 0.5/' -e 's/^max_s = .*/max_s = 10.0/' -e "s/^end_on_collision = .*/&\n$sp1v1_target/" > "$runs/phase2-module.toml"
-phase2_module=$("$orch" eval "$runs/phase2-module.toml" --runs-dir "$runs" --trials 5 | run_dir_of)
+    sed -e 's/^hold_s = .*/hold_s = 0.5/' -e 's/^max_s = .*/max_s = 10.0/' -e "s/^end_on_collision = .*/&\n$target/" > "$runs/phase2-module.toml"
+phase2_module=$(eval_file phase2-module 5)
 phase2_outcomes=$(cat "$phase2_module"/trial-*/episodes.csv | awk -F, '$1 != "arena" { o[$3]++; if ($3 == "crash" && $13 ~ /(^|;)1(;|$)/) e++ }
     END { printf "%d captures, %d timeouts, %d crashes (%d of them the evader'"'"'s), %d reached the safe area", o["capture"], o["timeout"], o["crash"], e, o["reached"] }')
 # Table 4's ceiling: the random evader does not react to the pursuer (its seeded headings depend on
@@ -238,14 +249,13 @@ phase2_outcomes=$(cat "$phase2_module"/trial-*/episodes.csv | awk -F, '$1 != "ar
 # it, flown, flown with the downwash off, and kinematically (every UAV at its commanded velocity),
 # to tell the strategy's misses from the airframes'.
 eval_scenario 1v1 table4-bound pure-pursuit random > "$runs/table4-bound.toml"
-table4_bound=$(.venv/bin/python scripts/capture-bound.py "$runs/table4-bound.toml" |
-    sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p')
+table4_bound=$(bound_of table4-bound)
 t0=$(now)
 cell[module-random]=$(evaluate 1v1 table4-module module random)
 eval_scenario 1v1 table4-module-no-downwash module random | sed 's/^\[arena\]$/[physics]\ndownwash = "off"\n\n&/' > "$runs/table4-module-no-downwash.toml"
-cell[module-random-no-downwash]=$(per_trial "$("$orch" eval "$runs/table4-module-no-downwash.toml" --runs-dir "$runs" --trials 5 | run_dir_of)")
+cell[module-random-no-downwash]=$(per_trial "$(eval_file table4-module-no-downwash 5)")
 eval_scenario 1v1 table4-module-kinematic module random > "$runs/table4-module-kinematic.toml"
-cell[module-random-kinematic]=$(per_trial "$("$orch" eval "$runs/table4-module-kinematic.toml" --runs-dir "$runs" --trials 5 --flight kinematic | run_dir_of)")
+cell[module-random-kinematic]=$(per_trial "$(eval_file table4-module-kinematic 5 --flight kinematic)")
 table4_ceiling_s=$(took "$t0" "$(now)")
 t0=$(now)
 for setting in 1v1 4v1; do
