@@ -110,13 +110,12 @@ fn a_run_split_across_two_domains_over_the_zenoh_link_trains_exactly_as_on_one_h
 }
 
 /// A long deterministic split run (the rollout waits for weights at every meeting), started on
-/// both hosts; returns them once the rollout host has played its first episode.
+/// both hosts; returns them once the rollout host has played its first episode. At the default
+/// stall timeout: at 2 s, on a loaded CI machine, the learner's host once ended the run before
+/// its first episode (the rollout host ended with "0 episodes played"), most likely as stalled.
 fn split_under_way(runs: &Path) -> (Child, Child, std::io::BufReader<std::process::ChildStdout>) {
     let scenario = two_pipelines(runs, "");
-    let text = std::fs::read_to_string(&scenario)
-        .unwrap()
-        .replace("episodes = 6", "episodes = 400")
-        .replace("[run]", "[run]\nstall_timeout_s = 2.0");
+    let text = std::fs::read_to_string(&scenario).unwrap().replace("episodes = 6", "episodes = 400");
     std::fs::write(&scenario, text).unwrap();
     let endpoint = loopback_endpoint();
     let learner = host(&scenario, &runs.join("learner"), &["--role", "learner", "--listen", &endpoint]);
