@@ -5,11 +5,11 @@
 //! the module and the brake are off, passes through.
 
 use crate::boids::{self, Boid, BoidsParams};
-use crate::encircle::{Encirclement, TARGET_INSET};
+use crate::encircle::{Encirclement, EvaderSeen, TARGET_INSET};
 use boidspe_shared::action::{action_velocity, velocity_action};
 use boidspe_shared::messages::UavState;
 use boidspe_shared::scenario::{Role, Scenario};
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// The module of one run: weights, parameters and scratch space, sized at construction.
 #[derive(Clone, Debug)]
@@ -76,7 +76,7 @@ impl Fusion {
             boids,
             encirclements: vec![
                 Encirclement::new(*c, s.arena.bounds_min, s.arena.bounds_max, pursuers.len())
-                    .with_evader_lag_ticks(s.evader_lag_s() * f64::from(s.physics.control_hz));
+                    .with_evader_lag_s(s.evader_lag_s());
                 s.arena.count as usize
             ],
             episodes: vec![u32::MAX; s.arena.count as usize],
@@ -101,8 +101,14 @@ impl Fusion {
             *member = boid(&states[uav]);
         }
         if self.apollonius_weight > 0.0 {
+            let [x, y, z, w] = evader.orientation.map(f64::from);
+            let seen = EvaderSeen {
+                boid: boid(evader),
+                thrust_axis: DQuat::from_xyzw(x, y, z, w) * DVec3::Z,
+                angvel: DVec3::from_array(evader.angvel.map(f64::from)),
+            };
             self.encirclements[arena].steer(
-                boid(&states[self.evader]),
+                seen,
                 self.evader_speed,
                 &self.flock,
                 &self.pursuer_speeds,

@@ -5,8 +5,7 @@
 
 use crate::math::DVec3;
 
-/// Gravity of the reference platform (it uses 9.8, not 9.81).
-pub const GRAVITY: f64 = 9.8;
+pub use boidspe_shared::scenario::GRAVITY;
 
 /// Mass, inertia, rotor geometry and aerodynamic coefficients of one quadrotor.
 #[derive(Clone, Debug, PartialEq)]

@@ -26,7 +26,7 @@ pub use controller::{Controller, CourseSpeed, Herding};
 pub use episode::{CollisionClass, Episode, Target};
 pub use error::{ErrorKind, ScenarioError};
 pub use learner::{ActionSpace, Exploration, LearnMode, Learner};
-pub use physics::{AttitudeRate, Boundary, Downwash, Flight, Physics, QUADROTOR_VELOCITY_LAG_S};
+pub use physics::{AttitudeRate, Boundary, Downwash, Flight, GRAVITY, Physics, QUADROTOR_VELOCITY_LAG_S};
 pub use restart::{Restart, RestartPolicy};
 pub use reward::{PursuersReward, Reward};
 pub use run::{DEFAULT_POLL_SPINS, Run};

@@ -17,6 +17,9 @@ pub enum Flight {
     Kinematic,
 }
 
+/// m/s²: gravity, the reference platform's (it uses 9.8, not 9.81).
+pub const GRAVITY: f64 = 9.8;
+
 /// s: how far a flown cf2x's horizontal velocity lags a velocity command through the DSLPID
 /// cascade, as a first-order lag: the velocity loop's time constant m / D, 0.027 kg over the
 /// loop's gain D = 0.2 N·s/m along x and y (`docs/flight-model.md`). The attitude loop and its dead

@@ -72,12 +72,12 @@ mod tests {
         let mut out = [DVec3::ZERO; 4];
         // 1.2 m out of the corner: all four on the cap, no striker.
         let evader = Boid { position: corner + away * 1.2, velocity: DVec3::ZERO };
-        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let plan = a.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.striker.is_none(), "{plan:?}");
         on_cap(&(0..4).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>(), evader.position);
         // 0.5 m out: the nearest strikes, straight at it to its own side; the other three share the cap.
         let evader = Boid { position: corner + away * 0.5, velocity: DVec3::ZERO };
-        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let plan = a.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], &mut out);
         assert_eq!(plan.striker, nearest_to(evader.position), "{plan:?}");
         let s = plan.striker.unwrap();
         let beside = evader.position + (pursuers[s].position - evader.position).normalize() * PARAMS.strike_distance;

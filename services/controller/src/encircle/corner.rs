@@ -123,7 +123,7 @@ mod tests {
             [3.0, 3.0, 3.0],
             8,
         );
-        let plan = tight.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let plan = tight.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], &mut out);
         let striker = plan.striker.expect("strike_coverage 0 always strikes");
         let reach = evader.position.distance(corner) + 0.2;
         for (i, g) in [3, 1, 0, 2].into_iter().enumerate().filter(|(i, _)| *i != striker) {
@@ -145,7 +145,7 @@ mod tests {
         pursuers[2].position = evader.position + DVec3::new(0.35, 0.2, 0.0);
         for (course_speed, k) in [(CourseSpeed::Top, 0.8), (CourseSpeed::Commanded, 0.4)] {
             let mut a = Encirclement::new(Controller { course_speed, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
-            let plan = a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+            let plan = a.steer(evader.into(), 0.4, &pursuers, &[0.5; 4], &mut out);
             assert!(plan.enclosed && plan.striker == Some(2), "{plan:?}");
             let target = heading(&pursuers, &out, 2, evader);
             let cut = interception(pursuers[2].position, evader.position, evader.velocity, k).unwrap();
@@ -154,13 +154,13 @@ mod tests {
         // The same 0.40 m off, within a longer intercept distance: its place beside the evader.
         let mut longer =
             Encirclement::new(Controller { intercept_distance: 0.5, ..PARAMS }, [-100.0; 3], [100.0; 3], 8);
-        longer.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        longer.steer(evader.into(), 0.4, &pursuers, &[0.5; 4], &mut out);
         let target = heading(&pursuers, &out, 2, evader);
         let beside = evader.position + DVec3::new(0.35, 0.2, 0.0).normalize() * PARAMS.strike_distance;
         assert!(target.distance(beside) < 1e-9, "{target}");
         // Near, and 0.1 m below: beside it at the strike distance, at its height.
         pursuers[2].position = evader.position + DVec3::new(0.0, 0.2, -0.1);
-        a.steer(evader, 0.4, &pursuers, &[0.5; 4], &mut out);
+        a.steer(evader.into(), 0.4, &pursuers, &[0.5; 4], &mut out);
         let target = heading(&pursuers, &out, 2, evader);
         assert!(target.distance(evader.position + DVec3::Y * PARAMS.strike_distance) < 1e-9, "{target}");
     }
@@ -179,7 +179,7 @@ mod tests {
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(-0.03, -0.03, 0.0) };
         let striker = Boid { position: evader.position + DVec3::new(-3.0, 1.0, 0.0), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];
-        let plan = a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        let plan = a.steer(evader.into(), 0.5, &[striker], &[0.5], &mut out);
         assert_eq!(plan.striker, Some(0));
         let target = heading(&[striker], &out, 0, evader);
         let at_top_speed = interception(striker.position, evader.position, evader.velocity, 1.0).unwrap();
@@ -195,19 +195,19 @@ mod tests {
         let evader = Boid { position: DVec3::new(0.0, 0.0, 50.0), velocity: DVec3::new(0.01, 0.0, 0.0) };
         let mut striker = Boid { position: evader.position + DVec3::new(0.0, 0.05, 0.8), velocity: DVec3::ZERO };
         let mut out = [DVec3::ZERO; 1];
-        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        a.steer(evader.into(), 0.5, &[striker], &[0.5], &mut out);
         let target = heading(&[striker], &out, 0, evader);
         assert!(target.distance(evader.position + DVec3::Y * WAKE_CLEAR) < 1e-9, "{target}");
         // Out of the column, or within the intercept distance (holding it from just above): as
         // before, its course and its place beside the evader.
         striker.position = evader.position + DVec3::new(0.0, 0.35, 0.8);
-        a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+        a.steer(evader.into(), 0.5, &[striker], &[0.5], &mut out);
         let cut = interception(striker.position, evader.position, evader.velocity, 0.02).unwrap();
         assert!(heading(&[striker], &out, 0, evader).distance(cut) < 1e-9);
         let beside = evader.position + DVec3::Y * PARAMS.strike_distance;
         for above in [0.05, 0.2] {
             striker.position = evader.position + DVec3::new(0.0, 0.05, above);
-            a.steer(evader, 0.5, &[striker], &[0.5], &mut out);
+            a.steer(evader.into(), 0.5, &[striker], &[0.5], &mut out);
             assert!(heading(&[striker], &out, 0, evader).distance(beside) < 1e-9, "{above} m above");
         }
     }

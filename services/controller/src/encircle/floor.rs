@@ -128,7 +128,7 @@ mod tests {
             Encirclement::new(Controller { strike_coverage: 0.0, ..floor }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut near = pursuers;
         near[1].position = evader.position + DVec3::new(0.1, 0.1, -0.05);
-        let plan = striking.steer(evader, 0.65, &near, &[0.5; 4], &mut out);
+        let plan = striking.steer(evader.into(), 0.65, &near, &[0.5; 4], &mut out);
         assert_eq!(plan.striker, Some(1), "{plan:?}");
         let target = heading(&near, &out, 1, evader);
         assert!(target.distance(evader.position + DVec3::Z * PARAMS.strike_distance) < 1e-9, "{target}");
@@ -150,7 +150,7 @@ mod tests {
             let mut pursuers = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]]
                 .map(|[x, y]| Boid { position: evader.position + DVec3::new(x, y, 0.25), velocity: DVec3::ZERO });
             pursuers[0].position = evader.position + DVec3::new(0.05, 0.0, 0.3);
-            let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], out);
+            let plan = a.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], out);
             assert_eq!(plan.striker, Some(0), "{plan:?}");
             heading(&pursuers, out.as_slice(), 0, evader) - evader.position
         };
@@ -180,7 +180,7 @@ mod tests {
         let targets = |evader: Boid| {
             let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
             let mut out = [DVec3::ZERO; 4];
-            let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+            let plan = a.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], &mut out);
             assert_eq!(plan.striker, Some(0), "{plan:?}");
             (1..4).map(|i| heading(&pursuers, &out, i, evader)).collect::<Vec<_>>()
         };
@@ -200,7 +200,7 @@ mod tests {
         cut_off[3].position = ahead;
         let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut out = [DVec3::ZERO; 4];
-        a.steer(running, 0.65, &cut_off, &[0.5; 4], &mut out);
+        a.steer(running.into(), 0.65, &cut_off, &[0.5; 4], &mut out);
         let met = heading(&cut_off, &out, 3, running);
         let start = DVec3::new(0.0, -3.0 + WALL_BLOCK_OFFSET, 0.3 + 0.25);
         assert!(met.with_x(0.0).distance(start) < 1e-9 && met.x > 0.0 && met.x < ahead.x, "{met}");
@@ -234,7 +234,7 @@ mod tests {
         let cornered = Boid { position: DVec3::new(2.75, -2.8, 0.3), velocity: DVec3::new(0.6, 0.05, 0.0) };
         let mut a = Encirclement::new(floor, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8);
         let mut out = [DVec3::ZERO; 4];
-        assert_eq!(a.steer(cornered, 0.65, &pursuers, &[0.5; 4], &mut out).striker, Some(0));
+        assert_eq!(a.steer(cornered.into(), 0.65, &pursuers, &[0.5; 4], &mut out).striker, Some(0));
         for i in 1..4 {
             let t = heading(&pursuers, &out, i, cornered);
             assert!(t.y >= -2.0 - 1e-9 && t.x <= 2.0 + 1e-9, "pursuer {i} stays corner_inset off: {t}");

@@ -43,7 +43,7 @@
 //!    nearer, to its place as the layout says;
 //! 3. every pursuer flies at the evader's velocity plus a correction toward its target that
 //!    saturates beyond `approach_radius`; the striker, at the evader's command as estimated from
-//!    how its velocity changes (`[controller] evader_lag_s`), so that it turns when the evader
+//!    its tilt ([`EvaderSeen`], `[controller] evader_lag_s`), so that it turns when the evader
 //!    does instead of a lag later.
 //!
 //! What each layout captures, flown and kinematically, is in `docs/results/controller.md`
@@ -53,7 +53,7 @@
 
 use glam::DVec3;
 
-use boidspe_shared::scenario::{Controller, CourseSpeed, Herding};
+use boidspe_shared::scenario::{Controller, CourseSpeed, GRAVITY, Herding};
 
 use crate::apollonius::{interception, ray_to_boundary};
 use crate::boids::Boid;
@@ -69,6 +69,34 @@ pub const ESCAPE_DIRECTIONS: usize = 256;
 
 /// m: targets stay this far inside the faces (an airframe's radius and a margin).
 pub(crate) const TARGET_INSET: f64 = 0.15;
+
+/// s: how far ahead the striker predicts the evader's thrust axis from its angular velocity. The
+/// attitude loop turns the airframe toward the thrust its velocity loop asks for about this late
+/// (4 control ticks at 48 Hz); of leads of 0 to 4 ticks, 4 let the module hold the random evader
+/// best (`docs/controller.md`).
+pub const ATTITUDE_LEAD_S: f64 = 4.0 / 48.0;
+
+/// A thrust axis nearer the horizontal than this (its z component; 60° of tilt) is not flight a
+/// velocity loop commands: the estimate takes it at this tilt.
+const LEAST_THRUST_Z: f64 = 0.5;
+
+/// What the planner sees of the evader: its position and velocity and, for a quadrotor, its
+/// attitude, which shows a turn before the velocity does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaderSeen {
+    pub boid: Boid,
+    /// Body z axis in the world frame (straight up when level).
+    pub thrust_axis: DVec3,
+    /// World frame, rad/s.
+    pub angvel: DVec3,
+}
+
+impl From<Boid> for EvaderSeen {
+    /// Level and not turning.
+    fn from(boid: Boid) -> Self {
+        Self { boid, thrust_axis: DVec3::Z, angvel: DVec3::ZERO }
+    }
+}
 
 /// What the plan of one tick found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,11 +125,9 @@ pub struct Encirclement {
     taken: Vec<bool>,
     /// The herding corner of the episode so far.
     corner: Option<DVec3>,
-    /// The evader's velocity lag ([`Scenario::evader_lag_s`](boidspe_shared::scenario::Scenario::evader_lag_s))
-    /// in control ticks, and its velocity at the episode's previous tick: what the striker's
-    /// estimate of the evader's command needs.
-    evader_lag_ticks: f64,
-    evader_last_velocity: Option<DVec3>,
+    /// s: the evader's velocity lag ([`Scenario::evader_lag_s`](boidspe_shared::scenario::Scenario::evader_lag_s)),
+    /// what the striker's estimate of the evader's command needs.
+    evader_lag_s: f64,
 }
 
 /// `n` nearly uniform unit vectors (the Fibonacci sphere).
@@ -143,30 +169,33 @@ impl Encirclement {
             slot_of: Vec::with_capacity(max_pursuers),
             taken: Vec::with_capacity(max_pursuers),
             corner: None,
-            evader_lag_ticks: 0.0,
-            evader_last_velocity: None,
+            evader_lag_s: 0.0,
         }
     }
 
     /// The planner whose striker flies the evader's command as estimated for a horizontal
-    /// velocity that lags it by `ticks` control ticks (none by default: the velocity is the command).
-    pub fn with_evader_lag_ticks(self, ticks: f64) -> Self {
-        Self { evader_lag_ticks: ticks, ..self }
+    /// velocity that lags it by `seconds` (none by default: the velocity is the command).
+    pub fn with_evader_lag_s(self, seconds: f64) -> Self {
+        Self { evader_lag_s: seconds, ..self }
     }
 
-    /// The evader's velocity command as its velocity shows it, were the horizontal velocity to
-    /// follow the command with a first-order lag: v + lag · (the change since the last tick), no
-    /// faster than the evader flies. Only horizontally: downwash and ground effect push the
-    /// evader up and down, which the estimate would take for its command. A pursuer that copies
-    /// the observed velocity falls behind at each turn by about the speed change times the lag
-    /// (0.135 s, flown); one that copies the command turns with the evader, a tick late.
-    fn evader_command(&mut self, velocity: DVec3, evader_speed: f64) -> DVec3 {
-        let last = self.evader_last_velocity.replace(velocity);
-        if self.evader_lag_ticks == 0.0 {
+    /// The evader's velocity command as its attitude shows it, no faster than the evader flies.
+    /// A velocity loop with lag τ = m / D (the DSL law's, `docs/flight-model.md`) asks for the
+    /// horizontal thrust D (v_d − v) beside m g, so the thrust axis b it turns to gives
+    /// v_d = v + τ g b_xy / b_z; b is taken [`ATTITUDE_LEAD_S`] ahead along the angular velocity,
+    /// where the attitude loop is taking it. Only horizontally: downwash and ground effect push
+    /// the evader up and down without tilting it. A pursuer that copies the observed velocity
+    /// falls behind at each turn by about the speed change times the lag, and one that estimates
+    /// the command from the velocity's change sees a turn only once the velocity moves: traced on
+    /// the random evader, that let the striker drift into its wake column and lose the hold.
+    fn evader_command(&self, seen: EvaderSeen, evader_speed: f64) -> DVec3 {
+        let velocity = seen.boid.velocity;
+        if self.evader_lag_s == 0.0 {
             return velocity;
         }
-        let change = last.map_or(DVec3::ZERO, |last| (velocity - last).with_z(0.0));
-        (velocity + change * self.evader_lag_ticks).clamp_length_max(evader_speed)
+        let axis = seen.thrust_axis + seen.angvel.cross(seen.thrust_axis) * ATTITUDE_LEAD_S;
+        let tilt = axis.with_z(0.0) / axis.z.max(LEAST_THRUST_Z);
+        (velocity + tilt * (self.evader_lag_s * GRAVITY)).clamp_length_max(evader_speed)
     }
 
     /// The fraction of escape directions from `evader` that are blocked: by a face within the
@@ -188,17 +217,16 @@ impl Encirclement {
         blocked as f64 / self.directions.len() as f64
     }
 
-    /// Forgets the episode (a new one starts): the herding corner and the evader's last velocity.
+    /// Forgets the episode (a new one starts): its herding corner.
     pub fn reset(&mut self) {
         self.corner = None;
-        self.evader_last_velocity = None;
     }
 
     /// Steering of every pursuer, each as a velocity in units of its maximum speed (unclamped),
     /// written to `out`. `speeds[i]` is pursuer i's maximum speed, `evader_speed` the evader's.
     pub fn steer(
         &mut self,
-        evader: Boid,
+        seen: EvaderSeen,
         evader_speed: f64,
         pursuers: &[Boid],
         speeds: &[f64],
@@ -206,6 +234,7 @@ impl Encirclement {
     ) -> Plan {
         let n = pursuers.len();
         let p = self.params;
+        let evader = seen.boid;
         let e = evader.position;
         let centre = (self.bounds_min + self.bounds_max) * 0.5;
         let ratio = |i: usize| if speeds[i] > 0.0 { evader_speed / speeds[i] } else { f64::INFINITY };
@@ -267,7 +296,7 @@ impl Encirclement {
             self.taken[best.2] = true;
         }
 
-        let command = self.evader_command(evader.velocity, evader_speed);
+        let command = self.evader_command(seen, evader_speed);
         // The gates and the coverage assume the evader's top speed (what it could do); the
         // interception point, the speed `course_speed` says (`CourseSpeed`).
         let course_speed = match p.course_speed {
@@ -373,7 +402,7 @@ mod fixtures {
     ) -> [Boid; 4] {
         let pursuers = order.map(|g| Boid { position: gates[g] + DVec3::splat(0.05), velocity: DVec3::ZERO });
         let mut out = [DVec3::ZERO; 4];
-        let plan = a.steer(evader, 0.65, &pursuers, &[0.5; 4], &mut out);
+        let plan = a.steer(evader.into(), 0.65, &pursuers, &[0.5; 4], &mut out);
         assert!(plan.striker.is_none(), "{plan:?}");
         for (i, g) in order.into_iter().enumerate() {
             let target = heading(&pursuers, &out, i, evader);
@@ -435,21 +464,21 @@ mod tests {
     }
 
     #[test]
-    fn the_striker_flies_the_evaders_estimated_command_and_the_others_its_velocity() {
-        let planner =
-            |ticks| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(ticks);
-        let (mut lagged, mut plain) = (planner(3.0), planner(0.0));
+    fn the_striker_flies_the_evaders_command_as_its_tilt_shows_it_and_the_others_its_velocity() {
+        const LAG_S: f64 = 0.135;
+        let planner = |lag| Encirclement::new(PARAMS, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_s(lag);
+        let (mut lagged, mut plain) = (planner(LAG_S), planner(0.0));
         let centre = DVec3::new(0.0, 0.0, 1.5);
         // Within the intercept distance, where the striker's place does not depend on the
         // command (its interception point, farther out, does: `course_ratio`).
         let pursuers = tetrahedron(0.25).map(|p| Boid { position: centre + p, velocity: DVec3::ZERO });
         // What each pursuer copies beyond the evader's velocity (m/s): the two planners' steering
         // differs by that alone. The evader is no faster than the pursuers, so the nearest strikes.
-        let mut extra = |lagged: &mut Encirclement, velocity: DVec3| {
-            let evader = Boid { position: centre, velocity };
+        let mut extra = |velocity: DVec3, thrust_axis: DVec3, angvel: DVec3| {
+            let seen = EvaderSeen { boid: Boid { position: centre, velocity }, thrust_axis, angvel };
             let (mut out, mut base) = ([DVec3::ZERO; 4], [DVec3::ZERO; 4]);
-            let plan = lagged.steer(evader, 0.5, &pursuers, &[0.5; 4], &mut out);
-            plain.steer(evader, 0.5, &pursuers, &[0.5; 4], &mut base);
+            let plan = lagged.steer(seen, 0.5, &pursuers, &[0.5; 4], &mut out);
+            plain.steer(seen, 0.5, &pursuers, &[0.5; 4], &mut base);
             (plan.striker.expect("k = 1 strikes"), std::array::from_fn::<DVec3, 4, _>(|i| (out[i] - base[i]) * 0.5))
         };
         let only_the_striker = |(s, extra): (usize, [DVec3; 4]), expected: DVec3| {
@@ -460,18 +489,20 @@ mod tests {
                 );
             }
         };
-        // No change seen yet: the command is the velocity.
-        only_the_striker(extra(&mut lagged, DVec3::new(0.2, 0.0, 0.0)), DVec3::ZERO);
-        // It turned, 0.1 m/s more along y and 0.05 up in one tick: three ticks of that change
-        // along y, none up.
-        only_the_striker(extra(&mut lagged, DVec3::new(0.2, 0.1, 0.05)), DVec3::new(0.0, 0.3, 0.0));
-        // A change that would need a command faster than the evader: capped at its speed.
-        let velocity = DVec3::new(-0.3, 0.1, 0.05);
-        let command = (velocity + DVec3::new(-1.5, 0.0, 0.0)).normalize() * 0.5;
-        only_the_striker(extra(&mut lagged, velocity), command - velocity);
-        // A new episode forgets the last velocity.
-        lagged.reset();
-        only_the_striker(extra(&mut lagged, DVec3::new(0.0, 0.4, 0.0)), DVec3::ZERO);
+        let velocity = DVec3::new(0.2, 0.0, 0.05);
+        // Level and not turning: the command is the velocity.
+        only_the_striker(extra(velocity, DVec3::Z, DVec3::ZERO), DVec3::ZERO);
+        // Tilted toward +y (tan = 0.1), the velocity loop asks for lag · g · 0.1 more along y;
+        // nothing up.
+        let tilted = DVec3::new(0.0, 0.1, 1.0).normalize();
+        only_the_striker(extra(velocity, tilted, DVec3::ZERO), DVec3::Y * LAG_S * GRAVITY * 0.1);
+        // Level but rolling toward −x at 0.6 rad/s: the axis it will have a lead later.
+        let rolling = DVec3::new(0.0, -0.6, 0.0);
+        only_the_striker(extra(velocity, DVec3::Z, rolling), DVec3::X * (-0.6 * ATTITUDE_LEAD_S * LAG_S * GRAVITY));
+        // A tilt that would need a command faster than the evader: capped at its speed, and a
+        // thrust axis lying flat is taken at 60°.
+        let command = (velocity + DVec3::X * (LAG_S * GRAVITY / LEAST_THRUST_Z)).normalize() * 0.5;
+        only_the_striker(extra(velocity, DVec3::X, DVec3::ZERO), command - velocity);
     }
 
     proptest! {
@@ -483,16 +514,17 @@ mod tests {
             speed in prop::sample::select(vec![0.0, 0.5]),
             evader_speed in prop::sample::select(vec![0.0, 0.3, 0.65]),
             herding in prop::sample::select(vec![Herding::Corner, Herding::Floor, Herding::Cap]),
-            lag in prop::sample::select(vec![0.0, 7.2]),
+            lag in prop::sample::select(vec![0.0, 0.15]),
             turn in prop::sample::select(vec![0.0, 1e-12, 0.4]),
         ) {
-            let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_ticks(lag);
+            let mut a = Encirclement::new(Controller { herding, ..PARAMS }, [-3.0, -3.0, 0.0], [3.0, 3.0, 3.0], 8).with_evader_lag_s(lag);
             let e = DVec3::from_array(spot);
             let pursuers: Vec<Boid> = (0..n).map(|i| Boid { position: e + DVec3::X * spread * i as f64, velocity: DVec3::ZERO }).collect();
-            // Two ticks, the second after a turn, for the estimate of the evader's command.
-            for velocity in [DVec3::ZERO, DVec3::Y * turn] {
+            // Attitudes for the estimate of the evader's command: level, turning, flat, upside down.
+            for thrust_axis in [DVec3::Z, DVec3::new(0.0, turn, 1.0).normalize(), DVec3::X, -DVec3::Z] {
                 let mut out = vec![DVec3::splat(f64::NAN); n];
-                let plan = a.steer(Boid { position: e, velocity }, evader_speed, &pursuers, &vec![speed; n], &mut out);
+                let seen = EvaderSeen { boid: Boid { position: e, velocity: DVec3::Y * turn }, thrust_axis, angvel: DVec3::X * turn };
+                let plan = a.steer(seen, evader_speed, &pursuers, &vec![speed; n], &mut out);
                 prop_assert!(plan.coverage.is_finite());
                 for v in &out {
                     prop_assert!(v.is_finite(), "{out:?}");
