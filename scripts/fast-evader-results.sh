@@ -60,6 +60,7 @@ episodes=$((100 * ${#seeds[@]}))
     printf '%s' "$rows"
     echo "| all ($episodes episodes) | $scripted_all | $commanded_all | $learned_all |"
     echo
-    echo "One standard deviation of a count of $episodes near p = 0.75 is about 14 captures."
+    # The noise at the scripted layout's rate: sqrt(n p (1 - p)).
+    awk -v n="$episodes" -v c="$scripted_all" 'BEGIN { p = c / n; printf "One standard deviation of a count of %d near p = %.2f is about %.0f captures.\n", n, p, sqrt(n * p * (1 - p)) }'
 } > "$out"
 echo "wrote $out"
