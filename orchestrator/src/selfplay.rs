@@ -328,12 +328,18 @@ pub fn snapshot_pool(dir: &Path, ended: &PhaseRecord) -> std::io::Result<()> {
 /// The scenario that phase `phase` of self-play scenario `base` (in run directory `dir`) runs:
 /// only the phase's side learns (and explores); each side starts from its latest actor where
 /// one was written, else from the team's own `weights`; the evader's target is the goal or the
-/// safe area.
+/// safe area. In the first phase the pursuers hold still: the paper trains the evader there to
+/// reach a fixed position and keep it (Sec. 3.4), and the module would otherwise fly the pursuers
+/// (no actor yet) at an evader that must stay in its goal for the goal's `dwell_s`.
 pub fn phase_scenario(base: &Scenario, phase: Phase, dir: &Path) -> Scenario {
     let sp = base.self_play.expect("a self-play scenario");
     let mut s = base.clone();
     s.self_play = None;
     s.episode.evader_target = Some(if phase == Phase::EvaderToGoal { sp.goal } else { sp.safe_area });
+    if phase == Phase::EvaderToGoal {
+        s.controller.apollonius_weight = 0.0;
+        s.controller.boids_weight = 0.0;
+    }
     // The switch then takes effect at the tick the gating episode ends, so that a seed gives one
     // run, phase by phase.
     s.run.await_episodes = s.learner.mode == LearnMode::Deterministic;
@@ -353,7 +359,7 @@ mod tests {
     use boidspe_shared::scenario::Target;
 
     fn config(gate: GateForm, successes: u32, window: u32, steps: u64) -> SelfPlay {
-        let t = Target { center: [0.0, 0.0, 1.0], radius: 0.3 };
+        let t = Target { center: [0.0, 0.0, 1.0], radius: 0.3, dwell_s: 0.0 };
         SelfPlay {
             steps,
             gate,
@@ -483,6 +489,11 @@ mod tests {
         assert_eq!((goal.teams[0].learn, goal.teams[1].learn), (false, true));
         assert_eq!(goal.episode.evader_target.unwrap().center, [2.0, 0.0, 1.5]);
         assert_eq!(goal.teams[0].weights, None, "no pursuer actor yet: zero weights");
+        assert_eq!(
+            (goal.controller.apollonius_weight, goal.controller.boids_weight),
+            (0.0, 0.0),
+            "the pursuers hold still while the evader learns its goal"
+        );
         assert!(goal.self_play.is_none());
         std::fs::write(weights_path(&dir, Role::Pursuer), b"w").unwrap();
         let escape = phase_scenario(&base, Phase::EvaderEscape, &dir);
@@ -491,6 +502,7 @@ mod tests {
         assert_eq!(escape.episode.evader_target.unwrap().center, [-2.0, -2.0, 1.5]);
         let capture = phase_scenario(&base, Phase::PursuerCapture, &dir);
         assert_eq!((capture.teams[0].learn, capture.teams[1].learn), (true, false));
+        assert_eq!(capture.controller, base.controller, "the module flies the pursuers from phase 2 on");
         assert!(capture.run.await_episodes, "deterministic mode: the switch falls on the gating tick");
         let mut throughput = base.clone();
         throughput.learner.mode = LearnMode::Throughput;

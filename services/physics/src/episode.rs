@@ -17,8 +17,8 @@ pub struct Rules {
     crash_on: [bool; 4],
     end_on_out_of_bounds: bool,
     control_dt: f64,
-    /// The evader's target ball: centre and radius.
-    evader_target: Option<(DVec3, f64)>,
+    /// The evader's target ball: centre, radius, and the ticks it must stay inside.
+    evader_target: Option<(DVec3, f64, u32)>,
     pursuers: Vec<usize>,
     evader: usize,
 }
@@ -41,7 +41,9 @@ impl Rules {
             ],
             end_on_out_of_bounds: e.end_on_out_of_bounds,
             control_dt: 1.0 / hz,
-            evader_target: e.evader_target.map(|t| (DVec3::from_array(t.center), t.radius)),
+            evader_target: e
+                .evader_target
+                .map(|t| (DVec3::from_array(t.center), t.radius, (t.dwell_s * hz).round() as u32)),
             pursuers: roles.iter().enumerate().filter(|(_, r)| **r == Role::Pursuer).map(|(i, _)| i).collect(),
             evader: roles.iter().position(|r| *r == Role::Evader).expect("a validated scenario has one evader"),
         }
@@ -53,12 +55,14 @@ impl Rules {
 pub struct Judge {
     /// Consecutive ticks so far with a pursuer inside the capture radius.
     held: u32,
+    /// Consecutive ticks so far with the evader inside its target ball.
+    dwelt: u32,
     min_distance: f64,
 }
 
 impl Default for Judge {
     fn default() -> Self {
-        Self { held: 0, min_distance: f64::INFINITY }
+        Self { held: 0, dwelt: 0, min_distance: f64::INFINITY }
     }
 }
 
@@ -77,7 +81,7 @@ impl Judge {
         let by_class = [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle];
         if self.held > 0 && self.held >= rules.hold_ticks {
             Some(Outcome::Capture)
-        } else if rules.evader_target.is_some_and(|(center, radius)| evader.distance(center) <= radius) {
+        } else if self.reached(rules, evader) {
             Some(Outcome::Reached)
         } else if by_class.iter().zip(rules.crash_on).any(|(n, on)| on && *n > 0) {
             Some(Outcome::Crash)
@@ -88,6 +92,14 @@ impl Judge {
         } else {
             None
         }
+    }
+
+    /// Whether the evader at `evader` after a tick has now been inside its target for the
+    /// target's dwell (on entering, without one).
+    fn reached(&mut self, rules: &Rules, evader: DVec3) -> bool {
+        let Some((center, radius, dwell_ticks)) = rules.evader_target else { return false };
+        self.dwelt = if evader.distance(center) <= radius { self.dwelt + 1 } else { 0 };
+        self.dwelt > 0 && self.dwelt >= dwell_ticks
     }
 
     /// The capture hold's progress: ticks held over the ticks it needs (0 to 1).
@@ -127,5 +139,32 @@ impl Judge {
             touched: touched.any,
             touched_faces: touched.faces,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rules(goal: &str) -> Rules {
+        let text =
+            format!("[episode]\nevader_target = {goal}\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n");
+        Rules::new(&Scenario::parse(&text, std::path::Path::new("t.toml")).unwrap())
+    }
+
+    #[test]
+    fn an_evader_target_with_a_dwell_is_reached_only_after_staying_inside_for_it() {
+        let inside = DVec3::new(2.1, 0.0, 1.0);
+        let outside = DVec3::new(1.0, 0.0, 1.0);
+        let entering = rules("{ center = [2.0, 0.0, 1.0], radius = 0.3 }");
+        assert!(Judge::default().reached(&entering, inside), "no dwell: reached on entering");
+        assert!(!Judge::default().reached(&entering, outside));
+        // 0.25 s at the default 48 Hz: 12 ticks.
+        let dwelling = rules("{ center = [2.0, 0.0, 1.0], radius = 0.3, dwell_s = 0.25 }");
+        let mut judge = Judge::default();
+        assert!((0..11).all(|_| !judge.reached(&dwelling, inside)), "11 ticks inside are not enough");
+        assert!(!judge.reached(&dwelling, outside), "leaving starts the dwell over");
+        assert!((0..11).all(|_| !judge.reached(&dwelling, inside)));
+        assert!(judge.reached(&dwelling, inside), "the 12th tick in a row");
     }
 }

@@ -30,8 +30,9 @@ pub struct Episode {
     pub end_on_collision: Vec<CollisionClass>,
     /// Leaving the arena's box ends the episode.
     pub end_on_out_of_bounds: bool,
-    /// The evader reaching this ball ends the episode (outcome `reached`): the goal or the safe
-    /// area of self-play, which sets it in each phase's scenario.
+    /// The evader reaching this ball (and staying in it for its `dwell_s`) ends the episode
+    /// (outcome `reached`): the goal or the safe area of self-play, which sets it in each phase's
+    /// scenario.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evader_target: Option<Target>,
 }
@@ -43,6 +44,12 @@ pub struct Target {
     pub center: [f64; 3],
     /// m.
     pub radius: f64,
+    /// s the evader must stay inside without a break for the ball to count as reached; 0: on
+    /// entering. The paper's first phase trains an evader to "achieve and maintain" its goal
+    /// (Sec. 3.4): one that only enters it flies on through, and the next phase's pursuers meet an
+    /// evader that crashes into the wall beyond.
+    #[serde(default)]
+    pub dwell_s: f64,
 }
 
 #[derive(Deserialize, Default)]
@@ -83,7 +90,7 @@ pub(super) fn validate_episode(source: &Source, raw: RawEpisode, physics: &Physi
     })
 }
 
-/// A target ball lies inside the arena, with a positive radius.
+/// A target ball lies inside the arena, with a positive radius and a dwell of 0 to an hour.
 pub(super) fn check_target(
     source: &Source,
     key: &str,
@@ -113,6 +120,14 @@ pub(super) fn check_target(
             key,
             ErrorKind::OutOfRange,
             format!("its radius {} must be a positive finite number", t.radius),
+        ));
+    }
+    if !(0.0..=3600.0).contains(&t.dwell_s) {
+        return Err(source.error(
+            span,
+            key,
+            ErrorKind::OutOfRange,
+            format!("its dwell_s {} must lie in 0..=3600 s", t.dwell_s),
         ));
     }
     Ok(())

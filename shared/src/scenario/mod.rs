@@ -631,7 +631,7 @@ mod tests {
         );
     }
 
-    const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
+    const SELF_PLAY: &str = "[self_play]\nsteps = 1000\nsuccesses = 2\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3, dwell_s = 1.5 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
 
     #[test]
     fn a_self_play_section_resolves_its_gate_and_parses_back() {
@@ -642,7 +642,8 @@ mod tests {
             (1000, GateForm::Window, 2, 4),
             "the window defaults to twice the successes"
         );
-        assert_eq!(sp.safe_area, Target { center: [-2.0, -2.0, 1.5], radius: 0.5 });
+        assert_eq!(sp.safe_area, Target { center: [-2.0, -2.0, 1.5], radius: 0.5, dwell_s: 0.0 }, "entering suffices");
+        assert_eq!(sp.goal.dwell_s, 1.5);
         assert_eq!((sp.opponent, sp.opponent_window), (Opponent::Latest, 5), "the paper's latest opponent");
         let pooled = parse(
             &SELF_PLAY.replace("successes = 2", "successes = 2\nopponent = \"prioritized\"\nopponent_window = 3"),
@@ -700,5 +701,6 @@ mod tests {
             "episode.evader_target",
             ErrorKind::Inconsistent,
         );
+        fails(&SELF_PLAY.replace("dwell_s = 1.5", "dwell_s = -1.0"), 4, "self_play.goal", ErrorKind::OutOfRange);
     }
 }

@@ -174,18 +174,18 @@ fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
     }
     assert_eq!(seeded_files(&dirs[0]).len(), seeded_files(&dirs[1]).len());
 
-    // The cross-play table of its pool: the evader of phase 1, the pursuer of phase 2.
+    // The cross-play table of its pool: the evaders of phases 1 and 3, the pursuers of 2 and 4.
     let out = orchestrator(&["crossplay", dirs[0].to_str().unwrap(), "--episodes", "3"]);
     let printed = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{printed}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(printed.contains("| | E1 | rating |"), "{printed}");
+    assert!(printed.contains("| | E1 | E3 | rating |"), "{printed}");
     let table = dirs[0].join("crossplay");
     let csv = std::fs::read_to_string(table.join("crossplay.csv")).unwrap();
     assert!(
         csv.starts_with("pursuer,pursuer_phase,evader,evader_phase,episodes,captures,reached\nP2,2,E1,1,3,"),
         "{csv}"
     );
-    assert_eq!(std::fs::read_to_string(table.join("ratings.csv")).unwrap().lines().count(), 1 + 2);
+    assert_eq!(std::fs::read_to_string(table.join("ratings.csv")).unwrap().lines().count(), 1 + 4);
     assert!(std::fs::metadata(table.join("crossplay.png")).unwrap().len() > 1000);
     assert_clean(&table.join("pairs/P2-E1"));
     let refused = orchestrator(&["crossplay", runs.to_str().unwrap()]);
