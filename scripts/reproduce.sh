@@ -53,7 +53,7 @@ train() {
     dir[sp-$setting]=$("$orch" up "scenarios/self-play-$setting.toml" --runs-dir "$runs" | run_dir_of)
     secs[sp-$setting]=$(took "$t0" "$(now)")
     episodes[$setting]=$(($(wc -l < "${dir[sp-$setting]}/episodes.csv") - 1))
-    # Its self-play run's episodes last up to 10 s, the pursuer alone's 20 s.
+    # 4v1's self-play episodes last up to 10 s, the pursuer alone's 20 s.
     if [ "$setting" = 1v1 ]; then alone_episodes[$setting]=$task_b_episodes; else alone_episodes[$setting]=$((episodes[$setting] / 2)); fi
     without_self_play "$setting" "train-$setting-no-self-play" > "$runs/no-self-play-$setting.toml"
     # DDPG without the module learns as the pursuer alone of docs/results/learning.md's task B: on
@@ -80,12 +80,13 @@ t0=$(now)
 dir[sp-1d]=$("$orch" up scenarios/self-play-1d.toml --runs-dir "$runs" | run_dir_of)
 secs[sp-1d]=$(took "$t0" "$(now)")
 
-# Whether either side improved from phase to phase: each self-play run's cross-play table (its last
-# six snapshots of each side, 10 episodes per pair; `orchestrator crossplay`).
+# Whether either side improved from phase to phase: each self-play run's cross-play table (six
+# snapshots of each side spread from its first to its last, 10 episodes per pair; `orchestrator
+# crossplay`).
 declare -A crossplay
 t0=$(now)
 for setting in 1v1 4v1 1d; do
-    "$orch" crossplay "${dir[sp-$setting]}" --last 6 --episodes 10 > /dev/null
+    "$orch" crossplay "${dir[sp-$setting]}" --spread 6 --episodes 10 > /dev/null
     crossplay[$setting]=$(sed '1d; /^Regenerate: /d' "${dir[sp-$setting]}/crossplay/crossplay.md")
     cp "${dir[sp-$setting]}/crossplay/crossplay.png" "$plots/crossplay-$setting.png"
 done
@@ -98,6 +99,8 @@ crossplay_s=$(took "$t0" "$(now)")
 # exploration off.
 # scenario_value SETTING KEY: KEY's value in the setting's self-play scenario (0.0 if absent).
 scenario_value() { awk -v k="$2" '$1 == k && $2 == "=" { v = $3 } END { print (v == "" ? "0.0" : v) }' "scenarios/self-play-$1.toml"; }
+# goal_dwell SETTING: the seconds the setting's self-play evader must stay in its goal.
+goal_dwell() { sed -n 's/^goal = .*dwell_s = \([0-9.]*\).*/\1/p' "scenarios/self-play-$1.toml"; }
 # eval_scenario SETTING NAME PURSUER EVADER: PURSUER is pure-pursuit | module | boids-pe:<weights>
 # (through the scenario's module) | no-module:<weights>; EVADER is linear | random | self-play |
 # actor:<weights> (an actor with no target of its own).
@@ -235,12 +238,13 @@ bound_of() {
     .venv/bin/python scripts/capture-bound.py "$runs/$name.toml" "$@" | sed -n 's/.*episodes, \([0-9]*\) within reach.*/\1/p'
 }
 table5_bound=$(bound_of table5-bound --straight-to-target)
-# Why 1v1 self-play's first capture phase is not won: the module alone (no learned action) against
-# the evader that phase met, the pool's phase-1 evader, under that phase's rules (capture held 0.5 s
-# within 10 s, the safe area ending an episode): how its episodes end, and how many of them end with
-# the evader's own crash (UAV 1 among those that touched something).
+# What 1v1 self-play's first capture phase meets: the module alone (no learned action) against
+# the pool's phase-1 evader, under that phase's rules (the self-play scenario's hold and time limit,
+# the safe area ending an episode): how its episodes end, and how many of them end with the evader's
+# own crash (UAV 1 among those that touched something).
 eval_scenario 1v1 phase2-module module "actor:${dir[sp-1v1]}/pool/1-evader-to-goal-evader.weights" |
-    sed -e 's/^hold_s = .*/hold_s = 0.5/' -e 's/^max_s = .*/max_s = 10.0/' -e "s/^end_on_collision = .*/&\n$target/" > "$runs/phase2-module.toml"
+    sed -e "s/^hold_s = .*/hold_s = $(scenario_value 1v1 hold_s)/" -e "s/^max_s = .*/max_s = $(scenario_value 1v1 max_s)/" \
+        -e "s/^end_on_collision = .*/&\n$target/" > "$runs/phase2-module.toml"
 phase2_module=$(eval_file phase2-module 5)
 phase2_outcomes=$(cat "$phase2_module"/trial-*/episodes.csv | awk -F, '$1 != "arena" { o[$3]++; if ($3 == "crash" && $13 ~ /(^|;)1(;|$)/) e++ }
     END { printf "%d captures, %d timeouts, %d crashes (%d of them the evader'"'"'s), %d reached the safe area", o["capture"], o["timeout"], o["crash"], e, o["reached"] }')
@@ -301,8 +305,10 @@ phases_table() {
     echo "  the scenario files."
     echo "- **Self-play**: the phase machine of the paper's Fig. 6, a gate of 3 successes in the last 6"
     echo "  episodes, a budget of $(budget 1v1) steps in 1v1, $(budget 4v1) in 4v1 (1v1: ${secs[sp-1v1]} s, 4v1: ${secs[sp-4v1]} s); its phases are below. Its"
-    echo "  training rules differ from the evaluation's: capture held 0.5 s, 10 s episodes (a 5 s hold within"
-    echo "  20 s gives the learners too few successes to gate on)."
+    echo "  training rules differ from the evaluation's: capture held $(scenario_value 1v1 hold_s) s (a 5 s hold gives the learners too"
+    echo "  few successes to gate on), episodes of $(scenario_value 1v1 max_s) s in 1v1, $(scenario_value 4v1 max_s) s in 4v1. In the first phase the"
+    echo "  evader learns to reach its goal and stay there (the paper's \"achieve and maintain\"), $(goal_dwell 1v1) s in 1v1 and 4v1,"
+    echo "  while the pursuers hold still."
     echo "- **Without self-play** (1v1: ${secs[no-self-play-1v1]} s, 4v1: ${secs[no-self-play-4v1]} s): the same scenario, networks and"
     echo "  rules, the pursuers learning in as many episodes as the self-play run played (1v1: ${episodes[1v1]}, 4v1:"
     echo "  ${episodes[4v1]}) against the linear evader. **DDPG without the module**: the actor alone, trained"
@@ -315,7 +321,7 @@ phases_table() {
     echo "  safe area ends an episode uncaptured."
     echo "- **1-D** (\`scenarios/self-play-1d.toml\`, ${secs[sp-1d]} s, $(budget 1d) steps): both UAVs move along x only (rapier"
     echo "  locks y and z), the pursuer at 0.8 m/s behind a 0.5 m/s evader; goal 1 m ahead, safe area at the far"
-    echo "  end. Same gate, module and rules as 1v1."
+    echo "  end. Same gate and module as 1v1, episodes of $(scenario_value 1d max_s) s, the goal kept $(goal_dwell 1d) s."
     echo "- Not reproduced: the paper's four published baselines (PSO-M3DDPG, DualCL, RL-CombatA3C, batA3C: no"
     echo "  code to rerun)."
     echo
@@ -327,9 +333,9 @@ phases_table() {
     done
     echo "## Cross-play: did self-play improve either side?"
     echo
-    echo "Each self-play run's last six snapshots of each side, every pursuer against every evader"
-    echo "(\`orchestrator crossplay RUN_DIR --last 6 --episodes 10\`, the training rules: capture held 0.5 s"
-    echo "within 10 s), $crossplay_s s in all. A self-play run that works shows later pursuers beating earlier"
+    echo "Six snapshots of each side of each self-play run, spread evenly from its first to its last, every"
+    echo "pursuer against every evader (\`orchestrator crossplay RUN_DIR --spread 6 --episodes 10\`, each run's training rules: capture held"
+    echo "$(scenario_value 1v1 hold_s) s, within $(scenario_value 1v1 max_s) s in 1v1, $(scenario_value 4v1 max_s) s in 4v1 and $(scenario_value 1d max_s) s in 1-D), $crossplay_s s in all. A self-play run that works shows later pursuers beating earlier"
     echo "evaders and the other way round."
     echo
     for setting in 1v1 4v1 1d; do
@@ -369,12 +375,10 @@ phases_table() {
     echo "slides below a climbing evader, the evader's wake presses it down (the downwash-off row: how much of"
     echo "it that is). Table 4's pursuers fly a learned 0.3 × action over this module."
     echo
-    echo "Self-play's first capture phase (1v1, phase 2 above) met the evader of phase 1, which passed its gate"
-    echo "of 3 successes in 6 within its first episodes, and was never trained past its goal: phase 2's episodes"
-    echo "do not end at the goal, only at the safe area. The module alone (no learned action) against it, under"
-    echo "phase 2's rules (capture held 0.5 s within 10 s), 5 × 20 episodes: $phase2_outcomes. An evader that"
-    echo "crashes ends the episode uncaptured. (Traced in a recorded trial of an earlier run, at 50cd4a9, that"
-    echo "phase-1 evader flew on into the wall by its goal and slid down it to the floor.)"
+    echo "Self-play's first capture phase (1v1, phase 2 above) meets the evader of phase 1, which learned to"
+    echo "reach its goal and stay there $(goal_dwell 1v1) s; phase 2's episodes end only at the safe area. The module alone (no"
+    echo "learned action) against it, under phase 2's rules (capture held $(scenario_value 1v1 hold_s) s within $(scenario_value 1v1 max_s) s), 5 × 20 episodes:"
+    echo "$phase2_outcomes. An evader that crashes ends the episode uncaptured."
     echo
     echo "Table 5's bound: against an evader that flies straight to the safe area at its full speed, a pursuer"
     echo "flying straight at its own (0.5 m/s) could hold 0.2 m for 5 s before the evader arrives in"

@@ -59,10 +59,43 @@ pub enum CrossPlayError {
     Draw(#[from] PlotError),
 }
 
+/// Which snapshots of each side a table plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    All,
+    /// The last this many.
+    Last(usize),
+    /// This many, evenly spaced from the first to the last: progress over the whole run.
+    Spread(usize),
+}
+
+impl Selection {
+    /// Whether the `index`th of a side's `count` snapshots (in phase order) is selected.
+    fn keeps(self, index: usize, count: usize) -> bool {
+        match self {
+            Self::All => true,
+            Self::Last(k) => index + k >= count,
+            Self::Spread(k) if k >= count => true,
+            Self::Spread(k) if k <= 1 => index + 1 == count,
+            // The j-th of k evenly spaced positions, j = 0..k, rounded to a snapshot.
+            Self::Spread(k) => (0..k).any(|j| (j * (count - 1) + (k - 1) / 2) / (k - 1) == index),
+        }
+    }
+
+    /// Its command-line flag ("" for all).
+    pub fn flag(self) -> String {
+        match self {
+            Self::All => String::new(),
+            Self::Last(k) => format!(" --last {k}"),
+            Self::Spread(k) => format!(" --spread {k}"),
+        }
+    }
+}
+
 /// The distinct actors of `pool.csv` (`text`, read from `path`): each side's snapshot of every
 /// phase in which it learned (the frozen side's copies are the same actor again), in phase order,
-/// the last `last` of each side where given.
-pub fn snapshots(text: &str, path: &Path, last: Option<usize>) -> Result<Vec<Snapshot>, CrossPlayError> {
+/// those of each side that `selection` keeps.
+pub fn snapshots(text: &str, path: &Path, selection: Selection) -> Result<Vec<Snapshot>, CrossPlayError> {
     let bad = |line: usize, message: String| CrossPlayError::Pool {
         path: path.into(),
         message: format!("line {line}: {message}"),
@@ -94,15 +127,16 @@ pub fn snapshots(text: &str, path: &Path, last: Option<usize>) -> Result<Vec<Sna
         let file = path.parent().unwrap_or(Path::new(".")).join(fields[file]);
         found.push(Snapshot { role, phase_number: parse(number)? as u32, step: parse(step)?, file });
     }
-    if let Some(k) = last {
-        for role in [Role::Pursuer, Role::Evader] {
-            let excess = found.iter().filter(|s| s.role == role).count().saturating_sub(k);
-            let mut seen = 0;
-            found.retain(|s| {
-                seen += usize::from(s.role == role);
-                s.role != role || seen > excess
-            });
-        }
+    for role in [Role::Pursuer, Role::Evader] {
+        let count = found.iter().filter(|s| s.role == role).count();
+        let mut index = 0;
+        found.retain(|s| {
+            if s.role != role {
+                return true;
+            }
+            index += 1;
+            selection.keeps(index - 1, count)
+        });
     }
     Ok(found)
 }
@@ -371,21 +405,21 @@ pub fn play(
 }
 
 /// Plays every pair of the pool of the self-play run in `dir` (its scenario `base`) for
-/// `episodes` episodes, `last` snapshots of each side at most, and writes the table into
+/// `episodes` episodes, the snapshots of each side that `selection` keeps, and writes the table into
 /// `dir/crossplay/`; returns `crossplay.md`'s text and that folder. `run_id` names the pairs'
 /// runs; `command` is how to regenerate it.
 pub fn cross_play(
     base: &Scenario,
     dir: &Path,
     episodes: u32,
-    last: Option<usize>,
+    selection: Selection,
     run_id: &str,
     command: &str,
 ) -> Result<(String, PathBuf), CrossPlayError> {
     let pool_table = dir.join(POOL_DIR).join(POOL_TABLE);
     let text = std::fs::read_to_string(&pool_table)
         .map_err(|source| CrossPlayError::Read { path: pool_table.clone(), source })?;
-    let all = snapshots(&text, &pool_table, last)?;
+    let all = snapshots(&text, &pool_table, selection)?;
     let (pursuers, evaders): (Vec<Snapshot>, Vec<Snapshot>) = all.into_iter().partition(|s| s.role == Role::Pursuer);
     if pursuers.is_empty() || evaders.is_empty() {
         return Err(CrossPlayError::Pool {
@@ -454,16 +488,30 @@ mod tests {
     #[test]
     fn the_pool_gives_each_side_the_actor_of_every_phase_it_learned_in() {
         let path = Path::new("runs/x/pool/pool.csv");
-        let all = snapshots(POOL, path, None).unwrap();
+        let all = snapshots(POOL, path, Selection::All).unwrap();
         assert_eq!(labels(&all), ["E1", "P2", "E3", "P4"]);
         assert_eq!(all[1].file, Path::new("runs/x/pool/2-pursuer-capture-pursuer.weights"));
         assert_eq!(all[3].step, 900);
-        assert_eq!(labels(&snapshots(POOL, path, Some(1)).unwrap()), ["E3", "P4"], "the last of each side");
+        assert_eq!(labels(&snapshots(POOL, path, Selection::Last(1)).unwrap()), ["E3", "P4"], "the last of each side");
+        assert_eq!(labels(&snapshots(POOL, path, Selection::Spread(1)).unwrap()), ["E3", "P4"]);
+        assert_eq!(labels(&snapshots(POOL, path, Selection::Spread(5)).unwrap()), ["E1", "P2", "E3", "P4"]);
         let broken = POOL.replace("true,500", "true,five hundred");
-        let e = snapshots(&broken, path, None).unwrap_err().to_string();
+        let e = snapshots(&broken, path, Selection::All).unwrap_err().to_string();
         assert!(e.contains("pool.csv: line 6: `five hundred` is not a count"), "{e}");
-        let e = snapshots("phase,role\n", path, None).unwrap_err().to_string();
+        let e = snapshots("phase,role\n", path, Selection::All).unwrap_err().to_string();
         assert!(e.contains("no `phase_number` column"), "{e}");
+    }
+
+    #[test]
+    fn a_spread_keeps_the_first_and_the_last_and_spaces_the_rest_evenly() {
+        let kept = |k: usize, count: usize| -> Vec<usize> {
+            (0..count).filter(|&i| Selection::Spread(k).keeps(i, count)).collect()
+        };
+        assert_eq!(kept(3, 21), [0, 10, 20]);
+        assert_eq!(kept(4, 10), [0, 3, 6, 9]);
+        assert_eq!(kept(6, 21), [0, 4, 8, 12, 16, 20]);
+        assert_eq!(kept(5, 3), [0, 1, 2], "fewer snapshots than asked: all of them");
+        assert_eq!((0..7).filter(|&i| Selection::Last(2).keeps(i, 7)).collect::<Vec<_>>(), [5, 6]);
     }
 
     fn snapshot(role: Role, phase_number: u32) -> Snapshot {

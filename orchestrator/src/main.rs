@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use boidspe_orchestrator::approach::approach_of_runs;
 use boidspe_orchestrator::cleanup::clean_stale;
 use boidspe_orchestrator::conductor::{Endpoints, HostPart, Hosting, RunFailure};
-use boidspe_orchestrator::crossplay::{CrossPlayError, cross_play};
+use boidspe_orchestrator::crossplay::{CrossPlayError, Selection, cross_play};
 use boidspe_orchestrator::eval::evaluate;
 use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, write_curve};
 use boidspe_orchestrator::opponents;
@@ -70,8 +70,12 @@ enum Command {
         #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
         episodes: u32,
         /// Only the last this many snapshots of each side.
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..), conflicts_with = "spread")]
         last: Option<u64>,
+        /// Only this many snapshots of each side, evenly spaced from its first to its last: whether
+        /// either side improved over the whole run.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        spread: Option<u64>,
     },
     /// Where the episodes' time goes: for each outcome, when the nearest pursuer first came
     /// within each distance of the evader and how low the evader flew, and for the captures how
@@ -281,7 +285,14 @@ fn main() -> ExitCode {
         Command::Up(args) => up(args),
         Command::Plot { run_dir, max_episodes } => plot(&run_dir, max_episodes),
         Command::Approach { run_dirs, within } => approach(&run_dirs, &within),
-        Command::Crossplay { run_dir, episodes, last } => crossplay(&run_dir, episodes, last),
+        Command::Crossplay { run_dir, episodes, last, spread } => {
+            let selection = match (last, spread) {
+                (Some(k), _) => Selection::Last(k as usize),
+                (None, Some(k)) => Selection::Spread(k as usize),
+                (None, None) => Selection::All,
+            };
+            crossplay(&run_dir, episodes, selection)
+        }
         Command::Eval { scenario, trials, episodes, runs_dir, flight } => {
             eval(&scenario, trials, episodes, &runs_dir, flight)
         }
@@ -425,7 +436,7 @@ fn approach(run_dirs: &[PathBuf], within: &[f64]) -> Result<(), Failure> {
     Ok(())
 }
 
-fn crossplay(dir: &std::path::Path, episodes: u32, last: Option<u64>) -> Result<(), Failure> {
+fn crossplay(dir: &std::path::Path, episodes: u32, selection: Selection) -> Result<(), Failure> {
     let path = dir.join("scenario.toml");
     let s =
         Scenario::load(&path).map_err(|e| Failure::BadInput(format!("{}: not a run directory: {e}", dir.display())))?;
@@ -437,10 +448,9 @@ fn crossplay(dir: &std::path::Path, episodes: u32, last: Option<u64>) -> Result<
         )));
     }
     clean_stale_runs(STALE_AFTER_S);
-    let last_flag = last.map_or(String::new(), |k| format!(" --last {k}"));
-    let command = format!("orchestrator crossplay {} --episodes {episodes}{last_flag}", dir.display());
+    let command = format!("orchestrator crossplay {} --episodes {episodes}{}", dir.display(), selection.flag());
     let run_id = new_run_id(&format!("{}-crossplay", s.name));
-    match cross_play(&s, dir, episodes, last.map(|k| k as usize), &run_id, &command) {
+    match cross_play(&s, dir, episodes, selection, &run_id, &command) {
         Ok((table, out)) => {
             print!("{table}");
             println!("cross-play: {}", out.display());

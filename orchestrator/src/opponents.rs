@@ -10,7 +10,7 @@ use boidspe_shared::scenario::{Opponent, Role, Scenario};
 use rand::Rng as _;
 
 use crate::conductor::RunFailure;
-use crate::crossplay::{CrossPlayError, Snapshot, game_scenario, play, snapshots};
+use crate::crossplay::{CrossPlayError, Selection, Snapshot, game_scenario, play, snapshots};
 use crate::selfplay::{POOL_DIR, POOL_TABLE, Phase};
 
 /// The frozen side's actor of one phase, drawn from the pool (`[self_play] opponent`).
@@ -60,7 +60,7 @@ pub fn draw_opponent(
     let text =
         std::fs::read_to_string(&table).map_err(|source| CrossPlayError::Read { path: table.clone(), source })?;
     let mut candidates: Vec<Snapshot> =
-        snapshots(&text, &table, None)?.into_iter().filter(|s| s.role != learns).collect();
+        snapshots(&text, &table, Selection::All)?.into_iter().filter(|s| s.role != learns).collect();
     candidates.drain(..candidates.len().saturating_sub(sp.opponent_window as usize));
     if candidates.is_empty() {
         return Ok(None);

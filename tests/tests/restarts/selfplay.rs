@@ -188,6 +188,13 @@ fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
     assert_eq!(std::fs::read_to_string(table.join("ratings.csv")).unwrap().lines().count(), 1 + 4);
     assert!(std::fs::metadata(table.join("crossplay.png")).unwrap().len() > 1000);
     assert_clean(&table.join("pairs/P2-E1"));
+    let spread = orchestrator(&["crossplay", dirs[0].to_str().unwrap(), "--episodes", "1", "--spread", "1"]);
+    assert!(
+        String::from_utf8_lossy(&spread.stdout).contains("| | E3 | rating |\n|---|---:|---:|\n| P4 |"),
+        "the last of each"
+    );
+    let both = orchestrator(&["crossplay", dirs[0].to_str().unwrap(), "--last", "1", "--spread", "2"]);
+    assert_eq!(both.status.code(), Some(2), "--last and --spread exclude each other");
     let refused = orchestrator(&["crossplay", runs.to_str().unwrap()]);
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("not a run directory"));
