@@ -50,19 +50,35 @@ impl Rules {
     }
 }
 
+/// Consecutive ticks so far for which a condition held.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Streak(u32);
+
+impl Streak {
+    /// After a tick in which the condition did or did not hold.
+    fn after(self, holds: bool) -> Self {
+        if holds { Self(self.0 + 1) } else { Self(0) }
+    }
+
+    /// Whether it has lasted `ticks` ticks, and at least one.
+    fn lasted(self, ticks: u32) -> bool {
+        self.0 > 0 && self.0 >= ticks
+    }
+}
+
 /// One arena's episode in progress.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Judge {
-    /// Consecutive ticks so far with a pursuer inside the capture radius.
-    held: u32,
-    /// Consecutive ticks so far with the evader inside its target ball.
-    dwelt: u32,
+    /// A pursuer inside the capture radius.
+    held: Streak,
+    /// The evader inside its target ball.
+    dwelt: Streak,
     min_distance: f64,
 }
 
 impl Default for Judge {
     fn default() -> Self {
-        Self { held: 0, dwelt: 0, min_distance: f64::INFINITY }
+        Self { held: Streak::default(), dwelt: Streak::default(), min_distance: f64::INFINITY }
     }
 }
 
@@ -76,12 +92,13 @@ impl Judge {
             .map(|&p| arena.uav_state(p).body.position.distance(evader))
             .fold(f64::INFINITY, f64::min);
         self.min_distance = self.min_distance.min(closest);
-        self.held = if closest <= rules.capture_radius { self.held + 1 } else { 0 };
+        self.held = self.held.after(closest <= rules.capture_radius);
+        let reached = self.reached(rules, evader);
         let (counts, _) = arena.collisions();
         let by_class = [counts.uav_uav, counts.uav_floor, counts.uav_wall, counts.uav_obstacle];
-        if self.held > 0 && self.held >= rules.hold_ticks {
+        if self.held.lasted(rules.hold_ticks) {
             Some(Outcome::Capture)
-        } else if self.reached(rules, evader) {
+        } else if reached {
             Some(Outcome::Reached)
         } else if by_class.iter().zip(rules.crash_on).any(|(n, on)| on && *n > 0) {
             Some(Outcome::Crash)
@@ -98,13 +115,13 @@ impl Judge {
     /// target's dwell (on entering, without one).
     fn reached(&mut self, rules: &Rules, evader: DVec3) -> bool {
         let Some((center, radius, dwell_ticks)) = rules.evader_target else { return false };
-        self.dwelt = if evader.distance(center) <= radius { self.dwelt + 1 } else { 0 };
-        self.dwelt > 0 && self.dwelt >= dwell_ticks
+        self.dwelt = self.dwelt.after(evader.distance(center) <= radius);
+        self.dwelt.lasted(dwell_ticks)
     }
 
     /// The capture hold's progress: ticks held over the ticks it needs (0 to 1).
     pub fn hold_progress(&self, rules: &Rules) -> f32 {
-        if rules.hold_ticks == 0 { 0.0 } else { (self.held as f32 / rules.hold_ticks as f32).min(1.0) }
+        if rules.hold_ticks == 0 { 0.0 } else { (self.held.0 as f32 / rules.hold_ticks as f32).min(1.0) }
     }
 
     /// The message for an episode that ended with `outcome`.
