@@ -447,7 +447,7 @@ pub fn cross_play(
             let name = format!("{}-{}", p.label(), e.label());
             let pair_dir = out.join("pairs").join(&name);
             let r = play(&game, Some(&p.file), Some(&e.file), &pair_dir, &format!("{run_id}-{name}"))?;
-            println!(
+            say!(
                 "pair {}/{total}: {pair}: {} captures of {} episodes",
                 i * evaders.len() + j + 1,
                 r.captures,

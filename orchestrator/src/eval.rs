@@ -234,7 +234,7 @@ pub fn evaluate(
             &latest_opponent,
         )?;
         let t = Trial::from_episodes(&report.episodes, evaders);
-        println!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
+        say!("trial {}/{trials}: {} captures of {} episodes", trial + 1, t.captures, t.episodes);
         results.push(t);
     }
     let io = |e: std::io::Error| RunFailure::Io(format!("cannot write the evaluation: {e}"));

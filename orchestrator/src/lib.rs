@@ -2,6 +2,17 @@
 //! stage processes, collects episodes, evaluates, reports what a learning run learned, and writes
 //! the run directory.
 
+/// `println!` that does not panic when stdout's reader has gone (`orchestrator up … | head`):
+/// the write's SIGPIPE stops the run as a hangup does ([`supervisor::stop_on_hangup`]), and what
+/// is left to say is dropped.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 pub mod approach;
 pub mod cleanup;
 pub mod conductor;

@@ -12,6 +12,7 @@ use boidspe_orchestrator::learning::{curve, first_reaching, trained_scenario, wr
 use boidspe_orchestrator::opponents;
 use boidspe_orchestrator::plot::{PlotError, plot_run};
 use boidspe_orchestrator::run::{self, Reporting, new_run_id, read_earlier, run, run_rollout};
+use boidspe_orchestrator::say;
 use boidspe_orchestrator::selfplay::{PHASES_FILE, PhaseMachine};
 use boidspe_orchestrator::supervisor::{LearnerCheckError, check_learner_keys};
 use boidspe_shared::messages::Outcome;
@@ -155,7 +156,7 @@ const PLOTTED_EPISODES: usize = 20;
 /// Plots a finished run; a failure is reported, the run's result stands.
 fn plot_after_run(dir: &std::path::Path) {
     match plot_run(dir, PLOTTED_EPISODES) {
-        Ok(files) => println!("plots: {} ({} files)", dir.join("plots").display(), files.len()),
+        Ok(files) => say!("plots: {} ({} files)", dir.join("plots").display(), files.len()),
         Err(e) => eprintln!("warning: no plots: {e}"),
     }
 }
@@ -208,9 +209,9 @@ impl Failure {
                     eprintln!("the stages' log: {}", log.display());
                 }
                 if dir.join("checkpoint").is_dir() {
-                    println!("to go on with it: orchestrator up --resume {}", dir.display());
+                    say!("to go on with it: orchestrator up --resume {}", dir.display());
                 }
-                println!("run: {}", dir.display());
+                say!("run: {}", dir.display());
                 ExitCode::from(if matches!(e, RunFailure::Interrupted) { EXIT_INTERRUPTED } else { EXIT_FAILURE })
             }
         }
@@ -239,24 +240,23 @@ fn report_learning(
 ) -> Result<(), Failure> {
     let points = curve(&report.episodes, &report.wall_s);
     match write_curve(&report.dir, &s.name, &points) {
-        Ok(png) => println!("learning curve: {}", png.display()),
+        Ok(png) => say!("learning curve: {}", png.display()),
         Err(e) => eprintln!("warning: no learning curve: {e}"),
     }
     if s.self_play.is_some() {
         // Across phases the capture rate measures whichever side learns; the phases tell more.
-        println!("self-play phases: {}", report.dir.join(PHASES_FILE).display());
+        say!("self-play phases: {}", report.dir.join(PHASES_FILE).display());
     } else {
         match first_reaching(&points, 0.95) {
-            Some(p) => println!(
+            Some(p) => say!(
                 "95% capture rate over the last {} training episodes: at {:.1} s, {} steps",
                 boidspe_orchestrator::learning::WINDOW,
                 p.wall_s,
                 p.steps
             ),
-            None => println!(
-                "95% capture rate over {} training episodes: not reached",
-                boidspe_orchestrator::learning::WINDOW
-            ),
+            None => {
+                say!("95% capture rate over {} training episodes: not reached", boidspe_orchestrator::learning::WINDOW)
+            }
         }
     }
     let trained = trained_scenario(s, &report.dir);
@@ -309,7 +309,7 @@ fn validate(scenario: &std::path::Path) -> Result<(), Failure> {
         1 => String::new(),
         n => format!(" in each of {n} pipelines"),
     };
-    println!(
+    say!(
         "{}: valid ({} arenas × {} UAVs{pipelines}, {} episodes)",
         scenario.display(),
         s.arena.count,
@@ -346,7 +346,7 @@ fn up(args: UpArgs) -> Result<(), Failure> {
                 .self_play
                 .as_ref()
                 .map_or(String::new(), |sp| format!("; self-play {}", PhaseMachine::replay(sp, &e.episodes).status()));
-            println!(
+            say!(
                 "resuming {}: segment {}, {} of {} episodes done{phase}",
                 dir.display(),
                 e.point.segment,
@@ -375,14 +375,15 @@ fn up(args: UpArgs) -> Result<(), Failure> {
     }
     if role == HostPart::Rollout {
         let report = run_rollout(&s, &dir, &run_id, timing, &hosting).map_err(|e| Failure::Run(e, dir.clone()))?;
-        println!(
+        say!(
             "{} episodes played in pipelines {:?}; the learner's host holds the run's tables",
-            report.episodes, hosting.pipelines
+            report.episodes,
+            hosting.pipelines
         );
         if s.run.record {
             plot_after_run(&report.dir);
         }
-        println!("run: {}", report.dir.display());
+        say!("run: {}", report.dir.display());
         return Ok(());
     }
     // A run that an external brain's program plays can go on for millions of episodes: that
@@ -391,7 +392,7 @@ fn up(args: UpArgs) -> Result<(), Failure> {
     let report = run(&s, &dir, &run_id, Reporting { quiet, timing }, earlier, &hosting, &opponents::for_run)
         .map_err(|e| Failure::Run(e, dir.clone()))?;
     let captures = report.episodes.iter().filter(|e| e.outcome == Outcome::Capture as u32).count();
-    println!("{} episodes, {captures} captures", report.episodes.len());
+    say!("{} episodes, {captures} captures", report.episodes.len());
     if timing {
         for (label, file) in
             [("tick timing", "timing.json"), ("peak RSS (KiB)", run::MEMORY), ("context switches", run::SWITCHES)]
@@ -409,7 +410,7 @@ fn up(args: UpArgs) -> Result<(), Failure> {
     if s.learns() {
         report_learning(&s, &scenario, &report, &run_id)?;
     }
-    println!("run: {}", report.dir.display());
+    say!("run: {}", report.dir.display());
     Ok(())
 }
 
@@ -417,7 +418,7 @@ fn plot(run_dir: &std::path::Path, max_episodes: usize) -> Result<(), Failure> {
     match plot_run(run_dir, max_episodes) {
         Ok(files) => {
             for f in &files {
-                println!("{}", f.display());
+                say!("{}", f.display());
             }
             Ok(())
         }
@@ -453,7 +454,7 @@ fn crossplay(dir: &std::path::Path, episodes: u32, selection: Selection) -> Resu
     match cross_play(&s, dir, episodes, selection, &run_id, &command) {
         Ok((table, out)) => {
             print!("{table}");
-            println!("cross-play: {}", out.display());
+            say!("cross-play: {}", out.display());
             Ok(())
         }
         Err(CrossPlayError::Run { dir, failure }) => Err(Failure::Run(failure, dir)),
@@ -491,6 +492,6 @@ fn eval(
     let command = format!("orchestrator eval {} --trials {trials} --episodes {episodes}{flown}", scenario.display());
     let (dir, _) = evaluate(&s, &dir, &run_id, trials, episodes, &command).map_err(|e| Failure::Run(e, dir.clone()))?;
     show_evaluation(&dir, s.run.record);
-    println!("run: {}", dir.display());
+    say!("run: {}", dir.display());
     Ok(())
 }

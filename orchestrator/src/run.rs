@@ -334,7 +334,7 @@ pub fn run(
                         team.weights = Some(file.clone());
                         role = team.role.name();
                     }
-                    bar.suspend(|| println!("phase {number} {}: the frozen {role} plays {how}", m.phase().name()));
+                    bar.suspend(|| say!("phase {number} {}: the frozen {role} plays {how}", m.phase().name()));
                 }
                 let path = dir.join(PHASE_SCENARIO_FILE);
                 let t = s.to_toml();
@@ -374,7 +374,7 @@ pub fn run(
                 .and_then(|()| wall.flush())
                 .map_err(|err| io("cannot write episodes.csv and wall.csv", err))?;
             if !quiet {
-                bar.suspend(|| println!("{}", episode_line(episodes.len(), total, e)));
+                bar.suspend(|| say!("{}", episode_line(episodes.len(), total, e)));
             }
             bar.inc(1);
             let Some(m) = machine.as_mut() else { return Ok(ControlFlow::Continue(())) };
@@ -395,7 +395,7 @@ pub fn run(
                 Command::Switch { to } => {
                     let line = ended("passed its gate");
                     bar.suspend(|| {
-                        println!(
+                        say!(
                             "{line}: phase {} {} next, {} learns",
                             m.history().len(),
                             to.name(),
@@ -406,7 +406,7 @@ pub fn run(
                 }
                 Command::Finish => {
                     let line = ended("ends the run: the step budget is spent");
-                    bar.suspend(|| println!("{line}"));
+                    bar.suspend(|| say!("{line}"));
                     ControlFlow::Break(())
                 }
             })
@@ -519,7 +519,7 @@ pub fn run_rollout(
     let mut played = 0usize;
     let followed = follower.follow(&mut stages, &mut |e| {
         played += 1;
-        println!("{}", episode_line(played, total as u32, e));
+        say!("{}", episode_line(played, total as u32, e));
     });
     if followed.as_ref().is_ok_and(|f| *f == Followed::NoStop) {
         eprintln!("warning: no stop message came from the learner's host; stopping this host's stages");

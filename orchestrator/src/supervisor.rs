@@ -334,10 +334,11 @@ impl Drop for Stages {
     }
 }
 
-/// Makes SIGHUP stop the orchestrator as SIGTERM does. A closed terminal or a dropped ssh session
-/// sends SIGHUP, whose default action would kill the orchestrator before it stops its stages and
-/// removes the run's shared memory; re-raised as SIGTERM, it reaches iceoryx2's termination
-/// handler, and the run stops as after Ctrl-C (exit 130).
+/// Makes SIGHUP and SIGPIPE stop the orchestrator as SIGTERM does. A closed terminal or a dropped
+/// ssh session sends SIGHUP, whose default action would kill the orchestrator before it stops its
+/// stages and removes the run's shared memory; a reader of its stdout that closed its end (`|
+/// head`) sends SIGPIPE at the next line written. Re-raised as SIGTERM, either reaches iceoryx2's
+/// termination handler, and the run stops as after Ctrl-C (exit 130).
 pub fn stop_on_hangup() {
     extern "C" fn hang_up(_: libc::c_int) {
         // SAFETY: raise is async-signal-safe and takes a plain integer.
@@ -350,6 +351,7 @@ pub fn stop_on_hangup() {
     #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGHUP, hang_up as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGPIPE, hang_up as *const () as libc::sighandler_t);
     }
 }
 

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use boidspe_shared::bus::domain_prefix;
 use boidspe_shared::scenario::Scenario;
 use boidspe_tests::{
-    assert_clean, assert_clean_run, child_named, only_run_dir, orchestrator, processes_mentioning, repo, run_dir,
-    run_in_process, scratch, shm_leftovers, signal, spawn_up,
+    assert_clean, assert_clean_run, child_named, only_run_dir, orchestrator, processes_mentioning, read_until, repo,
+    run_dir, run_in_process, scratch, shm_leftovers, signal, spawn_up,
 };
 
 fn up(scenario: &str, runs: &Path) -> std::process::Output {
@@ -229,6 +229,22 @@ fn every_interrupting_signal_stops_every_stage_exits_130_and_leaves_nothing_behi
         assert_clean(&run_dir(&out));
         let _ = std::fs::remove_dir_all(&runs);
     }
+}
+
+#[test]
+fn a_reader_that_closes_stdout_stops_the_run_exits_130_and_leaves_nothing_behind() {
+    // `orchestrator up … | head -1`: the next line written raises SIGPIPE, and the write fails;
+    // the orchestrator once panicked there ("failed printing to stdout: Broken pipe").
+    let runs = scratch("e2e-closed-stdout");
+    let (mut child, _) = start_long_run(&runs);
+    let (stdout, _) = read_until(&mut child, "episode ");
+    drop(stdout);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted") && !stderr.contains("panicked"), "{stderr}");
+    assert_clean(&only_run_dir(&runs));
+    let _ = std::fs::remove_dir_all(&runs);
 }
 
 #[test]
