@@ -7,6 +7,11 @@
 /// is left to say is dropped.
 #[macro_export]
 macro_rules! say {
+    // Text as it is, no newline added (a table read back from a file).
+    (text: $text:expr) => {{
+        use std::io::Write as _;
+        let _ = std::io::stdout().write_all(AsRef::<[u8]>::as_ref(&$text));
+    }};
     ($($arg:tt)*) => {{
         use std::io::Write as _;
         let _ = writeln!(std::io::stdout(), $($arg)*);

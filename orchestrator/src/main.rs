@@ -164,7 +164,7 @@ fn plot_after_run(dir: &std::path::Path) {
 /// Prints an evaluation's table and plots its first trial when the scenario records.
 fn show_evaluation(dir: &std::path::Path, record: bool) {
     match std::fs::read_to_string(dir.join("eval.md")) {
-        Ok(table) => print!("{table}"),
+        Ok(table) => say!(text: table),
         Err(e) => eprintln!("warning: cannot read back eval.md: {e}"),
     }
     if record {
@@ -398,7 +398,7 @@ fn up(args: UpArgs) -> Result<(), Failure> {
             [("tick timing", "timing.json"), ("peak RSS (KiB)", run::MEMORY), ("context switches", run::SWITCHES)]
         {
             match std::fs::read_to_string(report.dir.join(file)) {
-                Ok(t) => print!("{label}: {t}"),
+                Ok(t) => say!(text: format!("{label}: {t}")),
                 Err(e) => eprintln!("warning: no {file}: {e}"),
             }
         }
@@ -433,7 +433,7 @@ fn approach(run_dirs: &[PathBuf], within: &[f64]) -> Result<(), Failure> {
     }
     let dirs: Vec<&std::path::Path> = run_dirs.iter().map(PathBuf::as_path).collect();
     let table = approach_of_runs(&dirs, within).map_err(|e| Failure::BadInput(e.to_string()))?;
-    print!("{table}");
+    say!(text: table);
     Ok(())
 }
 
@@ -453,7 +453,7 @@ fn crossplay(dir: &std::path::Path, episodes: u32, selection: Selection) -> Resu
     let run_id = new_run_id(&format!("{}-crossplay", s.name));
     match cross_play(&s, dir, episodes, selection, &run_id, &command) {
         Ok((table, out)) => {
-            print!("{table}");
+            say!(text: table);
             say!("cross-play: {}", out.display());
             Ok(())
         }

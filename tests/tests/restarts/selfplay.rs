@@ -2,8 +2,10 @@
 //! frozen side's actor does not change, every switch lands in `phases.csv` and the policy pool,
 //! and a stopped run resumes in the phase where it was.
 
+use std::process::{Command, Stdio};
+
 use boidspe_tests::{
-    assert_clean, assert_every_episode_once, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until,
+    assert_clean, assert_every_episode_once, binary, orchestrator, repo, run_dir, run_dir_of, scratch, signal, up_until,
 };
 
 const TINY: &str = "tests/fixtures/self-play-tiny.toml";
@@ -193,6 +195,20 @@ fn one_seed_gives_the_same_self_play_run_phase_by_phase() {
         String::from_utf8_lossy(&spread.stdout).contains("| | E3 | rating |\n|---|---:|---:|\n| P4 |"),
         "the last of each"
     );
+    // `orchestrator crossplay … | head -1`: a reader that has gone does not make it panic.
+    let mut closed = Command::new(binary("orchestrator"))
+        .args(["crossplay", dirs[0].to_str().unwrap(), "--episodes", "1", "--spread", "1"])
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(closed.stdout.take());
+    let closed = closed.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&closed.stderr);
+    // Its tables are files; what it could not print is dropped.
+    assert!(closed.status.success() && !stderr.contains("panicked"), "{:?}: {stderr}", closed.status);
+    assert_clean(&table.join("pairs/P4-E3"));
     let both = orchestrator(&["crossplay", dirs[0].to_str().unwrap(), "--last", "1", "--spread", "2"]);
     assert_eq!(both.status.code(), Some(2), "--last and --spread exclude each other");
     let refused = orchestrator(&["crossplay", runs.to_str().unwrap()]);
