@@ -178,18 +178,7 @@ impl<S: Service> ExternalBrain<S> {
             health: slots.iter().map(|slot| bus.outlet(HEALTH.of(slot.index()))).collect::<Result<_, _>>()?,
             control: bus.inlet(&CONTROL)?,
             _bus: bus,
-            observers: agents
-                .iter()
-                .map(|a| {
-                    Observer::new(
-                        a.uav as usize,
-                        s.arena.bounds_min,
-                        s.arena.bounds_max,
-                        s.episode_max_ticks(),
-                        s.learner.relative_unit_m,
-                    )
-                })
-                .collect(),
+            observers: agents.iter().map(|a| Observer::of_agent(&s, a.uav as usize)).collect(),
             agents,
             slots,
             arenas,

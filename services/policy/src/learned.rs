@@ -72,13 +72,7 @@ impl LearnedBrain {
         let l = &s.learner;
         Ok(Self {
             actor,
-            observer: Observer::new(
-                agent as usize,
-                s.arena.bounds_min,
-                s.arena.bounds_max,
-                s.episode_max_ticks(),
-                s.learner.relative_unit_m,
-            ),
+            observer: Observer::of_agent(s, agent as usize),
             obs_dim,
             action_dim: layout.action_dim as usize,
             action_space: l.action,

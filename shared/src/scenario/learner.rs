@@ -79,8 +79,11 @@ pub struct Learner {
     /// Control ticks each decision of a learned actor is held for: its transitions span them,
     /// their reward summed, and γ discounts per decision.
     pub action_repeat: u32,
-    /// m of another UAV's position relative to the agent's own that read as 1 in the observation.
+    /// m of the other role's UAVs' positions relative to the agent's own that read as 1 in the
+    /// observation.
     pub relative_unit_m: f64,
+    /// The same for the UAVs of the agent's own role (its teammates).
+    pub teammate_unit_m: f64,
     /// Transitions gathered with random velocities before the first update (all agents and
     /// arenas together).
     pub warmup_steps: u32,
@@ -125,6 +128,7 @@ pub(super) struct RawLearner {
     pub(super) action: Option<S<ActionSpace>>,
     pub(super) action_repeat: Option<S<u32>>,
     pub(super) relative_unit_m: Option<S<f64>>,
+    pub(super) teammate_unit_m: Option<S<f64>>,
     pub(super) warmup_steps: Option<S<u32>>,
     pub(super) warmup_hold_s: Option<S<[f64; 2]>>,
     pub(super) sync_ticks: Option<S<u32>>,
@@ -186,6 +190,7 @@ pub(super) fn validate_learner(
         action: opt(&raw.action, ActionSpace::Velocity),
         action_repeat: count(&raw.action_repeat, "action_repeat", 4, 1..=1_000)?,
         relative_unit_m: number(&raw.relative_unit_m, "relative_unit_m", 1.0, 1e-4..=100.0)?,
+        teammate_unit_m: number(&raw.teammate_unit_m, "teammate_unit_m", 1.0, 1e-4..=100.0)?,
         warmup_steps: count(&raw.warmup_steps, "warmup_steps", 2_500, 0..=u32::MAX)?,
         warmup_hold_s,
         sync_ticks: count(&raw.sync_ticks, "sync_ticks", 48, 1..=(TRANSITION_DEPTH as u32 - 2))?,
