@@ -212,9 +212,10 @@ def main():
         sys.exit("learner.py speaks the deterministic mode only")
     if learner["action"] != "paper":
         sys.exit('learner.py fits the paper\'s action: the scenario needs [learner] action = "paper"')
-    if learner["relative_unit_m"] != 1.0:
-        # Its features and step sizes are for the relative position in metres.
-        sys.exit("learner.py reads relative positions in metres: the scenario needs [learner] relative_unit_m = 1.0")
+    for unit in ("relative_unit_m", "teammate_unit_m"):
+        if learner[unit] != 1.0:
+            # Its features and step sizes are for the relative position in metres.
+            sys.exit(f"learner.py reads relative positions in metres: the scenario needs [learner] {unit} = 1.0")
     if learner["exploration"] == "ou":
         # The Ornstein–Uhlenbeck noise's stationary σ: what the ε of a transition is spread by.
         theta = learner["ou_theta"]
