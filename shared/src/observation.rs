@@ -12,8 +12,8 @@
 //!   order 1) the learned pursuers stopped short of the evader and seldom captured. Over the Boids
 //!   and Apollonius module the metre does better. `docs/results/learning.md` compares them.
 //!   Teammates read in that fine unit too (a teammate 3 m away as 150) drowned the evader's few
-//!   units: a pursuer learning beside three hovering teammates came no nearer than 0.4 m in most
-//!   episodes, and within 0.2 m once teammates read in metres (`docs/learning.md`);
+//!   units: a pursuer learning beside three hovering teammates seldom came within the capture
+//!   radius, and as often as one alone once its teammates read in metres (`docs/learning.md`);
 //! - quaternion (x, y, z, w), sign chosen so that w ≥ 0 (q and −q are the same attitude);
 //! - angular velocity (world frame) / [`ANGVEL_SCALE`];
 //! - linear velocity (world frame) / [`VELOCITY_SCALE`].
