@@ -3,7 +3,7 @@
 # - A: a pursuer learns alone (no module) against the slow linear evader
 #   (scenarios/train-1v1-slow-no-module.toml), with DDPG, TD3 and SAC at the [learner] defaults,
 #   beside pure pursuit in the same setting;
-# - B: alone in the paper's 1v1 linear task (train-1v1-linear-no-module.toml), DDPG;
+# - B: alone in the paper's 1v1 linear task (train-1v1-linear-no-module.toml), DDPG, TD3 and SAC;
 # - C: over the Boids/Apollonius module (train-1v1-linear.toml), DDPG, against the module alone;
 # - the Python learner of examples/python-learner beside pure pursuit in its setting.
 # Every arm of a task is evaluated with the paper's protocol (trials of 20 episodes, learning and
@@ -142,7 +142,7 @@ done
     echo "## B and C. The paper's 1v1 linear task, alone and over the module"
     echo
     echo "Evader ≤ 0.5 m/s in uniform linear motion, capture 0.2 m held 5 s, 20 s limit, 16 arenas,"
-    echo "DDPG; $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear-no-module.toml) training episodes alone, $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear.toml) over the module (the rows marked \"320 episodes\""
+    echo "DDPG unless a row names another algorithm; $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear-no-module.toml) training episodes alone, $(sed -n 's/^episodes = //p' scenarios/train-1v1-linear.toml) over the module (the rows marked \"320 episodes\""
     echo "train the pursuer alone for as long). The module alone and pure pursuit are evaluated with the training"
     echo "scenario's seed (11), so on the same evaluation seeds as the learned actors. Alone, the"
     echo "scenario pays the capture hold's progress (\`hold_gain = 60\`); over the module, Eq. 3's"
@@ -186,6 +186,8 @@ for name in train-1v1-linear-no-module train-1v1-linear; do
 done
 variant_arm scenarios/train-1v1-linear-no-module.toml b-td3 "learned: \`train-1v1-linear-no-module\`, TD3" \
     's/^algorithm = "ddpg"/algorithm = "td3"/'
+variant_arm scenarios/train-1v1-linear-no-module.toml b-sac "learned: \`train-1v1-linear-no-module\`, SAC" \
+    's/^algorithm = "ddpg"/algorithm = "sac"/'
 variant_arm scenarios/train-1v1-linear-no-module.toml b-unbraked \
     "learned: \`train-1v1-linear-no-module\`, face_brake_s = 0" 's/^face_brake_s = .*/face_brake_s = 0.0/'
 # Alone for 320 episodes, as long as over the module and as the "before" row below.
