@@ -267,6 +267,8 @@ fn clean_removes_the_shared_memory_of_a_killed_orchestrator_and_leaves_a_live_ru
     // signal), its shared memory stays.
     let dead_runs = scratch("e2e-clean-dead");
     let (dead, _) = start_long_run(&dead_runs);
+    // From the kill to this test's `clean`, no other test's `clean` may remove the dead run's memory.
+    let cleaning = crate::cleaning();
     signal(dead.id(), libc::SIGKILL);
     let _ = dead.wait_with_output().unwrap();
     let dead_dir = only_run_dir(&dead_runs);
@@ -285,6 +287,7 @@ fn clean_removes_the_shared_memory_of_a_killed_orchestrator_and_leaves_a_live_ru
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains(&domain_prefix(&dead_id)));
     assert_clean_run(&dead_id, &dead_dir);
+    drop(cleaning);
     // The live run still has its shared memory, keeps going, and stops cleanly.
     assert!(!shm_leftovers(&live_id).is_empty());
     std::thread::sleep(Duration::from_millis(300));

@@ -201,6 +201,9 @@ fn a_training_run_whose_orchestrator_was_killed_resumes_from_what_its_stages_lef
         "false",
         "the learner stopped cleanly on SIGTERM"
     );
-    let _ = orchestrator(&["clean", "--min-age-s", "0"]);
+    let _ = {
+        let _cleaning = crate::cleaning();
+        orchestrator(&["clean", "--min-age-s", "0"])
+    };
     let _ = std::fs::remove_dir_all(&runs);
 }

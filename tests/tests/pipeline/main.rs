@@ -9,3 +9,13 @@ mod cross_host;
 mod e2e;
 mod faults;
 mod learning;
+
+/// Held by every test that runs `orchestrator clean`, which removes the memory of every dead run on
+/// the machine: a test that kills a run and checks what its own `clean` reports needs no other
+/// test's `clean` to get there first.
+static CLEANING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// [`CLEANING`], held also after a test that held it failed.
+pub fn cleaning() -> std::sync::MutexGuard<'static, ()> {
+    CLEANING.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
