@@ -144,10 +144,7 @@ fn a_rollout_host_whose_learners_host_dies_stops_its_stages_and_leaves_nothing_b
     assert!(err.contains("no progress") && err.contains("the learner's host or the link"), "{err}");
     assert_clean(&run_dir_of(&rest));
     // The learner's host was killed: its stages went with it; `clean` removes its memory.
-    let _ = {
-        let _cleaning = crate::cleaning();
-        orchestrator(&["clean", "--min-age-s", "0"])
-    };
+    crate::clean_dead_runs();
     assert_clean(&only_run_dir(&runs.join("learner")));
     let _ = std::fs::remove_dir_all(&runs);
 }
@@ -163,10 +160,7 @@ fn the_learners_host_whose_rollout_host_dies_fails_the_run_naming_the_silent_sta
     // Every remote stage fell silent at once.
     assert!(err.contains("no progress") && err.contains("`physics`") && err.contains("`p1/physics`"), "{err}");
     assert_clean(&run_dir_of(&out));
-    let _ = {
-        let _cleaning = crate::cleaning();
-        orchestrator(&["clean", "--min-age-s", "0"])
-    };
+    crate::clean_dead_runs();
     assert_clean(&only_run_dir(&runs.join("rollout")));
     let _ = std::fs::remove_dir_all(&runs);
 }

@@ -201,9 +201,6 @@ fn a_training_run_whose_orchestrator_was_killed_resumes_from_what_its_stages_lef
         "false",
         "the learner stopped cleanly on SIGTERM"
     );
-    let _ = {
-        let _cleaning = crate::cleaning();
-        orchestrator(&["clean", "--min-age-s", "0"])
-    };
+    crate::clean_dead_runs();
     let _ = std::fs::remove_dir_all(&runs);
 }

@@ -19,3 +19,9 @@ static CLEANING: std::sync::Mutex<()> = std::sync::Mutex::new(());
 pub fn cleaning() -> std::sync::MutexGuard<'static, ()> {
     CLEANING.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
+
+/// `orchestrator clean --min-age-s 0` under [`CLEANING`]: removes every dead run's memory.
+pub fn clean_dead_runs() {
+    let _cleaning = cleaning();
+    let _ = boidspe_tests::orchestrator(&["clean", "--min-age-s", "0"]);
+}
