@@ -84,3 +84,22 @@ impl Vehicle {
         0.25 * self.prop_radius * (15.0 * self.ground_effect_coeff / 4.0).sqrt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use boidspe_shared::scenario::Scenario;
+    use std::path::Path;
+
+    /// At the default 0.15 m (3/4 of the radius) the striker held 3 cm from contact, and the bumps
+    /// its velocity lag made broke holds: most of the module's failures in the 1v1 tasks.
+    #[test]
+    fn the_default_strike_distance_leaves_room_to_bump_and_to_drift_within_the_capture_radius() {
+        let text = "[episode]\ncapture_radius = 0.2\n[[team]]\nrole = \"pursuer\"\n[[team]]\nrole = \"evader\"\n";
+        let s = Scenario::parse(text, Path::new("s.toml")).unwrap();
+        let contact = 2.0 * Vehicle::cf2x().collision_radius;
+        let strike = s.controller.strike_distance;
+        let margin = 0.04 - 1e-9;
+        assert!(strike - contact >= margin && s.episode.capture_radius - strike >= margin, "{strike} m");
+    }
+}

@@ -95,8 +95,10 @@ pub struct Controller {
     /// Fraction of escape directions blocked at which the nearest pursuer strikes.
     pub strike_coverage: f64,
     /// m: how close the striker flies to the evader (beside it when herding to a corner, above it
-    /// when herding to the floor, on its own side of it in the cap); the default is 3/4 of the
-    /// capture radius.
+    /// when herding to the floor, on its own side of it in the cap); the default is 4/5 of the
+    /// capture radius: at the 0.2 m radius the scenarios use, 0.16 m, the middle of the band between
+    /// where two cf2x airframes touch (0.12 m centre to centre) and the radius. At 3/4 (0.15 m)
+    /// the striker held 3 cm from contact, and the bumps of its lag broke holds.
     pub strike_distance: f64,
     /// m: corner and floor herding: farther than this from the evader the striker heads for its
     /// interception point, nearer for its place at `strike_distance`; the default is twice that.
@@ -162,7 +164,7 @@ pub(super) fn validate_controller(
         value.as_ref().map_or(Ok(default), |v| positive(source, &key(k), v))
     };
     let weight = |value: &Option<S<f64>>, k: &str, default: f64| number(value, k, default, 0.0..=100.0);
-    let strike_distance = length(&raw.strike_distance, "strike_distance", 0.75 * episode.capture_radius)?;
+    let strike_distance = length(&raw.strike_distance, "strike_distance", 0.8 * episode.capture_radius)?;
     let c = Controller {
         policy_weight: weight(&raw.policy_weight, "policy_weight", 1.0)?,
         boids_weight: weight(&raw.boids_weight, "boids_weight", 0.0)?,

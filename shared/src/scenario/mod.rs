@@ -556,7 +556,7 @@ mod tests {
     #[test]
     fn the_strike_distances_default_to_the_capture_radius_unless_named() {
         let c = parse(&format!("{MINIMAL}[episode]\ncapture_radius = 0.4\n")).unwrap().controller;
-        assert_eq!((c.strike_distance, c.intercept_distance), (0.75 * 0.4, 2.0 * 0.75 * 0.4));
+        assert_eq!((c.strike_distance, c.intercept_distance), (0.8 * 0.4, 2.0 * 0.8 * 0.4));
         let c = parse(&format!("{MINIMAL}[controller]\nstrike_distance = 0.05\n")).unwrap().controller;
         assert_eq!((c.strike_distance, c.intercept_distance), (0.05, 0.1));
         let named =
