@@ -370,7 +370,7 @@ phases_table() {
     echo "| kinematic (\`orchestrator eval --flight kinematic\`: every UAV at its commanded velocity) | ${cell[module-random-kinematic]} |"
     echo
     echo "What the kinematic row captures and the flown one misses is the airframes': the evader turns every"
-    echo "second at the pursuer's own top speed, and the striker, level beside it at 0.15 m of the 0.2 m"
+    echo "second at the pursuer's own top speed, and the striker, level beside it at 0.16 m of the 0.2 m"
     echo "radius, has no speed to spare to make up a gap a turn opens. It reads the evader's command from the"
     echo "evader's attitude, which shows a turn before the velocity does (\`docs/controller.md\`); when it still"
     echo "slides below a climbing evader, the evader's wake presses it down (the downwash-off row: how much of"
