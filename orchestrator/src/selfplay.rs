@@ -339,6 +339,8 @@ pub fn phase_scenario(base: &Scenario, phase: Phase, dir: &Path) -> Scenario {
     if phase == Phase::EvaderToGoal {
         s.controller.apollonius_weight = 0.0;
         s.controller.boids_weight = 0.0;
+        // Nothing is left to hand the command over to.
+        s.controller.policy_handover_m = 0.0;
     }
     // The switch then takes effect at the tick the gating episode ends, so that a seed gives one
     // run, phase by phase.
@@ -481,7 +483,7 @@ mod tests {
 
     #[test]
     fn a_phase_scenario_lets_only_its_side_learn_against_the_other_sides_latest_actor() {
-        let text = "[self_play]\nsteps = 100\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
+        let text = "[controller]\npolicy_weight = 0.3\napollonius_weight = 1.0\npolicy_handover_m = 0.5\n[self_play]\nsteps = 100\ngoal = { center = [2.0, 0.0, 1.5], radius = 0.3 }\nsafe_area = { center = [-2.0, -2.0, 1.5], radius = 0.5 }\n[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\nbrain = \"actor\"\n";
         let base = Scenario::parse(text, Path::new("sp.toml")).unwrap();
         let dir = std::env::temp_dir().join(format!("boidspe-phase-scenario-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -493,6 +495,11 @@ mod tests {
             (goal.controller.apollonius_weight, goal.controller.boids_weight),
             (0.0, 0.0),
             "the pursuers hold still while the evader learns its goal"
+        );
+        assert_eq!(
+            Scenario::parse(&goal.to_toml(), Path::new("p.toml")).unwrap(),
+            goal,
+            "with no module to hand over to, the policy keeps its weight near the evader"
         );
         assert!(goal.self_play.is_none());
         std::fs::write(weights_path(&dir, Role::Pursuer), b"w").unwrap();

@@ -19,6 +19,9 @@ pub struct Fusion {
     apollonius_weight: f64,
     /// s: `[controller] face_brake_s` (0: off), and the arena's faces it keeps the pursuers off.
     face_brake_s: f64,
+    /// m: `[controller] policy_handover_m` (0: off) and the capture radius the weight falls to 0 at.
+    policy_handover_m: f64,
+    capture_radius: f64,
     bounds_min: DVec3,
     bounds_max: DVec3,
     /// One per pursuer (their maximum speeds differ by team).
@@ -71,6 +74,8 @@ impl Fusion {
             boids_weight: c.boids_weight,
             apollonius_weight: c.apollonius_weight,
             face_brake_s: c.face_brake_s,
+            policy_handover_m: c.policy_handover_m,
+            capture_radius: s.episode.capture_radius,
             bounds_min: DVec3::from_array(s.arena.bounds_min),
             bounds_max: DVec3::from_array(s.arena.bounds_max),
             boids,
@@ -116,7 +121,7 @@ impl Fusion {
             );
         }
         for (m, &uav) in self.pursuers.iter().enumerate() {
-            let mut v = self.policy_weight * action_velocity(commands[uav]);
+            let mut v = self.policy_weight * self.handover(&self.flock[m], evader) * action_velocity(commands[uav]);
             if self.boids_weight > 0.0 {
                 v += self.boids_weight * boids::force(&self.boids[m], &self.flock, m);
             }
@@ -135,6 +140,18 @@ impl Fusion {
             }
             commands[uav] = velocity_action(v);
         }
+    }
+}
+
+impl Fusion {
+    /// The share of its policy's weight a pursuer keeps at its distance from the evader: 1 beyond
+    /// `policy_handover_m` (or with the handover off), falling linearly to 0 at the capture radius.
+    fn handover(&self, pursuer: &Boid, evader: &UavState) -> f64 {
+        if self.policy_handover_m == 0.0 {
+            return 1.0;
+        }
+        let d = pursuer.position.distance(DVec3::from_array(evader.position.map(f64::from)));
+        ((d - self.capture_radius) / (self.policy_handover_m - self.capture_radius)).clamp(0.0, 1.0)
     }
 }
 
@@ -206,6 +223,40 @@ mod tests {
         f.apply(0, &states, &mut b);
         assert_eq!(a, b);
         assert!(a.iter().flatten().all(|c| c.is_finite()));
+    }
+
+    /// The bug: a residual learned over the module kept steering within the capture radius, where
+    /// the striker holds the evader, and broke holds (the 1v1 self-play pursuer timed out within
+    /// 0.2 m in 165 of 500 episodes against the random evader, the module alone in 41).
+    #[test]
+    fn the_policy_gives_way_to_the_striker_inside_the_capture_radius() {
+        const OFF: &str = "policy_handover_m = 0.0";
+        let fusion = |weight: f64, h: &str| {
+            Fusion::new(&scenario(&format!("policy_weight = {weight}\napollonius_weight = 1.0\n{h}"))).unwrap()
+        };
+        // The pursuer `gap` m from a hovering evader; the command its policy's action changes.
+        let command = |f: &mut Fusion, gap: f32, action: [f32; 4]| {
+            let states = [at(gap, 0.0, 1.5), at(-1.0, 1.0, 1.5), at(0.0, 0.0, 1.5)];
+            let mut commands = [action, [0.0; 4], [0.0; 4]];
+            f.apply(0, &states, &mut commands);
+            action_velocity(commands[0])
+        };
+        let residual = |weight: f64, h: &str, gap: f32| {
+            let (mut with, mut without) = (fusion(weight, h), fusion(weight, h));
+            command(&mut with, gap, [0.0, 1.0, 0.0, 1.0]) - command(&mut without, gap, [0.0; 4])
+        };
+        for gap in [0.15, 0.2] {
+            assert_eq!(
+                residual(0.3, "policy_handover_m = 0.6", gap),
+                DVec3::ZERO,
+                "at {gap} m the striker holds alone"
+            );
+            assert!(residual(0.3, OFF, gap).length() > 1e-3, "without the handover the policy steers on");
+        }
+        // Halfway from the radius to the handover distance, half the weight; beyond it, all of it.
+        assert_eq!(residual(0.3, "policy_handover_m = 0.6", 0.4), residual(0.15, OFF, 0.4));
+        assert_eq!(residual(0.3, "policy_handover_m = 0.6", 1.0), residual(0.3, OFF, 1.0));
+        assert!(residual(0.3, OFF, 0.4) != residual(0.15, OFF, 0.4), "the weight shows in the command");
     }
 
     #[test]

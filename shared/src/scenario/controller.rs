@@ -114,7 +114,15 @@ pub struct Controller {
     /// clearance) over this time, so that it stops short of the face whatever it is steered to,
     /// by the module or by its policy alone; 0: no limit.
     pub face_brake_s: f64,
+    /// m: nearer the evader than this, a pursuer's policy hands the command over to the module:
+    /// its weight falls linearly from `policy_weight` here to zero at the capture radius, so that
+    /// the striker holds the capture alone; 0: the policy's weight is the same everywhere (the
+    /// paper's plain weighted sum). Default: 2.5 capture radii with the module on.
+    pub policy_handover_m: f64,
 }
+
+/// `policy_handover_m`'s default with the Apollonius module on: this many capture radii.
+const HANDOVER_RADII: f64 = 2.5;
 
 impl Controller {
     /// Whether the controller needs the frame (the bio-inspired module or the face brake is on).
@@ -148,6 +156,7 @@ pub(super) struct RawController {
     course_speed: Option<S<CourseSpeed>>,
     pub(super) evader_lag_s: Option<S<f64>>,
     face_brake_s: Option<S<f64>>,
+    policy_handover_m: Option<S<f64>>,
 }
 
 pub(super) fn validate_controller(
@@ -192,6 +201,13 @@ pub(super) fn validate_controller(
             .map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0))
             .transpose()?,
         face_brake_s: number(&raw.face_brake_s, "face_brake_s", 0.0, 0.0..=10.0)?,
+        policy_handover_m: 0.0,
+    };
+    // The striker holds better alone: a residual learned over the module broke its holds.
+    let handover_default = if c.apollonius_weight > 0.0 { HANDOVER_RADII * episode.capture_radius } else { 0.0 };
+    let c = Controller {
+        policy_handover_m: number(&raw.policy_handover_m, "policy_handover_m", handover_default, 0.0..=100.0)?,
+        ..c
     };
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());
@@ -200,6 +216,17 @@ pub(super) fn validate_controller(
             "controller.policy_weight",
             ErrorKind::Inconsistent,
             "the three weights are all zero: no command would move a pursuer".into(),
+        ));
+    }
+    if c.policy_handover_m > 0.0 && (c.apollonius_weight == 0.0 || c.policy_handover_m <= episode.capture_radius) {
+        return Err(source.error(
+            raw.policy_handover_m.as_ref().map(|v| v.span()),
+            "controller.policy_handover_m",
+            ErrorKind::Inconsistent,
+            format!(
+                "the policy hands over to the module's striker between {} m and the capture radius ({} m): it needs apollonius_weight > 0 and a distance beyond the radius",
+                c.policy_handover_m, episode.capture_radius
+            ),
         ));
     }
     // The gates keep corner_inset off the faces of the layout's axes: from half the arena's extent

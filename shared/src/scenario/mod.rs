@@ -572,6 +572,31 @@ mod tests {
     }
 
     #[test]
+    fn the_policy_hands_over_to_the_striker_beyond_the_capture_radius_when_the_module_steers() {
+        let module = format!("{MINIMAL}[controller]\napollonius_weight = 1.0\n");
+        assert_eq!(parse(&module).unwrap().controller.policy_handover_m, 2.5 * 0.2, "2.5 capture radii");
+        assert_eq!(parse(&format!("{module}policy_handover_m = 0.0\n")).unwrap().controller.policy_handover_m, 0.0);
+        assert_eq!(parse(MINIMAL).unwrap().controller.policy_handover_m, 0.0, "no module, no handover");
+        let named = parse(&format!("{module}policy_handover_m = 0.5\n")).unwrap();
+        assert_eq!(named.controller.policy_handover_m, 0.5);
+        assert_eq!(parse(&named.to_toml()).unwrap(), named);
+        // At the capture radius (0.2 m by default) there is no distance left to hand over across.
+        fails(
+            &format!("{module}policy_handover_m = 0.2\n"),
+            8,
+            "controller.policy_handover_m",
+            ErrorKind::Inconsistent,
+        );
+        // Without the module nothing would fly the pursuer once its policy gave way.
+        fails(
+            &format!("{MINIMAL}[controller]\npolicy_handover_m = 0.5\n"),
+            7,
+            "controller.policy_handover_m",
+            ErrorKind::Inconsistent,
+        );
+    }
+
+    #[test]
     fn a_learning_pursuer_paid_more_for_hovering_near_than_for_capturing_is_refused() {
         let learning = "[[team]]\nrole = \"pursuer\"\nbrain = \"actor\"\n[[team]]\nrole = \"evader\"\n";
         // 1.0 · 4 / (1 − 0.95) = 80 per near stream against a capture's 10.

@@ -371,6 +371,7 @@ mod fixtures {
         course_speed: CourseSpeed::Top,
         evader_lag_s: None,
         face_brake_s: 0.0,
+        policy_handover_m: 0.0,
     };
 
     /// A box so large that its faces block nothing near the origin.
