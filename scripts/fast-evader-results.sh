@@ -46,7 +46,8 @@ episodes=$((100 * ${#seeds[@]}))
     echo "($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'))."
     echo
     echo "- **Learned**: \`orchestrator up scenarios/train-4v1-fast-evader.toml\` (four pursuers, each"
-    echo "  flying 0.3 × its actor's action + the floor layout's command; DDPG, one learner for the four,"
+    echo "  flying 0.3 × its actor's action + the floor layout's command, the action giving way to the"
+    echo "  striker within 0.5 m of the evader (\`[controller] policy_handover_m\`); DDPG, one learner for the four,"
     echo "  $(sed -n 's/^episodes = //p' scenarios/train-4v1-fast-evader.toml) training episodes, ${train_s} s with its own evaluation), then its actor frozen."
     echo "- **Scripted**: \`scenarios/4v1-fast-evader-boids.toml\`, the floor layout alone; and the same with"
     echo "  \`[controller] course_speed = \"commanded\"\` (the striker meets the evader's course at the evader's"
