@@ -141,9 +141,7 @@ impl Fusion {
             commands[uav] = velocity_action(v);
         }
     }
-}
 
-impl Fusion {
     /// The share of its policy's weight a pursuer keeps at its distance from the evader: 1 beyond
     /// `policy_handover_m` (or with the handover off), falling linearly to 0 at the capture radius.
     fn handover(&self, pursuer: &Boid, evader: &UavState) -> f64 {
@@ -226,8 +224,9 @@ mod tests {
     }
 
     /// The bug: a residual learned over the module kept steering within the capture radius, where
-    /// the striker holds the evader, and broke holds (the 1v1 self-play pursuer timed out within
-    /// 0.2 m in 165 of 500 episodes against the random evader, the module alone in 41).
+    /// the striker holds the evader, and broke holds: the 1v1 self-play pursuer timed out within
+    /// the radius against the random evader far more often than the module alone
+    /// (`docs/controller.md`, "Where the policy gives way").
     #[test]
     fn the_policy_gives_way_to_the_striker_inside_the_capture_radius() {
         const OFF: &str = "policy_handover_m = 0.0";
