@@ -174,7 +174,7 @@ pub(super) fn validate_controller(
     };
     let weight = |value: &Option<S<f64>>, k: &str, default: f64| number(value, k, default, 0.0..=100.0);
     let strike_distance = length(&raw.strike_distance, "strike_distance", 0.8 * episode.capture_radius)?;
-    let c = Controller {
+    let mut c = Controller {
         policy_weight: weight(&raw.policy_weight, "policy_weight", 1.0)?,
         boids_weight: weight(&raw.boids_weight, "boids_weight", 0.0)?,
         apollonius_weight: weight(&raw.apollonius_weight, "apollonius_weight", 0.0)?,
@@ -201,14 +201,12 @@ pub(super) fn validate_controller(
             .map(|v| in_range(source, &key("evader_lag_s"), v, 0.0..=10.0))
             .transpose()?,
         face_brake_s: number(&raw.face_brake_s, "face_brake_s", 0.0, 0.0..=10.0)?,
+        // Set below: its default depends on the module's weight.
         policy_handover_m: 0.0,
     };
     // The striker holds better alone: a residual learned over the module broke its holds.
     let handover_default = if c.apollonius_weight > 0.0 { HANDOVER_RADII * episode.capture_radius } else { 0.0 };
-    let c = Controller {
-        policy_handover_m: number(&raw.policy_handover_m, "policy_handover_m", handover_default, 0.0..=100.0)?,
-        ..c
-    };
+    c.policy_handover_m = number(&raw.policy_handover_m, "policy_handover_m", handover_default, 0.0..=100.0)?;
     if c.policy_weight + c.boids_weight + c.apollonius_weight == 0.0 {
         let span = raw.policy_weight.as_ref().map(|v| v.span());
         return Err(source.error(
